@@ -1,0 +1,56 @@
+//! A closed interval of membership grades or of output values.
+
+/// A closed interval `[lo, hi]`, `lo <= hi`: the membership grade of an interval type-2 set at
+/// one point (LMF, UMF), a rule's firing interval, or a type-reduced output `[yl, yr]`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Interval {
+    /// Lower end (lower MF grade, lower firing strength, or `yl`).
+    pub lo: f64,
+    /// Upper end (upper MF grade, upper firing strength, or `yr`).
+    pub hi: f64,
+}
+
+impl Interval {
+    /// `[lo, hi]`; the caller guarantees `lo <= hi`.
+    pub const fn new(lo: f64, hi: f64) -> Self {
+        Self { lo, hi }
+    }
+
+    /// The degenerate interval `[x, x]` (a type-1 grade).
+    pub const fn point(x: f64) -> Self {
+        Self { lo: x, hi: x }
+    }
+
+    /// The zero interval `[0, 0]`.
+    pub const ZERO: Self = Self { lo: 0.0, hi: 0.0 };
+
+    /// IT2 meet with the minimum t-norm (THESIS.md eq 2.22): `[min(lo), min(hi)]`.
+    pub fn meet_min(self, other: Self) -> Self {
+        Self::new(self.lo.min(other.lo), self.hi.min(other.hi))
+    }
+
+    /// IT2 meet with the product t-norm: `[lo * lo', hi * hi']`.
+    pub fn meet_product(self, other: Self) -> Self {
+        Self::new(self.lo * other.lo, self.hi * other.hi)
+    }
+
+    /// IT2 join with the maximum s-norm (THESIS.md eq 2.21): `[max(lo), max(hi)]`.
+    pub fn join_max(self, other: Self) -> Self {
+        Self::new(self.lo.max(other.lo), self.hi.max(other.hi))
+    }
+
+    /// Both ends scaled by `k >= 0` (a rule weight).
+    pub fn scale(self, k: f64) -> Self {
+        Self::new(self.lo * k, self.hi * k)
+    }
+
+    /// Width `hi - lo`; zero for a type-1 grade.
+    pub fn width(self) -> f64 {
+        self.hi - self.lo
+    }
+
+    /// Midpoint `(lo + hi) / 2`: the crisp output of a type-reduced set.
+    pub fn mid(self) -> f64 {
+        (self.lo + self.hi) / 2.0
+    }
+}

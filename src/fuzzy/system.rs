@@ -1,0 +1,468 @@
+//! A fuzzy logic system: variables, rules, inference and type reduction, evaluated without
+//! allocating into a caller-owned [`Workspace`].
+
+use super::reduction::{self, Algorithm, Points};
+use super::{BuildError, EvalError, Interval, Mf};
+
+/// A linguistic variable: a name, its universe of discourse and its terms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    /// Variable name (`e`, `de`, `u` ...).
+    pub name: String,
+    /// Universe of discourse `[min, max]`.
+    pub range: [f64; 2],
+    /// Terms in order: name and membership function.
+    pub terms: Vec<(String, Mf)>,
+}
+
+impl Variable {
+    /// A variable from its terms.
+    pub fn new<S: Into<String>>(name: impl Into<String>, range: [f64; 2], terms: Vec<(S, Mf)>) -> Self {
+        Self {
+            name: name.into(),
+            range,
+            terms: terms.into_iter().map(|(n, mf)| (n.into(), mf)).collect(),
+        }
+    }
+
+    /// Index of the term called `name`.
+    pub fn term_index(&self, name: &str) -> Option<usize> {
+        self.terms.iter().position(|(n, _)| n == name)
+    }
+
+    fn term_list(&self) -> String {
+        self.terms.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
+    }
+
+    /// True when every term is a type-1 set.
+    pub fn is_type1(&self) -> bool {
+        self.terms.iter().all(|(_, mf)| mf.is_type1())
+    }
+}
+
+/// The t-norm used for rule antecedents (meet) and, in centroid type reduction, for implication.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TNorm {
+    /// Minimum (the thesis's choice).
+    Min,
+    /// Algebraic product.
+    Product,
+}
+
+impl TNorm {
+    #[inline]
+    fn meet(self, a: Interval, b: Interval) -> Interval {
+        match self {
+            Self::Min => a.meet_min(b),
+            Self::Product => a.meet_product(b),
+        }
+    }
+}
+
+/// How the fired rule consequents become `[yl, yr]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TypeReduction {
+    /// Centroid of the aggregated (max-joined) output IT2 set sampled on the output domain grid.
+    Centroid,
+    /// Center of sets: each consequent's own centroid interval, weighted by the firing intervals.
+    CenterOfSets,
+    /// Height: each consequent contributes the point where its UMF peaks.
+    Height,
+}
+
+/// One rule: a term index per input, the consequent term index and a weight in `[0, 1]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rule {
+    /// Antecedent term index per input.
+    pub antecedents: Vec<usize>,
+    /// Consequent term index.
+    pub consequent: usize,
+    /// Rule weight, multiplies the firing interval.
+    pub weight: f64,
+}
+
+/// Result of one evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Output {
+    /// Crisp output `(yl + yr) / 2`.
+    pub y: f64,
+    /// Left end of the type-reduced set.
+    pub yl: f64,
+    /// Right end of the type-reduced set.
+    pub yr: f64,
+    /// False when no rule fired; the output is then the centre of the output universe.
+    pub fired: bool,
+}
+
+/// Builder of a [`Fls`]; validation happens in [`FlsBuilder::build`].
+#[derive(Debug, Clone)]
+#[must_use]
+pub struct FlsBuilder {
+    inputs: Vec<Variable>,
+    output: Variable,
+    rules: Vec<(Vec<String>, String, f64)>,
+    t_norm: TNorm,
+    reduction: TypeReduction,
+    algorithm: Algorithm,
+    domain_points: usize,
+}
+
+impl FlsBuilder {
+    /// A system with these inputs and output and no rules. Defaults: min t-norm, center-of-sets
+    /// type reduction with KM, a 101-point output domain grid.
+    pub fn new(inputs: Vec<Variable>, output: Variable) -> Self {
+        Self {
+            inputs,
+            output,
+            rules: Vec::new(),
+            t_norm: TNorm::Min,
+            reduction: TypeReduction::CenterOfSets,
+            algorithm: Algorithm::Km,
+            domain_points: 101,
+        }
+    }
+
+    /// Add a rule by term names: one antecedent per input, the consequent, a weight.
+    pub fn rule(mut self, antecedents: &[&str], consequent: &str, weight: f64) -> Self {
+        self.rules.push((antecedents.iter().map(|s| s.to_string()).collect(), consequent.to_string(), weight));
+        self
+    }
+
+    /// The t-norm for antecedents and (centroid type reduction) implication.
+    pub fn t_norm(mut self, t: TNorm) -> Self {
+        self.t_norm = t;
+        self
+    }
+
+    /// The type-reduction method.
+    pub fn type_reduction(mut self, r: TypeReduction) -> Self {
+        self.reduction = r;
+        self
+    }
+
+    /// The type-reduction algorithm.
+    pub fn algorithm(mut self, a: Algorithm) -> Self {
+        self.algorithm = a;
+        self
+    }
+
+    /// Points of the output domain grid (centroid type reduction; centroids of the consequents
+    /// for center-of-sets).
+    pub fn domain_points(mut self, n: usize) -> Self {
+        self.domain_points = n;
+        self
+    }
+
+    /// Validate and precompute everything evaluation needs.
+    pub fn build(self) -> Result<Fls, BuildError> {
+        if self.inputs.is_empty() {
+            return Err(BuildError::Empty("a fuzzy system needs at least one input".into()));
+        }
+        for v in self.inputs.iter().chain(std::iter::once(&self.output)) {
+            if v.terms.is_empty() {
+                return Err(BuildError::Empty(format!("variable `{}` has no terms", v.name)));
+            }
+            let [min, max] = v.range;
+            if !(min.is_finite() && max.is_finite() && min < max) {
+                return Err(BuildError::Range { variable: v.name.clone(), min, max });
+            }
+        }
+        if self.rules.is_empty() {
+            return Err(BuildError::Empty("the rule base is empty".into()));
+        }
+        if self.domain_points < 2 {
+            return Err(BuildError::Grid(self.domain_points));
+        }
+        let lookup = |rule: usize, var: &Variable, term: &str| {
+            var.term_index(term).ok_or_else(|| BuildError::UnknownTerm {
+                rule,
+                variable: var.name.clone(),
+                term: term.to_string(),
+                known: var.term_list(),
+            })
+        };
+        let mut rules = Vec::with_capacity(self.rules.len());
+        for (r, (ante, cons, weight)) in self.rules.iter().enumerate() {
+            if ante.len() != self.inputs.len() {
+                return Err(BuildError::Arity { rule: r, got: ante.len(), expected: self.inputs.len() });
+            }
+            if !(0.0..=1.0).contains(weight) {
+                return Err(BuildError::Weight { rule: r, weight: *weight });
+            }
+            let antecedents =
+                ante.iter().zip(&self.inputs).map(|(t, v)| lookup(r, v, t)).collect::<Result<Vec<_>, _>>()?;
+            rules.push(Rule { antecedents, consequent: lookup(r, &self.output, cons)?, weight: *weight });
+        }
+        Fls::new(self.inputs, self.output, rules, self.t_norm, self.reduction, self.algorithm, self.domain_points)
+    }
+}
+
+/// An evaluated-in-place fuzzy logic system (type-1 or interval type-2).
+#[derive(Debug, Clone)]
+pub struct Fls {
+    inputs: Vec<Variable>,
+    output: Variable,
+    rules: Vec<Rule>,
+    t_norm: TNorm,
+    reduction: TypeReduction,
+    algorithm: Algorithm,
+    /// Offset of each input's first term in the flat membership array.
+    term_offset: Vec<usize>,
+    /// Flat membership indices of the antecedents, `n_inputs` per rule.
+    antecedents: Vec<usize>,
+    /// Output domain grid.
+    grid: Vec<f64>,
+    /// Consequent MF grades on the grid, row-major (`grid point`, `term`).
+    grid_grades: Vec<Interval>,
+    /// Centroid interval of every consequent term.
+    centroids: Vec<Interval>,
+    /// Consequent term order for the left (right) end, and the positions in that order.
+    left_order: Vec<usize>,
+    left_x: Vec<f64>,
+    right_order: Vec<usize>,
+    right_x: Vec<f64>,
+}
+
+/// Scratch memory of one evaluation, made by [`Fls::workspace`].
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    memberships: Vec<Interval>,
+    firing: Vec<Interval>,
+    consequents: Vec<Interval>,
+    lo_l: Vec<f64>,
+    hi_l: Vec<f64>,
+    lo_r: Vec<f64>,
+    hi_r: Vec<f64>,
+}
+
+impl Workspace {
+    /// Firing interval of every rule of the last evaluation, in rule order.
+    pub fn firing(&self) -> &[Interval] {
+        &self.firing
+    }
+
+    /// Membership intervals of the last evaluation, input by input, term by term.
+    pub fn memberships(&self) -> &[Interval] {
+        &self.memberships
+    }
+}
+
+/// Centroid `[cl, cr]` of one IT2 set sampled at `grid` (ascending), by `alg`.
+/// Returns `None` when the set is zero on the whole grid.
+pub fn centroid(mf: &Mf, grid: &[f64], alg: Algorithm) -> Option<Interval> {
+    let grades: Vec<Interval> = grid.iter().map(|&x| mf.eval(x)).collect();
+    let lo: Vec<f64> = grades.iter().map(|g| g.lo).collect();
+    let hi: Vec<f64> = grades.iter().map(|g| g.hi).collect();
+    let p = Points::new(grid, &lo, &hi);
+    reduction::reduce(alg, p, p)
+}
+
+fn sorted_order(keys: &[f64]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..keys.len()).collect();
+    order.sort_by(|&a, &b| keys[a].total_cmp(&keys[b]));
+    order
+}
+
+impl Fls {
+    fn new(
+        inputs: Vec<Variable>,
+        output: Variable,
+        rules: Vec<Rule>,
+        t_norm: TNorm,
+        reduction: TypeReduction,
+        algorithm: Algorithm,
+        domain_points: usize,
+    ) -> Result<Self, BuildError> {
+        let mut term_offset = Vec::with_capacity(inputs.len());
+        let mut n = 0;
+        for v in &inputs {
+            term_offset.push(n);
+            n += v.terms.len();
+        }
+        let antecedents = rules
+            .iter()
+            .flat_map(|r| r.antecedents.iter().zip(&term_offset).map(|(t, off)| off + t))
+            .collect();
+        let [ymin, ymax] = output.range;
+        let step = (ymax - ymin) / (domain_points - 1) as f64;
+        let grid: Vec<f64> = (0..domain_points)
+            .map(|j| if j + 1 == domain_points { ymax } else { ymin + step * j as f64 })
+            .collect();
+        let grid_grades =
+            grid.iter().flat_map(|&y| output.terms.iter().map(move |(_, mf)| mf.eval(y))).collect();
+        let centroids = output
+            .terms
+            .iter()
+            .map(|(name, mf)| {
+                centroid(mf, &grid, Algorithm::Exhaustive).ok_or_else(|| BuildError::InvalidMf {
+                    what: format!(
+                        "output term `{name}` is zero on the whole output range [{ymin}, {ymax}]"
+                    ),
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let (left_keys, right_keys): (Vec<f64>, Vec<f64>) = match reduction {
+            TypeReduction::Height => output.terms.iter().map(|(_, mf)| (mf.peak(), mf.peak())).unzip(),
+            _ => centroids.iter().map(|c| (c.lo, c.hi)).unzip(),
+        };
+        let left_order = sorted_order(&left_keys);
+        let right_order = sorted_order(&right_keys);
+        let left_x = left_order.iter().map(|&i| left_keys[i]).collect();
+        let right_x = right_order.iter().map(|&i| right_keys[i]).collect();
+        Ok(Self {
+            inputs,
+            output,
+            rules,
+            t_norm,
+            reduction,
+            algorithm,
+            term_offset,
+            antecedents,
+            grid,
+            grid_grades,
+            centroids,
+            left_order,
+            left_x,
+            right_order,
+            right_x,
+        })
+    }
+
+    /// Scratch memory for [`Fls::eval`]; make one per thread and reuse it.
+    pub fn workspace(&self) -> Workspace {
+        let n_mu = self.inputs.iter().map(|v| v.terms.len()).sum();
+        let n_points = self.grid.len().max(self.output.terms.len());
+        Workspace {
+            memberships: vec![Interval::ZERO; n_mu],
+            firing: vec![Interval::ZERO; self.rules.len()],
+            consequents: vec![Interval::ZERO; self.output.terms.len()],
+            lo_l: vec![0.0; n_points],
+            hi_l: vec![0.0; n_points],
+            lo_r: vec![0.0; n_points],
+            hi_r: vec![0.0; n_points],
+        }
+    }
+
+    /// Evaluate the system at the crisp inputs `x` (one per input). Allocates nothing.
+    ///
+    /// A non-finite input is an error. When no rule fires (every upper firing strength is zero)
+    /// the output is the centre of the output universe with `fired = false`.
+    ///
+    /// # Panics
+    /// If `ws` was made by another system (a caller contract violation).
+    pub fn eval(&self, x: &[f64], ws: &mut Workspace) -> Result<Output, EvalError> {
+        if x.len() != self.inputs.len() {
+            return Err(EvalError::Arity { got: x.len(), expected: self.inputs.len() });
+        }
+        if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(EvalError::NonFinite { index, value });
+        }
+        assert_eq!(ws.firing.len(), self.rules.len(), "workspace of another fuzzy system");
+        // 1. Fuzzify.
+        for ((v, &off), &xi) in self.inputs.iter().zip(&self.term_offset).zip(x) {
+            for (t, (_, mf)) in v.terms.iter().enumerate() {
+                ws.memberships[off + t] = mf.eval(xi);
+            }
+        }
+        // 2. Fire: t-norm of the antecedents, times the rule weight; then aggregate per consequent
+        //    (sum for center-of-sets / height, max-join for the centroid of the output set).
+        let n_in = self.inputs.len();
+        ws.consequents.fill(Interval::ZERO);
+        for (r, rule) in self.rules.iter().enumerate() {
+            let ante = &self.antecedents[r * n_in..(r + 1) * n_in];
+            let mut f = ws.memberships[ante[0]];
+            for &m in &ante[1..] {
+                f = self.t_norm.meet(f, ws.memberships[m]);
+            }
+            let f = f.scale(rule.weight);
+            ws.firing[r] = f;
+            let c = &mut ws.consequents[rule.consequent];
+            *c = match self.reduction {
+                TypeReduction::Centroid => c.join_max(f),
+                _ => Interval::new(c.lo + f.lo, c.hi + f.hi),
+            };
+        }
+        // 3. Type-reduce.
+        let reduced = match self.reduction {
+            TypeReduction::CenterOfSets | TypeReduction::Height => {
+                let nc = self.left_order.len();
+                for (slot, &c) in self.left_order.iter().enumerate() {
+                    ws.lo_l[slot] = ws.consequents[c].lo;
+                    ws.hi_l[slot] = ws.consequents[c].hi;
+                }
+                for (slot, &c) in self.right_order.iter().enumerate() {
+                    ws.lo_r[slot] = ws.consequents[c].lo;
+                    ws.hi_r[slot] = ws.consequents[c].hi;
+                }
+                reduction::reduce(
+                    self.algorithm,
+                    Points::new(&self.left_x, &ws.lo_l[..nc], &ws.hi_l[..nc]),
+                    Points::new(&self.right_x, &ws.lo_r[..nc], &ws.hi_r[..nc]),
+                )
+            }
+            TypeReduction::Centroid => {
+                let nc = ws.consequents.len();
+                let ng = self.grid.len();
+                for j in 0..ng {
+                    let grades = &self.grid_grades[j * nc..(j + 1) * nc];
+                    let mut agg = Interval::ZERO;
+                    for (f, g) in ws.consequents.iter().zip(grades) {
+                        agg = agg.join_max(self.t_norm.meet(*f, *g));
+                    }
+                    ws.lo_l[j] = agg.lo;
+                    ws.hi_l[j] = agg.hi;
+                }
+                let p = Points::new(&self.grid, &ws.lo_l[..ng], &ws.hi_l[..ng]);
+                reduction::reduce(self.algorithm, p, p)
+            }
+        };
+        // 4. Defuzzify.
+        Ok(match reduced {
+            Some(y) => Output { y: y.mid(), yl: y.lo, yr: y.hi, fired: true },
+            None => {
+                let centre = 0.5 * (self.output.range[0] + self.output.range[1]);
+                Output { y: centre, yl: centre, yr: centre, fired: false }
+            }
+        })
+    }
+
+    /// The input variables.
+    pub fn inputs(&self) -> &[Variable] {
+        &self.inputs
+    }
+
+    /// The output variable.
+    pub fn output(&self) -> &Variable {
+        &self.output
+    }
+
+    /// The rules, in order.
+    pub fn rules(&self) -> &[Rule] {
+        &self.rules
+    }
+
+    /// The t-norm.
+    pub fn t_norm(&self) -> TNorm {
+        self.t_norm
+    }
+
+    /// The type-reduction method.
+    pub fn type_reduction(&self) -> TypeReduction {
+        self.reduction
+    }
+
+    /// The type-reduction algorithm.
+    pub fn algorithm(&self) -> Algorithm {
+        self.algorithm
+    }
+
+    /// Centroid interval of every output term (on the output domain grid).
+    pub fn consequent_centroids(&self) -> &[Interval] {
+        &self.centroids
+    }
+
+    /// True when every input and output term is a type-1 set.
+    pub fn is_type1(&self) -> bool {
+        self.inputs.iter().all(Variable::is_type1) && self.output.is_type1()
+    }
+}

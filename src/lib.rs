@@ -1,0 +1,14 @@
+//! t2grid: a ROS 2 testbench for interval type-2 fuzzy control of DFIG wind turbines and
+//! microgrids.
+//!
+//! Modules, dependencies flowing one way (DESIGN.md §1):
+//! - [`fuzzy`]: type-1 and interval type-2 fuzzy sets, rule bases, inference, type reduction;
+//! - [`params`]: ROS 2 parameter files (the one configuration format of every node);
+//! - [`control`]: the [`control::Controller`] trait, PI and fuzzy controllers;
+//! - [`plot`]: PNG figures (membership functions, control surfaces).
+#![warn(missing_docs)]
+
+pub mod control;
+pub mod fuzzy;
+pub mod params;
+pub mod plot;
