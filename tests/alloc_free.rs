@@ -1,0 +1,53 @@
+//! The hot paths allocate nothing: a counting global allocator over many evaluations of every
+//! thesis controller (all type-reduction methods and algorithms among them).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use t2grid::control::{Controller, Dq, DqController};
+use t2grid::fuzzy::Algorithm;
+use t2grid::params::{ParamFile, ParamValue};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn controller(file: &str, algorithm: Option<Algorithm>) -> DqController {
+    let (_, map) = ParamFile::load(format!("params/controllers/{file}").as_ref()).unwrap().only_node().unwrap();
+    let mut c = DqController::from_params(map).unwrap();
+    if let Some(a) = algorithm {
+        c.set_parameter("fls.algorithm", ParamValue::String(a.name().into())).unwrap();
+    }
+    c
+}
+
+#[test]
+fn controller_steps_and_fuzzy_evaluation_allocate_nothing() {
+    let mut controllers = vec![controller("ch3_rt_pi.yaml", None)];
+    for file in ["ch3_rt_it2flc.yaml", "ch3_matlab_it2flc.yaml", "ch4_it2flc.yaml", "ch3_rt_t1flc.yaml"] {
+        for alg in Algorithm::ALL {
+            controllers.push(controller(file, Some(alg)));
+        }
+    }
+    for c in &mut controllers {
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        for k in 0..2000 {
+            let e = 0.8 * (k as f64 * 0.01).sin();
+            let u = c.step(Dq { d: e, q: -0.5 * e }, 100e-6).unwrap();
+            std::hint::black_box(u);
+        }
+        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        assert_eq!(after - before, 0, "{:?} allocated {} times in 2000 steps", c.kind(), after - before);
+    }
+}
