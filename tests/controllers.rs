@@ -230,6 +230,34 @@ fn flc_matches_the_analytic_closed_loop() {
 }
 
 #[test]
+fn every_exact_algorithm_gives_the_same_controller_output() {
+    for file in ["ch3_rt_it2flc.yaml", "ch3_matlab_it2flc.yaml", "ch4_it2flc.yaml"] {
+        let systems: Vec<DqController> = [Algorithm::Km, Algorithm::Ekm, Algorithm::Eiasc, Algorithm::Exhaustive]
+            .iter()
+            .map(|a| {
+                let mut c = load(file);
+                c.set_parameter("fls.algorithm", ParamValue::String(a.name().into())).unwrap();
+                c
+            })
+            .collect();
+        let mut ws: Vec<_> = systems.iter().map(|c| c.fls().unwrap().workspace()).collect();
+        for i in 0..=30 {
+            for j in 0..=30 {
+                let x = [-1.0 + i as f64 / 15.0, -1.0 + j as f64 / 15.0];
+                let outs: Vec<_> =
+                    systems.iter().zip(&mut ws).map(|(c, w)| c.fls().unwrap().eval(&x, w).unwrap()).collect();
+                for o in &outs[1..] {
+                    assert!(
+                        (o.yl - outs[0].yl).abs() < 1e-14 && (o.yr - outs[0].yr).abs() < 1e-14,
+                        "{file} at {x:?}: {outs:?}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn pi_anti_windup_leaves_the_limit_at_once() {
     let mut pi = Pi::new(PiGains { kp: 1.0, ti_s: 0.01, output_min_pu: -1.0, output_max_pu: 1.0 });
     for _ in 0..10_000 {
@@ -243,7 +271,8 @@ fn pi_anti_windup_leaves_the_limit_at_once() {
 
 #[test]
 fn flc_output_is_limited_and_recovers() {
-    let gains = FlcGains { ke: 1.0, kd: 0.0, ku: 100.0, output_min_pu: -0.5, output_max_pu: 0.5, derivative_filter_s: 0.0 };
+    let gains =
+        FlcGains { ke: 1.0, kd: 0.0, ku: 100.0, output_min_pu: -0.5, output_max_pu: 0.5, derivative_filter_s: 0.0 };
     let mut flc = Flc::new(gains, linear_fls());
     for _ in 0..1000 {
         assert!(flc.step(0.2, 1e-3).unwrap() <= 0.5);
@@ -320,7 +349,9 @@ fn bad_files_name_the_file_the_key_and_what_was_expected() {
     assert!(e.contains("no term `XX`"), "{e}");
     let e = config_error(&flc.replace("shape: gaussian, mean: [-1.0", "shape: gausian, mean: [-1.0"));
     assert!(e.contains("fls.e.NL.shape") && e.contains("gaussian | triangle | trapezoid"), "{e}");
-    let e = config_error(&flc.replace("NL: {shape: gaussian, mean: [-1.0, -1.0]", "NL: {shape: gaussian, mean: [-1.0, -0.9]"));
+    let e = config_error(
+        &flc.replace("NL: {shape: gaussian, mean: [-1.0, -1.0]", "NL: {shape: gaussian, mean: [-1.0, -0.9]"),
+    );
     assert!(e.contains("t1flc needs type-1 sets"), "{e}");
     let e = config_error(&flc.replace("sigma: [0.141554, 0.141554]}", "sigma: [0.141554, 0.141554], width: 2}"));
     assert!(e.contains("width") && e.contains("unknown parameter"), "{e}");

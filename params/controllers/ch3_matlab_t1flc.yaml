@@ -1,6 +1,6 @@
 # Chapter 3 MATLAB study (THESIS.md ch 3, section 3.4): type-1 FLC of the rotor-side current loops.
 # Thesis: 3 Gaussian MFs per input, 5 for the output, universes [-1, 1], 9 rules (Table 3.1),
-# min meet / max join / min implication, height type reduction.
+# min meet / max join / min implication, height type reduction (with EIASC: exact, the same as KM, faster).
 # Choices where the thesis lost the values (Figs 3.6-3.7 and Table 3.1 did not survive extraction):
 # - MF centres evenly spaced; sigma such that neighbours cross at grade 0.5.
 # - type-2 FOU: uncertain mean, +-0.1 around each input centre, +-0.05 around each output centre
@@ -19,7 +19,7 @@ dfig_rsc_controller:
     fls:
       t_norm: min
       type_reduction: height
-      algorithm: km
+      algorithm: eiasc
       domain_points: 101
       e:
         range: [-1.0, 1.0]

@@ -5,7 +5,8 @@
 # - MF centres evenly spaced at k/3; sigma such that neighbours cross at grade 0.5.
 # - type-2 FOU: uncertain mean +-0.04 (a quarter of the MF spacing in all).
 # - rules: odd-symmetric consequent = clamp(i + j), Table 4.1 without its irregular ZR row.
-# - center-of-sets type reduction with KM (the dSPACE-friendly choice; chapter 4 uses KM too).
+# - center-of-sets type reduction with EIASC: exact, the same [yl, yr] as KM (chapter 4's algorithm; tested),
+#   and the fastest exact algorithm at this size (benches/fuzzy.rs).
 dfig_rsc_controller:
   ros__parameters:
     controller_type: t1flc
@@ -18,7 +19,7 @@ dfig_rsc_controller:
     fls:
       t_norm: min
       type_reduction: center_of_sets
-      algorithm: km
+      algorithm: eiasc
       domain_points: 101
       e:
         range: [-1.0, 1.0]

@@ -1,7 +1,7 @@
 # Chapter 5 microgrid: interval type-2 FLC of the DFIG rotor-side power loops (THESIS.md Table 5.2: Ke 0.203, Kd 0.03, Ku 45.0).
 # Thesis: 7 Gaussian MFs on the input and the output (Fig 5.6, lost).
 # Choices: the chapter-3 real-time sets (centres at k/3, crossing at 0.5, uncertain mean +-0.04),
-# the odd-symmetric rule table, center-of-sets type reduction with KM.
+# the odd-symmetric rule table, center-of-sets type reduction with EIASC (exact, as KM; faster).
 dfig_rsc_controller:
   ros__parameters:
     controller_type: it2flc
@@ -14,7 +14,7 @@ dfig_rsc_controller:
     fls:
       t_norm: min
       type_reduction: center_of_sets
-      algorithm: km
+      algorithm: eiasc
       domain_points: 101
       e:
         range: [-1.0, 1.0]

@@ -17,7 +17,7 @@ pub enum ControllerConfig {
         /// Gains, limits, derivative filter.
         gains: FlcGains,
         /// The fuzzy map.
-        fls: Fls,
+        fls: Box<Fls>,
     },
 }
 
@@ -68,7 +68,7 @@ impl ControllerConfig {
                         ),
                     ));
                 }
-                Self::Flc { kind, gains, fls }
+                Self::Flc { kind, gains, fls: Box::new(fls) }
             }
         };
         let declared = r.with_defaults();
@@ -88,7 +88,7 @@ impl ControllerConfig {
 #[derive(Debug, Clone)]
 enum Axes {
     Pi([Pi; 2]),
-    Flc([Flc; 2]),
+    Flc(Box<[Flc; 2]>),
 }
 
 /// A controller of one dq loop: one single-axis law per axis, built from parameters.
@@ -106,7 +106,7 @@ impl DqController {
         let kind = config.kind();
         let axes = match config {
             ControllerConfig::Pi(g) => Axes::Pi([Pi::new(g), Pi::new(g)]),
-            ControllerConfig::Flc { gains, fls, .. } => Axes::Flc([Flc::new(gains, fls.clone()), Flc::new(gains, fls)]),
+            ControllerConfig::Flc { gains, fls, .. } => Axes::Flc(Box::new([Flc::new(gains, (*fls).clone()), Flc::new(gains, *fls)])),
         };
         Ok(Self { params, kind, axes })
     }
@@ -141,12 +141,15 @@ impl Controller for DqController {
         check_step(error, dt_s)?;
         Ok(match &mut self.axes {
             Axes::Pi([d, q]) => Dq { d: d.step(error.d, dt_s), q: q.step(error.q, dt_s) },
-            Axes::Flc([d, q]) => Dq { d: d.step(error.d, dt_s)?, q: q.step(error.q, dt_s)? },
+            Axes::Flc(axes) => {
+                let [d, q] = &mut **axes;
+                Dq { d: d.step(error.d, dt_s)?, q: q.step(error.q, dt_s)? }
+            }
         })
     }
 
     fn set_parameter(&mut self, name: &str, value: ParamValue) -> Result<(), ParamError> {
-        let err = |kind| ParamError { origin: Origin::Runtime, key: name.to_string(), kind };
+        let err = |kind| ParamError::new(Origin::Runtime, name, kind);
         if name == "controller_type" {
             return Err(err(ParamErrorKind::ReadOnly));
         }
@@ -164,7 +167,7 @@ impl Controller for DqController {
             (Axes::Flc(axes), ControllerConfig::Flc { gains, fls, .. }) => {
                 for a in axes.iter_mut() {
                     a.gains = gains;
-                    a.set_fls(fls.clone());
+                    a.set_fls((*fls).clone());
                     a.clamp_state();
                 }
             }

@@ -42,7 +42,11 @@ fn mf_from_params(r: &ParamReader<'_>, key: &str) -> Result<Mf, ParamError> {
             if n == 3 {
                 Mf::triangle([upper[0], upper[1], upper[2]], [lower[0], lower[1], lower[2]], height)
             } else {
-                Mf::trapezoid([upper[0], upper[1], upper[2], upper[3]], [lower[0], lower[1], lower[2], lower[3]], height)
+                Mf::trapezoid(
+                    [upper[0], upper[1], upper[2], upper[3]],
+                    [lower[0], lower[1], lower[2], lower[3]],
+                    height,
+                )
             }
         }
     };

@@ -15,13 +15,13 @@
 //! ```
 
 mod dq;
-mod fls_params;
 mod flc;
+mod fls_params;
 mod pi;
 
 pub use dq::{ControllerConfig, DqController};
-pub use fls_params::fls_from_params;
 pub use flc::{DerivativeFilter, Flc, FlcGains};
+pub use fls_params::fls_from_params;
 pub use pi::{Pi, PiGains};
 
 use crate::fuzzy::EvalError;

@@ -39,6 +39,11 @@ impl Interval {
         Self::new(self.lo.max(other.lo), self.hi.max(other.hi))
     }
 
+    /// Sum of both ends (aggregation in center-of-sets and height type reduction).
+    pub fn sum(self, other: Self) -> Self {
+        Self::new(self.lo + other.lo, self.hi + other.hi)
+    }
+
     /// Both ends scaled by `k >= 0` (a rule weight).
     pub fn scale(self, k: f64) -> Self {
         Self::new(self.lo * k, self.hi * k)

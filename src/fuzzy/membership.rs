@@ -10,10 +10,12 @@
 
 use super::{BuildError, Interval};
 
-/// An interval type-2 membership function (type-1 when its FOU is empty).
+/// An interval type-2 membership function (type-1 when its FOU is empty). Built by the
+/// validating constructors ([`Mf::gaussian`], [`Mf::triangle`], [`Mf::trapezoid`]).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Mf {
     /// Gaussian with mean in `[mean[0], mean[1]]` and standard deviation in `[sigma[0], sigma[1]]`.
+    #[non_exhaustive]
     Gaussian {
         /// Uncertain mean `[m1, m2]`, `m1 <= m2`.
         mean: [f64; 2],
@@ -21,8 +23,11 @@ pub enum Mf {
         sigma: [f64; 2],
         /// Height of the lower MF, `(0, 1]`.
         lower_height: f64,
+        /// Derived: `-1 / (2 s1^2)` and `-1 / (2 s2^2)`, so a grade is one multiply and one exp.
+        exponent_scale: [f64; 2],
     },
     /// Trapezoid (triangle when `b = c`) for the UMF and the LMF.
+    #[non_exhaustive]
     Trapezoid {
         /// UMF corners `a <= b <= c <= d`.
         upper: [f64; 4],
@@ -50,18 +55,62 @@ fn check_corners(name: &str, p: [f64; 4]) -> Result<(), BuildError> {
     if p.iter().all(|v| v.is_finite()) && ordered && p[0] < p[3] {
         Ok(())
     } else {
-        Err(invalid(format!(
-            "{name} corners {p:?} must be finite, non-decreasing and span a non-empty interval"
-        )))
+        Err(invalid(format!("{name} corners {p:?} must be finite, non-decreasing and span a non-empty interval")))
     }
 }
 
-/// exp(-(x - m)^2 / (2 s^2)).
+/// `exp(-(x - m)^2 / (2 s^2))` with `k = -1 / (2 s^2)`.
 #[inline]
-fn gauss(x: f64, m: f64, s: f64) -> f64 {
-    let z = (x - m) / s;
-    (-0.5 * z * z).exp()
+fn gauss(x: f64, m: f64, k: f64) -> f64 {
+    let d = x - m;
+    exp_nonpositive(k * d * d)
 }
+
+/// `e^a` for `a <= 0`, within 2 ulp of `f64::exp`, inlinable: the Gaussian grades are most of
+/// an FLC evaluation's cost and libm's `exp` is an out-of-line call. Table-driven (Tang 1989):
+/// `a = (64 k + j) ln2 / 64 + r`, `|r| <= ln2 / 128`, `e^a = 2^k 2^(j/64) e^r` with a degree-5
+/// Taylor polynomial for `e^r` (truncation below 4e-17). Returns 0 below -708, where `e^a`
+/// leaves the normal range (a grade under 1e-307 is zero here).
+#[inline]
+pub(crate) fn exp_nonpositive(a: f64) -> f64 {
+    const N_INV_LN2: f64 = 64.0 * std::f64::consts::LOG2_E;
+    const LN2_N_HI: f64 = 6.931_471_803_691_238e-1 / 64.0;
+    const LN2_N_LO: f64 = 1.908_214_929_270_587_7e-10 / 64.0;
+    if a.is_nan() || a < -708.0 {
+        return 0.0;
+    }
+    // Round to nearest for t <= 0 by truncating t - 0.5 (one instruction, unlike f64::round).
+    let n = (a * N_INV_LN2 - 0.5) as i64;
+    let nf = n as f64;
+    let r = (a - nf * LN2_N_HI) - nf * LN2_N_LO;
+    let r2 = r * r;
+    // e^r = 1 + r + r^2/2 + r^3/6 + r^4/24 + r^5/120, in two independent halves (Estrin).
+    let p = 1.0 + r + r2 * ((0.5 + r * (1.0 / 6.0)) + r2 * (1.0 / 24.0 + r * (1.0 / 120.0)));
+    let (k, j) = (n >> 6, (n & 63) as usize);
+    p * EXP2_TABLE[j] * f64::from_bits(((k + 1023) as u64) << 52)
+}
+
+/// `2^(j/64)`, j = 0..63 (Python `2 ** (j / 64)`, checked against `f64::exp2` in the tests).
+#[rustfmt::skip]
+#[allow(clippy::approx_constant)]
+const EXP2_TABLE: [f64; 64] = [
+    1.0, 1.0108892860517005, 1.0218971486541166, 1.0330248790212284,
+    1.0442737824274138, 1.0556451783605572, 1.0671404006768237, 1.0787607977571199,
+    1.0905077326652577, 1.102382583307841, 1.1143867425958924, 1.1265216186082418,
+    1.1387886347566916, 1.1511892299529827, 1.1637248587775775, 1.1763969916502812,
+    1.189207115002721, 1.202156731452703, 1.215247359980469, 1.22848053610687,
+    1.241857812073484, 1.255380757024691, 1.2690509571917332, 1.2828700160787783,
+    1.2968395546510096, 1.3109612115247644, 1.3252366431597413, 1.339667524053303,
+    1.3542555469368927, 1.3690024229745905, 1.383909881963832, 1.3989796725383112,
+    1.4142135623730951, 1.42961333839197, 1.4451808069770467, 1.460917794180647,
+    1.4768261459394993, 1.4929077282912648, 1.5091644275934228, 1.5255981507445384,
+    1.5422108254079407, 1.559004400237837, 1.5759808451078865, 1.593142151342267,
+    1.6104903319492543, 1.6280274218573478, 1.645755478153965, 1.6636765803267364,
+    1.681792830507429, 1.7001063537185235, 1.718619298122478, 1.7373338352737062,
+    1.7562521603732995, 1.7753764925265212, 1.7947090750031072, 1.8142521755003989,
+    1.8340080864093424, 1.8539791250833855, 1.8741676341103, 1.8945759815869656,
+    1.9152065613971474, 1.9360617934922943, 1.9571441241754002, 1.978456026387951
+];
 
 /// Trapezoid grade; vertical edges (`a = b` or `c = d`) are allowed.
 #[inline]
@@ -87,7 +136,8 @@ impl Mf {
             return Err(invalid(format!("gaussian sigma {sigma:?} must be finite with 0 < s1 <= s2")));
         }
         check_height(lower_height)?;
-        Ok(Self::Gaussian { mean, sigma, lower_height })
+        let exponent_scale = sigma.map(|s| -0.5 / (s * s));
+        Ok(Self::Gaussian { mean, sigma, lower_height, exponent_scale })
     }
 
     /// A type-1 Gaussian `N(mean, sigma)`.
@@ -122,22 +172,18 @@ impl Mf {
     }
 
     /// Membership interval `[LMF(x), UMF(x)]`.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, x: f64) -> Interval {
         match *self {
-            Self::Gaussian { mean: [m1, m2], sigma: [s1, s2], lower_height } => {
-                let upper = if x < m1 {
-                    gauss(x, m1, s2)
-                } else if x > m2 {
-                    gauss(x, m2, s2)
-                } else {
-                    1.0
-                };
-                // min(N(m1), N(m2)) is the Gaussian of the mean farther from x.
+            Self::Gaussian { mean: [m1, m2], lower_height, exponent_scale: [k1, k2], .. } => {
+                // UMF: the nearer mean's Gaussian, 1 between the means.
+                let near = x.clamp(m1, m2);
+                let upper = gauss(x, near, k2);
+                // LMF: min(N(m1), N(m2)) is the Gaussian of the mean farther from x.
                 let far = if x <= 0.5 * (m1 + m2) { m2 } else { m1 };
-                Interval::new(lower_height * gauss(x, far, s1), upper)
+                Interval::new(lower_height * gauss(x, far, k1), upper)
             }
-            Self::Trapezoid { upper, lower, lower_height } => {
+            Self::Trapezoid { upper, lower, lower_height, .. } => {
                 let hi = trapezoid(x, upper);
                 Interval::new((lower_height * trapezoid(x, lower)).min(hi), hi)
             }
@@ -156,10 +202,10 @@ impl Mf {
     /// True when the FOU is empty, i.e. this is a type-1 set.
     pub fn is_type1(&self) -> bool {
         match *self {
-            Self::Gaussian { mean, sigma, lower_height } => {
+            Self::Gaussian { mean, sigma, lower_height, .. } => {
                 mean[0] == mean[1] && sigma[0] == sigma[1] && lower_height == 1.0
             }
-            Self::Trapezoid { upper, lower, lower_height } => upper == lower && lower_height == 1.0,
+            Self::Trapezoid { upper, lower, lower_height, .. } => upper == lower && lower_height == 1.0,
         }
     }
 
@@ -167,11 +213,10 @@ impl Mf {
     /// (Gaussian: mean at the middle of `[m1, m2]`, sigma the mean of `[s1, s2]`; trapezoid: the UMF).
     pub fn without_fou(&self) -> Self {
         match *self {
-            Self::Gaussian { mean, sigma, .. } => Self::Gaussian {
-                mean: [0.5 * (mean[0] + mean[1]); 2],
-                sigma: [0.5 * (sigma[0] + sigma[1]); 2],
-                lower_height: 1.0,
-            },
+            Self::Gaussian { mean, sigma, .. } => {
+                let (m, s) = (0.5 * (mean[0] + mean[1]), 0.5 * (sigma[0] + sigma[1]));
+                Self::Gaussian { mean: [m; 2], sigma: [s; 2], lower_height: 1.0, exponent_scale: [-0.5 / (s * s); 2] }
+            }
             Self::Trapezoid { upper, .. } => Self::Trapezoid { upper, lower: upper, lower_height: 1.0 },
         }
     }
@@ -182,14 +227,37 @@ mod tests {
     use super::*;
 
     #[test]
+    fn fast_exp_matches_std_within_two_ulp() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=2_000_000 {
+            let a = -708.0 * (i as f64 / 2_000_000.0).powi(2);
+            let (fast, exact) = (exp_nonpositive(a), a.exp());
+            worst = worst.max(((fast - exact) / exact).abs());
+        }
+        assert!(worst <= 2.0 * f64::EPSILON, "relative error up to {worst:e}");
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert_eq!(exp_nonpositive(-800.0), 0.0);
+        assert_eq!(exp_nonpositive(f64::NAN), 0.0);
+        for (j, &v) in EXP2_TABLE.iter().enumerate() {
+            assert!((v - (j as f64 / 64.0).exp2()).abs() <= f64::EPSILON * v, "table entry {j}");
+        }
+    }
+
+    #[test]
     fn uncertain_mean_gaussian_matches_mendel_definition() {
         let mf = Mf::gaussian([4.5, 5.5], [1.0, 1.0], 1.0).unwrap();
         let n = |x: f64, m: f64| (-0.5 * (x - m) * (x - m)).exp();
         for i in 0..=100 {
             let x = i as f64 * 0.1;
             let g = mf.eval(x);
-            let upper = if x < 4.5 { n(x, 4.5) } else if x > 5.5 { n(x, 5.5) } else { 1.0 };
-            assert_eq!(g.hi, upper, "UMF at {x}");
+            let upper = if x < 4.5 {
+                n(x, 4.5)
+            } else if x > 5.5 {
+                n(x, 5.5)
+            } else {
+                1.0
+            };
+            assert!((g.hi - upper).abs() <= 4.0 * f64::EPSILON * upper, "UMF at {x}");
             assert!((g.lo - n(x, 4.5).min(n(x, 5.5))).abs() < 1e-15, "LMF at {x}");
         }
     }

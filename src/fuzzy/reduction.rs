@@ -36,8 +36,7 @@ pub enum Algorithm {
 
 impl Algorithm {
     /// Every algorithm, exact ones first.
-    pub const ALL: [Algorithm; 6] =
-        [Self::Exhaustive, Self::Km, Self::Ekm, Self::Eiasc, Self::NieTan, Self::WuMendel];
+    pub const ALL: [Algorithm; 6] = [Self::Exhaustive, Self::Km, Self::Ekm, Self::Eiasc, Self::NieTan, Self::WuMendel];
 
     /// True for the algorithms that compute `[yl, yr]` exactly.
     pub fn is_exact(self) -> bool {
@@ -71,6 +70,8 @@ pub struct Points<'a> {
     pub lo: &'a [f64],
     /// Upper weights.
     pub hi: &'a [f64],
+    /// Positions of the first and last point with a positive upper weight.
+    span: [f64; 2],
 }
 
 impl<'a> Points<'a> {
@@ -81,7 +82,10 @@ impl<'a> Points<'a> {
     pub fn new(x: &'a [f64], lo: &'a [f64], hi: &'a [f64]) -> Self {
         assert!(x.len() == lo.len() && x.len() == hi.len(), "Points: slices of unequal length");
         debug_assert!(x.windows(2).all(|w| w[0] <= w[1]), "Points: positions not sorted");
-        Self { x, lo, hi }
+        let first = hi.iter().position(|&w| w > 0.0).unwrap_or(0);
+        let last = hi.iter().rposition(|&w| w > 0.0).unwrap_or(0);
+        let span = if x.is_empty() { [0.0, 0.0] } else { [x[first], x[last]] };
+        Self { x, lo, hi, span }
     }
 
     fn len(&self) -> usize {
@@ -95,9 +99,7 @@ impl<'a> Points<'a> {
     /// `y` is first clamped to the span of the points with a positive upper weight, where every
     /// end point lies; incremental sums can round an end point just outside it.
     fn switch(&self, y: f64, end: End) -> usize {
-        let first = self.hi.iter().position(|&w| w > 0.0).unwrap_or(0);
-        let last = self.hi.iter().rposition(|&w| w > 0.0).unwrap_or(0);
-        let y = y.clamp(self.x[first], self.x[last]);
+        let y = y.clamp(self.span[0], self.span[1]);
         match end {
             End::Left => self.x.partition_point(|&xi| xi <= y),
             End::Right => self.x.partition_point(|&xi| xi < y),
@@ -214,7 +216,8 @@ fn ekm(p: Points<'_>, end: End) -> usize {
 }
 
 /// EIASC (Wu and Nie 2011): from the all-lower embedding, move upper weights in from the outside
-/// one point at a time until the next point lies beyond the running end point.
+/// one point at a time until the next point lies beyond the running end point (compared as
+/// `a <= x b`, without dividing).
 fn eiasc(p: Points<'_>, end: End) -> usize {
     let n = p.len();
     let (mut a, mut b) = (0.0, 0.0);
@@ -230,7 +233,7 @@ fn eiasc(p: Points<'_>, end: End) -> usize {
                 a += p.x[k] * dw;
                 b += dw;
                 k += 1;
-                if k < n && b > 0.0 && a / b <= p.x[k] {
+                if k < n && b > 0.0 && a <= p.x[k] * b {
                     break;
                 }
             }
@@ -243,7 +246,7 @@ fn eiasc(p: Points<'_>, end: End) -> usize {
                 let dw = p.hi[k] - p.lo[k];
                 a += p.x[k] * dw;
                 b += dw;
-                if k > 0 && b > 0.0 && a / b >= p.x[k - 1] {
+                if k > 0 && b > 0.0 && a >= p.x[k - 1] * b {
                     break;
                 }
             }

@@ -18,11 +18,7 @@ pub struct Variable {
 impl Variable {
     /// A variable from its terms.
     pub fn new<S: Into<String>>(name: impl Into<String>, range: [f64; 2], terms: Vec<(S, Mf)>) -> Self {
-        Self {
-            name: name.into(),
-            range,
-            terms: terms.into_iter().map(|(n, mf)| (n.into(), mf)).collect(),
-        }
+        Self { name: name.into(), range, terms: terms.into_iter().map(|(n, mf)| (n.into(), mf)).collect() }
     }
 
     /// Index of the term called `name`.
@@ -210,6 +206,14 @@ pub struct Fls {
     term_offset: Vec<usize>,
     /// Flat membership indices of the antecedents, `n_inputs` per rule.
     antecedents: Vec<usize>,
+    /// Rule indices grouped by consequent term (rule order within a group), and where each
+    /// term's group starts (`n_terms + 1` entries).
+    by_consequent: Vec<usize>,
+    by_consequent_start: Vec<usize>,
+    /// Number of second-input terms when the rules are the full two-input table, row-major.
+    table: Option<usize>,
+    /// Weight of every rule; `None` when all are 1 (the multiplication is skipped).
+    weights: Option<Vec<f64>>,
     /// Output domain grid.
     grid: Vec<f64>,
     /// Consequent MF grades on the grid, row-major (`grid point`, `term`).
@@ -257,6 +261,51 @@ pub fn centroid(mf: &Mf, grid: &[f64], alg: Algorithm) -> Option<Interval> {
     reduction::reduce(alg, p, p)
 }
 
+/// Firing intervals: the t-norm `meet` over each rule's antecedent grades. `table` is the
+/// number of second-input terms when the rules are the full two-input table in row-major order
+/// (the controllers' case: no index lookups).
+#[inline(always)]
+fn fire(
+    firing: &mut [Interval],
+    ante: &[usize],
+    n_in: usize,
+    table: Option<usize>,
+    mu: &[Interval],
+    meet: impl Fn(Interval, Interval) -> Interval,
+) {
+    if let Some(cols) = table {
+        let (first, second) = mu.split_at(mu.len() - cols);
+        for (row, &a) in firing.chunks_exact_mut(cols).zip(first) {
+            for (f, &b) in row.iter_mut().zip(second) {
+                *f = meet(a, b);
+            }
+        }
+    } else if n_in == 2 {
+        for (f, a) in firing.iter_mut().zip(ante.chunks_exact(2)) {
+            *f = meet(mu[a[0]], mu[a[1]]);
+        }
+    } else {
+        for (f, a) in firing.iter_mut().zip(ante.chunks_exact(n_in)) {
+            *f = a[1..].iter().fold(mu[a[0]], |acc, &m| meet(acc, mu[m]));
+        }
+    }
+}
+
+/// Per-consequent aggregation of the firing intervals with `join`, over rules grouped by
+/// consequent (`groups`: rule indices, and each group's start).
+#[inline(always)]
+fn aggregate(
+    out: &mut [Interval],
+    firing: &[Interval],
+    groups: (&[usize], &[usize]),
+    join: impl Fn(Interval, Interval) -> Interval,
+) {
+    let (rules, start) = groups;
+    for (c, acc) in out.iter_mut().enumerate() {
+        *acc = rules[start[c]..start[c + 1]].iter().fold(Interval::ZERO, |a, &r| join(a, firing[r]));
+    }
+}
+
 fn sorted_order(keys: &[f64]) -> Vec<usize> {
     let mut order: Vec<usize> = (0..keys.len()).collect();
     order.sort_by(|&a, &b| keys[a].total_cmp(&keys[b]));
@@ -279,25 +328,28 @@ impl Fls {
             term_offset.push(n);
             n += v.terms.len();
         }
-        let antecedents = rules
-            .iter()
-            .flat_map(|r| r.antecedents.iter().zip(&term_offset).map(|(t, off)| off + t))
-            .collect();
+        let antecedents =
+            rules.iter().flat_map(|r| r.antecedents.iter().zip(&term_offset).map(|(t, off)| off + t)).collect();
+        let table = (inputs.len() == 2).then(|| inputs[1].terms.len()).filter(|&cols| {
+            rules.len() == inputs[0].terms.len() * cols
+                && rules.iter().enumerate().all(|(r, rule)| rule.antecedents == [r / cols, r % cols])
+        });
+        let mut by_consequent: Vec<usize> = (0..rules.len()).collect();
+        by_consequent.sort_by_key(|&r| rules[r].consequent);
+        let by_consequent_start =
+            (0..=output.terms.len()).map(|c| by_consequent.partition_point(|&r| rules[r].consequent < c)).collect();
+        let weights = rules.iter().any(|r| r.weight != 1.0).then(|| rules.iter().map(|r| r.weight).collect());
         let [ymin, ymax] = output.range;
         let step = (ymax - ymin) / (domain_points - 1) as f64;
-        let grid: Vec<f64> = (0..domain_points)
-            .map(|j| if j + 1 == domain_points { ymax } else { ymin + step * j as f64 })
-            .collect();
-        let grid_grades =
-            grid.iter().flat_map(|&y| output.terms.iter().map(move |(_, mf)| mf.eval(y))).collect();
+        let grid: Vec<f64> =
+            (0..domain_points).map(|j| if j + 1 == domain_points { ymax } else { ymin + step * j as f64 }).collect();
+        let grid_grades = grid.iter().flat_map(|&y| output.terms.iter().map(move |(_, mf)| mf.eval(y))).collect();
         let centroids = output
             .terms
             .iter()
             .map(|(name, mf)| {
                 centroid(mf, &grid, Algorithm::Exhaustive).ok_or_else(|| BuildError::InvalidMf {
-                    what: format!(
-                        "output term `{name}` is zero on the whole output range [{ymin}, {ymax}]"
-                    ),
+                    what: format!("output term `{name}` is zero on the whole output range [{ymin}, {ymax}]"),
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -318,6 +370,10 @@ impl Fls {
             algorithm,
             term_offset,
             antecedents,
+            by_consequent,
+            by_consequent_start,
+            table,
+            weights,
             grid,
             grid_grades,
             centroids,
@@ -364,23 +420,25 @@ impl Fls {
                 ws.memberships[off + t] = mf.eval(xi);
             }
         }
-        // 2. Fire: t-norm of the antecedents, times the rule weight; then aggregate per consequent
-        //    (sum for center-of-sets / height, max-join for the centroid of the output set).
+        // 2. Fire: t-norm of the antecedents, times the rule weight; then aggregate per
+        //    consequent: sum for center-of-sets / height, max-join for the centroid of the
+        //    output set. Each operator choice is its own monomorphized loop.
         let n_in = self.inputs.len();
-        ws.consequents.fill(Interval::ZERO);
-        for (r, rule) in self.rules.iter().enumerate() {
-            let ante = &self.antecedents[r * n_in..(r + 1) * n_in];
-            let mut f = ws.memberships[ante[0]];
-            for &m in &ante[1..] {
-                f = self.t_norm.meet(f, ws.memberships[m]);
+        match self.t_norm {
+            TNorm::Min => {
+                fire(&mut ws.firing, &self.antecedents, n_in, self.table, &ws.memberships, Interval::meet_min)
             }
-            let f = f.scale(rule.weight);
-            ws.firing[r] = f;
-            let c = &mut ws.consequents[rule.consequent];
-            *c = match self.reduction {
-                TypeReduction::Centroid => c.join_max(f),
-                _ => Interval::new(c.lo + f.lo, c.hi + f.hi),
-            };
+            TNorm::Product => {
+                fire(&mut ws.firing, &self.antecedents, n_in, self.table, &ws.memberships, Interval::meet_product)
+            }
+        }
+        if let Some(w) = &self.weights {
+            ws.firing.iter_mut().zip(w).for_each(|(f, &w)| *f = f.scale(w));
+        }
+        let groups = (&self.by_consequent[..], &self.by_consequent_start[..]);
+        match self.reduction {
+            TypeReduction::Centroid => aggregate(&mut ws.consequents, &ws.firing, groups, Interval::join_max),
+            _ => aggregate(&mut ws.consequents, &ws.firing, groups, Interval::sum),
         }
         // 3. Type-reduce.
         let reduced = match self.reduction {
@@ -464,5 +522,97 @@ impl Fls {
     /// True when every input and output term is a type-1 set.
     pub fn is_type1(&self) -> bool {
         self.inputs.iter().all(Variable::is_type1) && self.output.is_type1()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tri(c: f64, half: f64) -> Mf {
+        Mf::triangle([c - half, c, c + half], [c - half, c, c + half], 1.0).unwrap()
+    }
+
+    fn gapped(reduction: TypeReduction) -> Fls {
+        // Input terms cover only [-1, -0.4] and [0.4, 1]: inputs in between fire no rule.
+        FlsBuilder::new(
+            vec![Variable::new("x", [-1.0, 1.0], vec![("N", tri(-0.7, 0.3)), ("P", tri(0.7, 0.3))])],
+            Variable::new("y", [-1.0, 1.0], vec![("N", tri(-0.5, 0.5)), ("P", tri(0.5, 0.5))]),
+        )
+        .rule(&["N"], "N", 1.0)
+        .rule(&["P"], "P", 1.0)
+        .type_reduction(reduction)
+        .build()
+        .unwrap()
+    }
+
+    #[test]
+    fn no_rule_fires_gives_the_centre_of_the_output_universe() {
+        for r in [TypeReduction::Centroid, TypeReduction::CenterOfSets, TypeReduction::Height] {
+            let fls = gapped(r);
+            let mut ws = fls.workspace();
+            let out = fls.eval(&[0.0], &mut ws).unwrap();
+            assert_eq!(out, Output { y: 0.0, yl: 0.0, yr: 0.0, fired: false }, "{r:?}");
+            assert!(fls.eval(&[0.7], &mut ws).unwrap().fired);
+        }
+    }
+
+    #[test]
+    fn single_rule_gives_its_consequent() {
+        let fls = FlsBuilder::new(
+            vec![Variable::new("x", [-1.0, 1.0], vec![("A", tri(0.0, 1.0))])],
+            Variable::new("y", [-1.0, 1.0], vec![("B", Mf::gaussian([0.2, 0.4], [0.1, 0.1], 1.0).unwrap())]),
+        )
+        .rule(&["A"], "B", 1.0)
+        .type_reduction(TypeReduction::CenterOfSets)
+        .build()
+        .unwrap();
+        let mut ws = fls.workspace();
+        let out = fls.eval(&[0.3], &mut ws).unwrap();
+        let c = fls.consequent_centroids()[0];
+        assert_eq!((out.yl, out.yr), (c.lo, c.hi));
+        assert!(c.lo < 0.3 && c.hi > 0.3);
+    }
+
+    #[test]
+    fn all_lower_firing_zero_still_reduces() {
+        // Lower MFs of zero height everywhere except a thin core: at x = 0.5 every lower grade is 0.
+        let mf = |c: f64| Mf::triangle([c - 1.0, c, c + 1.0], [c - 0.1, c, c + 0.1], 1.0).unwrap();
+        let fls = FlsBuilder::new(
+            vec![Variable::new("x", [-1.0, 1.0], vec![("N", mf(-0.0)), ("P", mf(1.0))])],
+            Variable::new("y", [-1.0, 1.0], vec![("N", tri(-0.5, 0.5)), ("P", tri(0.5, 0.5))]),
+        )
+        .rule(&["N"], "N", 1.0)
+        .rule(&["P"], "P", 1.0)
+        .type_reduction(TypeReduction::Height)
+        .build()
+        .unwrap();
+        let mut ws = fls.workspace();
+        let out = fls.eval(&[0.5], &mut ws).unwrap();
+        assert!(ws.firing().iter().all(|f| f.lo == 0.0 && f.hi > 0.0));
+        // With no lower weight anywhere the ends are the extreme consequents that fire.
+        assert_eq!((out.yl, out.yr), (-0.5, 0.5));
+    }
+
+    #[test]
+    fn non_finite_and_wrong_arity_inputs_are_errors() {
+        let fls = gapped(TypeReduction::Height);
+        let mut ws = fls.workspace();
+        assert_eq!(fls.eval(&[f64::NAN], &mut ws).unwrap_err().to_string(), "input 0 is NaN; expected a finite number");
+        assert!(fls.eval(&[f64::INFINITY], &mut ws).is_err());
+        assert_eq!(fls.eval(&[0.1, 0.2], &mut ws).unwrap_err(), EvalError::Arity { got: 2, expected: 1 });
+    }
+
+    #[test]
+    fn build_errors_name_the_problem() {
+        let b = FlsBuilder::new(
+            vec![Variable::new("x", [-1.0, 1.0], vec![("N", tri(-0.7, 0.3))])],
+            Variable::new("y", [-1.0, 1.0], vec![("N", tri(-0.5, 0.5))]),
+        );
+        let e = b.clone().rule(&["Q"], "N", 1.0).build().unwrap_err();
+        assert_eq!(e.to_string(), "rule 0: variable `x` has no term `Q` (terms: N)");
+        assert!(b.clone().rule(&["N"], "N", 1.5).build().is_err());
+        assert!(b.clone().build().is_err());
+        assert!(b.rule(&["N", "N"], "N", 1.0).build().is_err());
     }
 }

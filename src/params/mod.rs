@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// Where a parameter came from, for error messages: a file, or a live `set_parameter` call.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub enum Origin {
     /// A parameter file, and the node name inside it.
     File {
@@ -31,6 +31,7 @@ pub enum Origin {
         node: String,
     },
     /// Built in code or changed at run time.
+    #[default]
     Runtime,
 }
 
@@ -48,11 +49,18 @@ impl fmt::Display for Origin {
 #[error("{origin}: {}{kind}", key_prefix(.key))]
 pub struct ParamError {
     /// The file (and node) or run-time update the value came from.
-    pub origin: Origin,
+    pub origin: Box<Origin>,
     /// The parameter name (dotted), empty for file-level problems.
     pub key: String,
     /// What is wrong.
-    pub kind: ParamErrorKind,
+    pub kind: Box<ParamErrorKind>,
+}
+
+impl ParamError {
+    /// An error about `key` from `origin`.
+    pub fn new(origin: Origin, key: impl Into<String>, kind: ParamErrorKind) -> Self {
+        Self { origin: Box::new(origin), key: key.into(), kind: Box::new(kind) }
+    }
 }
 
 fn key_prefix(key: &str) -> String {
@@ -125,11 +133,6 @@ pub struct ParamMap {
     values: BTreeMap<String, ParamValue>,
 }
 
-impl Default for Origin {
-    fn default() -> Self {
-        Self::Runtime
-    }
-}
 
 impl ParamMap {
     /// An empty map with this origin.
@@ -187,23 +190,20 @@ pub struct ParamFile {
 impl ParamFile {
     /// Read and parse a parameter file.
     pub fn load(path: &Path) -> Result<Self, ParamError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ParamError {
-            origin: Origin::File { path: path.to_path_buf(), node: "-".into() },
-            key: String::new(),
-            kind: ParamErrorKind::Io(e.to_string()),
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            let origin = Origin::File { path: path.to_path_buf(), node: "-".into() };
+            ParamError::new(origin, "", ParamErrorKind::Io(e.to_string()))
         })?;
         Self::from_yaml_str(&text, path)
     }
 
     /// Parse parameter-file text; `path` names it in errors.
     pub fn from_yaml_str(text: &str, path: &Path) -> Result<Self, ParamError> {
-        let err = |node: &str, key: &str, kind| ParamError {
-            origin: Origin::File { path: path.to_path_buf(), node: node.to_string() },
-            key: key.to_string(),
-            kind,
+        let err = |node: &str, key: &str, kind| {
+            ParamError::new(Origin::File { path: path.to_path_buf(), node: node.to_string() }, key, kind)
         };
-        let doc: serde_yaml::Value =
-            serde_yaml::from_str(text).map_err(|e| err("-", "", ParamErrorKind::Format(format!("not valid YAML: {e}"))))?;
+        let doc: serde_yaml::Value = serde_yaml::from_str(text)
+            .map_err(|e| err("-", "", ParamErrorKind::Format(format!("not valid YAML: {e}"))))?;
         let top = doc.as_mapping().ok_or_else(|| {
             err("-", "", ParamErrorKind::Format("expected a map of node names to `ros__parameters`".into()))
         })?;
@@ -214,12 +214,15 @@ impl ParamFile {
                 .ok_or_else(|| err("-", "", ParamErrorKind::Format(format!("node name {name:?} is not a string"))))?;
             let node = name.trim_start_matches('/').to_string();
             let node = if name == "/**" { "/**".to_string() } else { node };
-            let params = section
-                .as_mapping()
-                .and_then(|m| m.get("ros__parameters"))
-                .ok_or_else(|| err(&node, "", ParamErrorKind::Format("expected a `ros__parameters:` map under the node name".into())))?;
+            let params = section.as_mapping().and_then(|m| m.get("ros__parameters")).ok_or_else(|| {
+                err(&node, "", ParamErrorKind::Format("expected a `ros__parameters:` map under the node name".into()))
+            })?;
             if section.as_mapping().map_or(0, |m| m.len()) != 1 {
-                return Err(err(&node, "", ParamErrorKind::Format("only `ros__parameters` may sit under a node name".into())));
+                return Err(err(
+                    &node,
+                    "",
+                    ParamErrorKind::Format("only `ros__parameters` may sit under a node name".into()),
+                ));
             }
             let mut flat = BTreeMap::new();
             flatten(params, "", &mut flat).map_err(|(key, kind)| err(&node, &key, kind))?;
@@ -234,14 +237,14 @@ impl ParamFile {
         let own = self.nodes.get(node);
         let wild = self.nodes.get("/**");
         if own.is_none() && wild.is_none() {
-            return Err(ParamError {
-                origin: Origin::File { path: self.path.clone(), node: node.to_string() },
-                key: String::new(),
-                kind: ParamErrorKind::NoNode {
+            return Err(ParamError::new(
+                Origin::File { path: self.path.clone(), node: node.to_string() },
+                "",
+                ParamErrorKind::NoNode {
                     node: node.to_string(),
                     found: self.nodes.keys().cloned().collect::<Vec<_>>().join(", "),
                 },
-            });
+            ));
         }
         let mut values = wild.cloned().unwrap_or_default();
         values.extend(own.cloned().unwrap_or_default());
@@ -253,14 +256,18 @@ impl ParamFile {
         let named: Vec<&String> = self.nodes.keys().filter(|k| *k != "/**").collect();
         match named.as_slice() {
             [one] => Ok(((*one).clone(), self.node(one)?)),
-            _ => Err(ParamError {
-                origin: Origin::File { path: self.path.clone(), node: "-".into() },
-                key: String::new(),
-                kind: ParamErrorKind::Format(format!(
+            _ => Err(ParamError::new(
+                Origin::File { path: self.path.clone(), node: "-".into() },
+                "",
+                ParamErrorKind::Format(format!(
                     "expected exactly one node section, found {}",
-                    if named.is_empty() { "none".to_string() } else { named.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ") }
+                    if named.is_empty() {
+                        "none".to_string()
+                    } else {
+                        named.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
+                    }
                 )),
-            }),
+            )),
         }
     }
 }
@@ -278,7 +285,10 @@ fn flatten(
                     serde_yaml::Value::Number(n) => n.to_string(),
                     serde_yaml::Value::Bool(b) => b.to_string(),
                     other => {
-                        return Err((prefix.to_string(), ParamErrorKind::Format(format!("key {other:?} is not a string"))))
+                        return Err((
+                            prefix.to_string(),
+                            ParamErrorKind::Format(format!("key {other:?} is not a string")),
+                        ))
                     }
                 };
                 let key = if prefix.is_empty() { k } else { format!("{prefix}.{k}") };
@@ -287,7 +297,8 @@ fn flatten(
             Ok(())
         }
         other => {
-            let value = ParamValue::from_yaml(other).map_err(|what| (prefix.to_string(), ParamErrorKind::Format(what)))?;
+            let value =
+                ParamValue::from_yaml(other).map_err(|what| (prefix.to_string(), ParamErrorKind::Format(what)))?;
             out.insert(prefix.to_string(), value);
             Ok(())
         }

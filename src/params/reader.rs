@@ -23,7 +23,7 @@ impl<'a> ParamReader<'a> {
 
     /// An error about `key` with this map's origin.
     pub fn error(&self, key: &str, kind: ParamErrorKind) -> ParamError {
-        ParamError { origin: self.map.origin.clone(), key: key.to_string(), kind }
+        ParamError::new(self.map.origin.clone(), key, kind)
     }
 
     /// An `OutOfRange` error unless `ok`.
@@ -31,7 +31,8 @@ impl<'a> ParamReader<'a> {
         if ok {
             Ok(())
         } else {
-            Err(self.error(key, ParamErrorKind::OutOfRange { value: value.to_string(), expected: expected.to_string() }))
+            Err(self
+                .error(key, ParamErrorKind::OutOfRange { value: value.to_string(), expected: expected.to_string() }))
         }
     }
 
@@ -42,7 +43,10 @@ impl<'a> ParamReader<'a> {
     }
 
     fn wrong(&self, key: &str, expected: &str, v: &ParamValue) -> ParamError {
-        self.error(key, ParamErrorKind::WrongType { expected: expected.into(), found: format!("{} {v}", v.type_name()) })
+        self.error(
+            key,
+            ParamErrorKind::WrongType { expected: expected.into(), found: format!("{} {v}", v.type_name()) },
+        )
     }
 
     fn missing(&self, key: &str, expected: &str) -> ParamError {
@@ -55,7 +59,10 @@ impl<'a> ParamReader<'a> {
             None => Ok(None),
             Some(v) => match v.as_f64() {
                 Some(x) if x.is_finite() => Ok(Some(x)),
-                Some(x) => Err(self.error(key, ParamErrorKind::OutOfRange { value: x.to_string(), expected: "a finite number".into() })),
+                Some(x) => Err(self.error(
+                    key,
+                    ParamErrorKind::OutOfRange { value: x.to_string(), expected: "a finite number".into() },
+                )),
                 None => Err(self.wrong(key, "double", v)),
             },
         }

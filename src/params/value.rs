@@ -75,11 +75,18 @@ impl ParamValue {
                 if all(|s| matches!(s, Self::Bool(_))) {
                     Self::BoolArray(scalars.iter().map(|s| matches!(s, Self::Bool(true))).collect())
                 } else if all(|s| matches!(s, Self::Integer(_))) {
-                    Self::IntegerArray(scalars.iter().filter_map(|s| if let Self::Integer(i) = s { Some(*i) } else { None }).collect())
+                    Self::IntegerArray(
+                        scalars.iter().filter_map(|s| if let Self::Integer(i) = s { Some(*i) } else { None }).collect(),
+                    )
                 } else if all(|s| matches!(s, Self::Integer(_) | Self::Double(_))) {
                     Self::DoubleArray(scalars.iter().filter_map(Self::as_f64).collect())
                 } else if all(|s| matches!(s, Self::String(_))) {
-                    Self::StringArray(scalars.iter().filter_map(|s| if let Self::String(t) = s { Some(t.clone()) } else { None }).collect())
+                    Self::StringArray(
+                        scalars
+                            .iter()
+                            .filter_map(|s| if let Self::String(t) = s { Some(t.clone()) } else { None })
+                            .collect(),
+                    )
                 } else {
                     return Err(format!("array elements must all have one type (bool, number or string), got {v:?}"));
                 }

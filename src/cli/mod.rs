@@ -1,0 +1,29 @@
+//! Command definitions (clap) and dispatch. Each subcommand's flags are defined once, with their
+//! docs, in its own module.
+
+mod flc;
+
+use clap::{Parser, Subcommand};
+
+/// t2grid: a ROS 2 testbench for interval type-2 fuzzy control of DFIG wind turbines and
+/// microgrids.
+#[derive(Debug, Parser)]
+#[command(name = "t2grid", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Evaluate, tabulate and plot fuzzy controllers from their parameter files.
+    #[command(subcommand)]
+    Flc(flc::FlcCommand),
+}
+
+/// Run the parsed command.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Flc(c) => flc::run(c),
+    }
+}

@@ -1,0 +1,99 @@
+//! The `t2grid` binary, run as a user runs it, in temporary directories.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn t2grid(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_t2grid")).args(args).output().expect("run t2grid")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn flc_eval_prints_outputs_and_firing_intervals() {
+    let o = t2grid(&["flc", "eval", "params/controllers/ch3_rt_it2flc.yaml", "--e", "0.3", "--de", "-0.1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    let value = |name: &str| -> f64 {
+        let line = text.lines().find(|l| l.starts_with(name)).unwrap_or_else(|| panic!("no {name} in\n{text}"));
+        line.split('=').nth(1).unwrap().trim().parse().unwrap()
+    };
+    let (y, yl, yr) = (value("y  ="), value("yl ="), value("yr ="));
+    assert!(yl < y && y < yr && ((yl + yr) / 2.0 - y).abs() < 1e-8, "{text}");
+    assert!(text.contains("PS    ZR    -> PS"), "{text}");
+    assert!(text.contains("--all shows them"), "{text}");
+}
+
+#[test]
+fn flc_surface_writes_the_csv_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    let o = t2grid(&[
+        "flc",
+        "surface",
+        "params/controllers/ch4_it2flc.yaml",
+        "--grid",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(&out).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "e,de,y,yl,yr");
+    assert_eq!(lines.len(), 26);
+    let row: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
+    assert_eq!((row[0], row[1]), (-1.0, -1.0));
+    assert!(row[3] <= row[2] && row[2] <= row[4]);
+}
+
+#[test]
+fn flc_plot_writes_pngs() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = t2grid(&[
+        "flc",
+        "plot",
+        "params/controllers/ch3_rt_t1flc.yaml",
+        "params/controllers/ch3_rt_it2flc.yaml",
+        "--grid",
+        "11",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for png in ["membership_functions.png", "control_surfaces.png"] {
+        let bytes = std::fs::read(dir.path().join(png)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{png}");
+        assert!(bytes.len() > 10_000, "{png} is nearly empty");
+    }
+    assert!(stdout(&o).contains("roughness"));
+}
+
+#[test]
+fn bad_input_exits_2_and_names_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.yaml");
+    let text = std::fs::read_to_string("params/controllers/ch3_rt_it2flc.yaml")
+        .unwrap()
+        .replace("ku: 51.0", "ku: 51.0\n    kx: 2.0");
+    std::fs::write(&bad, text).unwrap();
+    let o = t2grid(&["flc", "eval", bad.to_str().unwrap(), "--e", "0", "--de", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(err.contains("bad.yaml") && err.contains("`kx`") && err.contains("unknown parameter"), "{err}");
+
+    let o = t2grid(&["flc", "eval", "params/controllers/ch3_rt_pi.yaml", "--e", "0", "--de", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("controller_type is pi"), "{}", stderr(&o));
+
+    let o = t2grid(&["flc", "eval", "no/such/file.yaml", "--e", "0", "--de", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no/such/file.yaml") && stderr(&o).contains("cannot read"), "{}", stderr(&o));
+    assert!(!Path::new("no").exists());
+}
