@@ -106,7 +106,9 @@ impl DqController {
         let kind = config.kind();
         let axes = match config {
             ControllerConfig::Pi(g) => Axes::Pi([Pi::new(g), Pi::new(g)]),
-            ControllerConfig::Flc { gains, fls, .. } => Axes::Flc(Box::new([Flc::new(gains, (*fls).clone()), Flc::new(gains, *fls)])),
+            ControllerConfig::Flc { gains, fls, .. } => {
+                Axes::Flc(Box::new([Flc::new(gains, (*fls).clone()), Flc::new(gains, *fls)]))
+            }
         };
         Ok(Self { params, kind, axes })
     }

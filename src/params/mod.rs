@@ -133,7 +133,6 @@ pub struct ParamMap {
     values: BTreeMap<String, ParamValue>,
 }
 
-
 impl ParamMap {
     /// An empty map with this origin.
     pub fn new(origin: Origin) -> Self {
