@@ -5,10 +5,12 @@
 //! - [`fuzzy`]: type-1 and interval type-2 fuzzy sets, rule bases, inference, type reduction;
 //! - [`params`]: ROS 2 parameter files (the one configuration format of every node);
 //! - [`control`]: the [`control::Controller`] trait, PI and fuzzy controllers;
+//! - [`plant`]: the EMT engine and its component models;
 //! - [`plot`]: PNG figures (membership functions, control surfaces).
 #![warn(missing_docs)]
 
 pub mod control;
 pub mod fuzzy;
 pub mod params;
+pub mod plant;
 pub mod plot;

@@ -1,0 +1,23 @@
+//! Network components: passive branches, sources, breakers and faults (companion models,
+//! `docs/models/emt_network.md`).
+
+mod passive;
+mod source;
+mod switch;
+
+pub use passive::{Capacitor, Resistor, SeriesRl};
+pub use source::{ThreePhaseSource, VoltageSource, Waveform};
+pub use switch::{Breaker, Fault, FaultKind};
+
+/// The `as_any` boilerplate of [`crate::plant::network::Component`].
+macro_rules! any_component {
+    () => {
+        fn as_any(&self) -> &dyn std::any::Any {
+            self
+        }
+        fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+            self
+        }
+    };
+}
+pub(crate) use any_component;

@@ -1,0 +1,162 @@
+//! Thevenin voltage sources: an EMF behind a series R-L (or R), as a Norton equivalent.
+
+use super::any_component;
+use crate::plant::error::{check, PlantError};
+use crate::plant::network::{Component, NodeId, Rhs, Solution, StepContext, Stamper, SwitchState, GROUND};
+use std::f64::consts::TAU;
+
+/// An EMF waveform.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Waveform {
+    /// Constant [V].
+    Dc(f64),
+    /// `amplitude cos(2 pi f t + phase)`.
+    Cosine {
+        /// Peak [V].
+        amplitude_v: f64,
+        /// Frequency [Hz].
+        frequency_hz: f64,
+        /// Phase [rad].
+        phase_rad: f64,
+    },
+}
+
+impl Waveform {
+    /// Value at `t_s` [V].
+    pub fn at(&self, t_s: f64) -> f64 {
+        match *self {
+            Self::Dc(v) => v,
+            Self::Cosine { amplitude_v, frequency_hz, phase_rad } => amplitude_v * (TAU * frequency_hz * t_s + phase_rad).cos(),
+        }
+    }
+}
+
+/// A single-phase Thevenin source from `neg` to `pos`: EMF `scale * e(t)` behind `r_ohm` in
+/// series with `l_h` (trapezoidal, as [`super::SeriesRl`]; pure resistive when `l_h = 0`).
+#[derive(Debug, Clone)]
+pub struct VoltageSource {
+    name: String,
+    pos: NodeId,
+    neg: NodeId,
+    emf: Waveform,
+    /// Multiplier of the EMF (1 = nominal): a voltage sag is a scale below 1.
+    pub scale: f64,
+    r_ohm: f64,
+    l_h: f64,
+    g_siemens: f64,
+    history_a: f64,
+    current_a: f64,
+    emf_v: f64,
+}
+
+impl VoltageSource {
+    /// A source with waveform `emf` behind `r_ohm > 0` (or `r_ohm >= 0` with `l_h > 0`).
+    pub fn new(name: impl Into<String>, pos: NodeId, neg: NodeId, emf: Waveform, r_ohm: f64, l_h: f64) -> Result<Self, PlantError> {
+        let name = name.into();
+        check(r_ohm >= 0.0, &name, "r_ohm", r_ohm, "a resistance >= 0 [ohm]")?;
+        check(l_h >= 0.0, &name, "l_h", l_h, "an inductance >= 0 [H]")?;
+        check(r_ohm > 0.0 || l_h > 0.0, &name, "r_ohm", r_ohm, "a positive series impedance (r_ohm or l_h)")?;
+        Ok(Self { name, pos, neg, emf, scale: 1.0, r_ohm, l_h, g_siemens: 0.0, history_a: 0.0, current_a: 0.0, emf_v: 0.0 })
+    }
+
+    /// A DC source of `v` volts behind `r_ohm`.
+    pub fn dc(name: impl Into<String>, pos: NodeId, neg: NodeId, v: f64, r_ohm: f64) -> Result<Self, PlantError> {
+        Self::new(name, pos, neg, Waveform::Dc(v), r_ohm, 0.0)
+    }
+
+    /// Current delivered into `pos` after the last step [A].
+    pub fn current(&self) -> f64 {
+        self.current_a
+    }
+
+    fn k(&self, dt_s: f64) -> f64 {
+        2.0 * self.l_h / dt_s
+    }
+}
+
+impl Component for VoltageSource {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn init(&mut self, dt_s: f64) -> Result<(), PlantError> {
+        self.g_siemens = 1.0 / (self.r_ohm + self.k(dt_s));
+        self.emf_v = self.scale * self.emf.at(0.0);
+        Ok(())
+    }
+    fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
+        st.conductance(self.pos, self.neg, self.g_siemens);
+    }
+    fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
+        self.emf_v = self.scale * self.emf.at(ctx.t_s);
+        rhs.current(self.neg, self.pos, self.g_siemens * self.emf_v + self.history_a);
+    }
+    fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
+        // The series branch sees u = e - v; i = G u + h; h' = G (u + (2L/dt - R) i).
+        let u = self.emf_v - (sol.v(self.pos) - sol.v(self.neg));
+        self.current_a = self.g_siemens * u + self.history_a;
+        self.history_a = if self.l_h > 0.0 { self.g_siemens * (u + (self.k(ctx.dt_s) - self.r_ohm) * self.current_a) } else { 0.0 };
+    }
+    any_component!();
+}
+
+/// A balanced three-phase Thevenin source (grid equivalent), star-connected with grounded
+/// neutral: phase EMFs `scale * sqrt(2/3) V_ll cos(w t + phase - k 2 pi / 3)` behind `r + jwL` each.
+pub struct ThreePhaseSource {
+    name: String,
+    phases: [VoltageSource; 3],
+}
+
+impl ThreePhaseSource {
+    /// A source of RMS line-to-line voltage `v_rms_ll_v` at `frequency_hz`, phase-a angle
+    /// `phase_rad`, behind `r_ohm` and `l_h` per phase, on the bus `nodes` (a, b, c).
+    pub fn new(
+        name: impl Into<String>,
+        nodes: [NodeId; 3],
+        v_rms_ll_v: f64,
+        frequency_hz: f64,
+        phase_rad: f64,
+        r_ohm: f64,
+        l_h: f64,
+    ) -> Result<Self, PlantError> {
+        let name = name.into();
+        check(v_rms_ll_v >= 0.0, &name, "v_rms_ll_v", v_rms_ll_v, "a voltage >= 0 [V]")?;
+        check(frequency_hz > 0.0, &name, "frequency_hz", frequency_hz, "a positive frequency [Hz]")?;
+        let amplitude_v = v_rms_ll_v * (2.0f64 / 3.0).sqrt();
+        let mut phases = Vec::with_capacity(3);
+        for (k, node) in nodes.into_iter().enumerate() {
+            let emf = Waveform::Cosine { amplitude_v, frequency_hz, phase_rad: phase_rad - k as f64 * TAU / 3.0 };
+            phases.push(VoltageSource::new(format!("{name}.{}", ["a", "b", "c"][k]), node, GROUND, emf, r_ohm, l_h)?);
+        }
+        let phases: [VoltageSource; 3] = phases.try_into().unwrap_or_else(|_| unreachable!("three phases"));
+        Ok(Self { name, phases })
+    }
+
+    /// Scale all three EMFs (1 = nominal; 0.85 = a 0.15 pu sag).
+    pub fn set_scale(&mut self, scale: f64) {
+        self.phases.iter_mut().for_each(|p| p.scale = scale);
+    }
+
+    /// Phase currents delivered into the bus [A].
+    pub fn currents(&self) -> [f64; 3] {
+        self.phases.each_ref().map(VoltageSource::current)
+    }
+}
+
+impl Component for ThreePhaseSource {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn init(&mut self, dt_s: f64) -> Result<(), PlantError> {
+        self.phases.iter_mut().try_for_each(|p| p.init(dt_s))
+    }
+    fn stamp_matrix(&self, st: &mut Stamper<'_>, s: SwitchState) {
+        self.phases.iter().for_each(|p| p.stamp_matrix(st, s));
+    }
+    fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
+        self.phases.iter_mut().for_each(|p| p.stamp_rhs(rhs, ctx));
+    }
+    fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
+        self.phases.iter_mut().for_each(|p| p.post_step(sol, ctx));
+    }
+    any_component!();
+}

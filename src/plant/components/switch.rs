@@ -1,0 +1,106 @@
+//! Breakers and fault switches: conductances that depend on a switch bit. A switch operation
+//! selects another cached factorization; the step code is the same.
+
+use super::any_component;
+use crate::plant::error::{check, PlantError};
+use crate::plant::network::{Component, NodeId, Rhs, Solution, StepContext, Stamper, SwitchId, SwitchState, GROUND};
+
+/// A breaker: one switch bit operating every pole `(a_i, b_i)` together. Closed: `r_on_ohm`;
+/// open: `r_off_ohm` (large, so that no node floats). It opens at the commanded instant, not at a
+/// current zero (the averaged-model convention).
+pub struct Breaker {
+    name: String,
+    poles: Vec<(NodeId, NodeId)>,
+    switch: SwitchId,
+    g_on: f64,
+    g_off: f64,
+    currents_a: Vec<f64>,
+}
+
+impl Breaker {
+    /// A breaker on `poles` controlled by `switch`.
+    pub fn new(name: impl Into<String>, poles: Vec<(NodeId, NodeId)>, switch: SwitchId, r_on_ohm: f64, r_off_ohm: f64) -> Result<Self, PlantError> {
+        let name = name.into();
+        check(r_on_ohm > 0.0, &name, "r_on_ohm", r_on_ohm, "a positive closed resistance [ohm]")?;
+        check(r_off_ohm > r_on_ohm, &name, "r_off_ohm", r_off_ohm, "an open resistance above r_on_ohm [ohm]")?;
+        let n = poles.len();
+        Ok(Self { name, poles, switch, g_on: 1.0 / r_on_ohm, g_off: 1.0 / r_off_ohm, currents_a: vec![0.0; n] })
+    }
+
+    /// Pole currents `a -> b` after the last step [A].
+    pub fn currents(&self) -> &[f64] {
+        &self.currents_a
+    }
+}
+
+impl Component for Breaker {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn stamp_matrix(&self, st: &mut Stamper<'_>, s: SwitchState) {
+        let g = if s.closed(self.switch) { self.g_on } else { self.g_off };
+        for &(a, b) in &self.poles {
+            st.conductance(a, b, g);
+        }
+    }
+    fn stamp_rhs(&mut self, _: &mut Rhs<'_>, _: &StepContext) {}
+    fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
+        let g = if ctx.switches.closed(self.switch) { self.g_on } else { self.g_off };
+        for (i, &(a, b)) in self.currents_a.iter_mut().zip(&self.poles) {
+            *i = g * (sol.v(a) - sol.v(b));
+        }
+    }
+    any_component!();
+}
+
+/// Which conductors a fault connects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaultKind {
+    /// All three phases to ground, each through the fault resistance.
+    ThreePhase,
+    /// One phase (index 0..3) to ground through the fault resistance.
+    LineToGround(usize),
+}
+
+/// A fault at a three-phase bus, applied while its switch bit is closed.
+pub struct Fault {
+    name: String,
+    bus: [NodeId; 3],
+    kind: FaultKind,
+    g_siemens: f64,
+    switch: SwitchId,
+}
+
+impl Fault {
+    /// A fault of `kind` at `bus` through `r_fault_ohm > 0`, controlled by `switch`.
+    pub fn new(name: impl Into<String>, bus: [NodeId; 3], kind: FaultKind, r_fault_ohm: f64, switch: SwitchId) -> Result<Self, PlantError> {
+        let name = name.into();
+        check(r_fault_ohm > 0.0, &name, "r_fault_ohm", r_fault_ohm, "a positive fault resistance [ohm]")?;
+        if let FaultKind::LineToGround(p) = kind {
+            check(p < 3, &name, "phase", p as f64, "0, 1 or 2 (a, b, c)")?;
+        }
+        Ok(Self { name, bus, kind, g_siemens: 1.0 / r_fault_ohm, switch })
+    }
+
+    fn phases(&self) -> &[NodeId] {
+        match self.kind {
+            FaultKind::ThreePhase => &self.bus,
+            FaultKind::LineToGround(p) => std::slice::from_ref(&self.bus[p]),
+        }
+    }
+}
+
+impl Component for Fault {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn stamp_matrix(&self, st: &mut Stamper<'_>, s: SwitchState) {
+        if s.closed(self.switch) {
+            for &n in self.phases() {
+                st.conductance(n, GROUND, self.g_siemens);
+            }
+        }
+    }
+    fn stamp_rhs(&mut self, _: &mut Rhs<'_>, _: &StepContext) {}
+    any_component!();
+}

@@ -1,0 +1,92 @@
+//! Linear solvers for the nodal equations `G v = i`, behind one trait so that the network never
+//! names a back-end. Dense LU with partial pivoting: the smib and wind-farm networks have a few
+//! dozen nodes, where dense beats sparse bookkeeping (benchmarked in benches/plant.rs).
+
+/// A factorized conductance matrix.
+pub trait LinearSolver: Sized + Send {
+    /// Factorize the `n x n` row-major matrix; `Err(row)` names the row without a pivot.
+    fn factorize(n: usize, matrix: &[f64]) -> Result<Self, usize>;
+    /// Solve `G x = rhs` into `x` (both of length n). Allocates nothing.
+    fn solve(&self, rhs: &[f64], x: &mut [f64]);
+}
+
+/// Dense LU factors `P G = L U`, row-major, unit lower triangle implicit.
+#[derive(Debug, Clone)]
+pub struct DenseLu {
+    n: usize,
+    lu: Vec<f64>,
+    perm: Vec<usize>,
+}
+
+impl LinearSolver for DenseLu {
+    fn factorize(n: usize, matrix: &[f64]) -> Result<Self, usize> {
+        assert_eq!(matrix.len(), n * n, "DenseLu: matrix is not n x n");
+        let mut lu = matrix.to_vec();
+        let mut perm: Vec<usize> = (0..n).collect();
+        let scale = matrix.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
+        for k in 0..n {
+            let (p, pivot) = (k..n).map(|r| (r, lu[r * n + k].abs())).fold((k, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+            if pivot <= 1e-14 * scale {
+                return Err(perm[k]);
+            }
+            if p != k {
+                for c in 0..n {
+                    lu.swap(k * n + c, p * n + c);
+                }
+                perm.swap(k, p);
+            }
+            let d = lu[k * n + k];
+            for r in k + 1..n {
+                let f = lu[r * n + k] / d;
+                lu[r * n + k] = f;
+                if f != 0.0 {
+                    for c in k + 1..n {
+                        lu[r * n + c] -= f * lu[k * n + c];
+                    }
+                }
+            }
+        }
+        Ok(Self { n, lu, perm })
+    }
+
+    fn solve(&self, rhs: &[f64], x: &mut [f64]) {
+        let n = self.n;
+        debug_assert!(rhs.len() == n && x.len() == n);
+        // y = L^-1 P rhs, then x = U^-1 y, in x.
+        for (xi, &p) in x.iter_mut().zip(&self.perm) {
+            *xi = rhs[p];
+        }
+        for i in 0..n {
+            let s: f64 = self.lu[i * n..i * n + i].iter().zip(&x[..i]).map(|(l, y)| l * y).sum();
+            x[i] -= s;
+        }
+        for i in (0..n).rev() {
+            let s: f64 = self.lu[i * n + i + 1..(i + 1) * n].iter().zip(&x[i + 1..]).map(|(u, v)| u * v).sum();
+            x[i] = (x[i] - s) / self.lu[i * n + i];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_a_pivoting_system() {
+        // [[0, 2, 1], [1, 1, 0], [3, 0, 1]] x = b with x = [1, 2, 3].
+        let g = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
+        let x = [1.0, 2.0, 3.0];
+        let b: Vec<f64> = (0..3).map(|r| (0..3).map(|c| g[r * 3 + c] * x[c]).sum()).collect();
+        let lu = DenseLu::factorize(3, &g).unwrap();
+        let mut got = [0.0; 3];
+        lu.solve(&b, &mut got);
+        for (a, e) in got.iter().zip(x) {
+            assert!((a - e).abs() < 1e-14, "{got:?}");
+        }
+    }
+
+    #[test]
+    fn singular_matrix_names_the_row() {
+        assert!(DenseLu::factorize(2, &[1.0, 1.0, 1.0, 1.0]).is_err());
+    }
+}

@@ -1,0 +1,369 @@
+//! The EMT network solver: nodal analysis `G v(t) = i(t)` in abc phase quantities.
+//!
+//! Every component is a companion model (trapezoidal rule): a conductance stamped into `G` and a
+//! current injection computed each step from its history. `G` changes only when a switch changes
+//! state, so it is factorized once per [`SwitchState`] and the factors are cached; a breaker
+//! operation or a fault selects another cached factorization, never another code path.
+//!
+//! One step ([`Network::step`]), in order:
+//! 1. every component stamps its right-hand side (history currents, sources) for `t + dt`;
+//! 2. the factorization of the current switch state solves for the node voltages;
+//! 3. every component updates its history from the solution ([`Component::post_step`]).
+//!
+//! ```
+//! use t2grid::plant::network::{NetworkBuilder, GROUND};
+//! use t2grid::plant::components::{Resistor, VoltageSource};
+//! let mut b = NetworkBuilder::new();
+//! let n1 = b.node("n1");
+//! b.add(VoltageSource::dc("src", n1, GROUND, 10.0, 1.0).unwrap());
+//! b.add(Resistor::new("load", n1, GROUND, 4.0).unwrap());
+//! let mut net = b.build(50e-6).unwrap();
+//! net.step().unwrap();
+//! assert!((net.voltage(n1) - 8.0).abs() < 1e-12); // 10 V behind 1 ohm into 4 ohm
+//! ```
+
+mod lu;
+
+pub use lu::{DenseLu, LinearSolver};
+
+use super::error::{PlantError, PlantErrorKind};
+use std::any::Any;
+use std::collections::HashMap;
+use std::marker::PhantomData;
+
+/// A network node (a phase conductor at a bus, or an internal node).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct NodeId(usize);
+
+/// The reference node; stamps to it are skipped in one place ([`Stamper`], [`Rhs`]).
+pub const GROUND: NodeId = NodeId(usize::MAX);
+
+impl NodeId {
+    /// Matrix index, `None` for ground.
+    pub fn index(self) -> Option<usize> {
+        (self != GROUND).then_some(self.0)
+    }
+}
+
+/// A switch (breaker pole group or fault switch): one bit of the [`SwitchState`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SwitchId(u8);
+
+/// Open/closed state of every switch, one bit each (1 = closed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct SwitchState(pub u64);
+
+impl SwitchState {
+    /// Is switch `s` closed?
+    pub fn closed(self, s: SwitchId) -> bool {
+        self.0 & (1 << s.0) != 0
+    }
+
+    /// This state with switch `s` set.
+    pub fn with(self, s: SwitchId, closed: bool) -> Self {
+        if closed {
+            Self(self.0 | (1 << s.0))
+        } else {
+            Self(self.0 & !(1 << s.0))
+        }
+    }
+}
+
+/// Time of the step being solved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepContext {
+    /// Time at the end of the step [s] (the instant the solution is for).
+    pub t_s: f64,
+    /// Step [s].
+    pub dt_s: f64,
+    /// Switch state during the step.
+    pub switches: SwitchState,
+}
+
+/// Writes conductances into the nodal matrix. Stamps touching [`GROUND`] are dropped here.
+pub struct Stamper<'a> {
+    n: usize,
+    g: &'a mut [f64],
+}
+
+impl Stamper<'_> {
+    /// A conductance `g_siemens` between nodes `a` and `b`.
+    pub fn conductance(&mut self, a: NodeId, b: NodeId, g_siemens: f64) {
+        let (ia, ib) = (a.index(), b.index());
+        if let Some(i) = ia {
+            self.g[i * self.n + i] += g_siemens;
+        }
+        if let Some(j) = ib {
+            self.g[j * self.n + j] += g_siemens;
+        }
+        if let (Some(i), Some(j)) = (ia, ib) {
+            self.g[i * self.n + j] -= g_siemens;
+            self.g[j * self.n + i] -= g_siemens;
+        }
+    }
+
+    /// A general entry `G[a][b] += g` (coupled branches, controlled sources).
+    pub fn entry(&mut self, a: NodeId, b: NodeId, g_siemens: f64) {
+        if let (Some(i), Some(j)) = (a.index(), b.index()) {
+            self.g[i * self.n + j] += g_siemens;
+        }
+    }
+}
+
+/// The right-hand side: current injections into nodes.
+pub struct Rhs<'a> {
+    i: &'a mut [f64],
+}
+
+impl Rhs<'_> {
+    /// A current source of `i_a` amperes flowing from node `from` through the source into `to`.
+    pub fn current(&mut self, from: NodeId, to: NodeId, i_a: f64) {
+        if let Some(k) = from.index() {
+            self.i[k] -= i_a;
+        }
+        if let Some(k) = to.index() {
+            self.i[k] += i_a;
+        }
+    }
+}
+
+/// The node voltages of the last solved step.
+pub struct Solution<'a> {
+    v: &'a [f64],
+}
+
+impl Solution<'_> {
+    /// Voltage of `n` to ground [V] (0 for ground).
+    pub fn v(&self, n: NodeId) -> f64 {
+        n.index().map_or(0.0, |i| self.v[i])
+    }
+}
+
+/// The solver contract of a network component (DPsim's MNA interface, reduced to nodal analysis).
+pub trait Component: Any + Send {
+    /// Name, for errors and look-ups.
+    fn name(&self) -> &str;
+    /// Compute companion conductances for step `dt_s`.
+    fn init(&mut self, dt_s: f64) -> Result<(), PlantError> {
+        let _ = dt_s;
+        Ok(())
+    }
+    /// Stamp conductances for the given switch state; called only when a factorization is built.
+    fn stamp_matrix(&self, stamper: &mut Stamper<'_>, switches: SwitchState) {
+        let _ = (stamper, switches);
+    }
+    /// Stamp the current injections for the step ending at `ctx.t_s`; every step.
+    fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext);
+    /// Update history terms from the solution; every step.
+    fn post_step(&mut self, solution: &Solution<'_>, ctx: &StepContext) {
+        let _ = (solution, ctx);
+    }
+    /// Upcast for typed look-ups ([`Network::get`]).
+    fn as_any(&self) -> &dyn Any;
+    /// Upcast for typed look-ups ([`Network::get_mut`]).
+    fn as_any_mut(&mut self) -> &mut dyn Any;
+}
+
+/// A typed handle to a component of a network.
+#[derive(Debug)]
+pub struct Handle<C> {
+    index: usize,
+    _type: PhantomData<fn() -> C>,
+}
+
+impl<C> Clone for Handle<C> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<C> Copy for Handle<C> {}
+
+/// Assembles a [`Network`].
+#[derive(Default)]
+pub struct NetworkBuilder {
+    nodes: Vec<String>,
+    switches: Vec<(String, bool)>,
+    components: Vec<Box<dyn Component>>,
+}
+
+impl NetworkBuilder {
+    /// An empty network.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A new node.
+    pub fn node(&mut self, name: impl Into<String>) -> NodeId {
+        self.nodes.push(name.into());
+        NodeId(self.nodes.len() - 1)
+    }
+
+    /// Three new nodes `name.a`, `name.b`, `name.c` (a three-phase bus).
+    pub fn bus3(&mut self, name: &str) -> [NodeId; 3] {
+        ["a", "b", "c"].map(|p| self.node(format!("{name}.{p}")))
+    }
+
+    /// A new switch, initially `closed` or open.
+    pub fn switch(&mut self, name: impl Into<String>, closed: bool) -> SwitchId {
+        self.switches.push((name.into(), closed));
+        SwitchId((self.switches.len() - 1).min(255) as u8)
+    }
+
+    /// Add a component.
+    pub fn add<C: Component>(&mut self, c: C) -> Handle<C> {
+        self.components.push(Box::new(c));
+        Handle { index: self.components.len() - 1, _type: PhantomData }
+    }
+
+    /// Initialize every component for step `dt_s` and factorize the initial switch state.
+    pub fn build(self, dt_s: f64) -> Result<Network, PlantError> {
+        super::error::check(dt_s > 0.0, "network", "dt_s", dt_s, "a positive time step [s]")?;
+        if self.switches.len() > 64 {
+            return Err(PlantError::new(PlantErrorKind::TooManySwitches(self.switches.len())));
+        }
+        let mut components = self.components;
+        for c in &mut components {
+            c.init(dt_s)?;
+        }
+        let n = self.nodes.len();
+        let state =
+            SwitchState(self.switches.iter().enumerate().filter(|(_, s)| s.1).fold(0, |m, (i, _)| m | (1 << i)));
+        let mut net = Network {
+            node_names: self.nodes,
+            switch_names: self.switches.into_iter().map(|s| s.0).collect(),
+            components,
+            state,
+            dt_s,
+            t_s: 0.0,
+            cache: HashMap::new(),
+            rhs: vec![0.0; n],
+            v: vec![0.0; n],
+            factorizations: 0,
+        };
+        net.factors()?;
+        Ok(net)
+    }
+}
+
+/// A network ready to step.
+pub struct Network {
+    node_names: Vec<String>,
+    switch_names: Vec<String>,
+    components: Vec<Box<dyn Component>>,
+    state: SwitchState,
+    dt_s: f64,
+    t_s: f64,
+    cache: HashMap<u64, DenseLu>,
+    rhs: Vec<f64>,
+    v: Vec<f64>,
+    factorizations: usize,
+}
+
+impl Network {
+    /// The factors of the current switch state, built on first use.
+    fn factors(&mut self) -> Result<&DenseLu, PlantError> {
+        let key = self.state.0;
+        if !self.cache.contains_key(&key) {
+            let n = self.node_names.len();
+            let mut g = vec![0.0; n * n];
+            let mut st = Stamper { n, g: &mut g };
+            for c in &self.components {
+                c.stamp_matrix(&mut st, self.state);
+            }
+            let lu = DenseLu::factorize(n, &g)
+                .map_err(|node| PlantError::new(PlantErrorKind::Singular { switch_state: key, node }).at(self.t_s))?;
+            self.cache.insert(key, lu);
+            self.factorizations += 1;
+        }
+        Ok(&self.cache[&key])
+    }
+
+    /// Advance one step: stamp, solve, post-step (see the module docs). Allocates nothing once
+    /// the current switch state has been factorized.
+    pub fn step(&mut self) -> Result<(), PlantError> {
+        let ctx = StepContext { t_s: self.t_s + self.dt_s, dt_s: self.dt_s, switches: self.state };
+        self.rhs.fill(0.0);
+        let mut rhs = Rhs { i: &mut self.rhs };
+        for c in &mut self.components {
+            c.stamp_rhs(&mut rhs, &ctx);
+        }
+        self.factors()?;
+        let lu = &self.cache[&self.state.0];
+        lu.solve(&self.rhs, &mut self.v);
+        if let Some(i) = self.v.iter().position(|x| !x.is_finite()) {
+            let kind = PlantErrorKind::Diverged { variable: format!("voltage of node {}", self.node_names[i]), value: self.v[i] };
+            return Err(PlantError::new(kind).at(ctx.t_s));
+        }
+        let sol = Solution { v: &self.v };
+        for c in &mut self.components {
+            c.post_step(&sol, &ctx);
+        }
+        self.t_s = ctx.t_s;
+        Ok(())
+    }
+
+    /// Open or close a switch; takes effect at the next step.
+    pub fn set_switch(&mut self, s: SwitchId, closed: bool) {
+        self.state = self.state.with(s, closed);
+    }
+
+    /// Look a switch up by name.
+    pub fn switch_id(&self, name: &str) -> Result<SwitchId, PlantError> {
+        self.switch_names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| SwitchId(i as u8))
+            .ok_or_else(|| PlantError::new(PlantErrorKind::UnknownName { what: "switch", name: name.into() }))
+    }
+
+    /// Names of the switches, in id order.
+    pub fn switch_names(&self) -> &[String] {
+        &self.switch_names
+    }
+
+    /// The switch state.
+    pub fn switches(&self) -> SwitchState {
+        self.state
+    }
+
+    /// Voltage of node `n` after the last step [V].
+    pub fn voltage(&self, n: NodeId) -> f64 {
+        n.index().map_or(0.0, |i| self.v[i])
+    }
+
+    /// Simulation time [s].
+    pub fn time_s(&self) -> f64 {
+        self.t_s
+    }
+
+    /// Step [s].
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// Number of factorizations computed so far (one per switch state seen).
+    pub fn factorizations(&self) -> usize {
+        self.factorizations
+    }
+
+    /// Number of nodes.
+    pub fn node_count(&self) -> usize {
+        self.node_names.len()
+    }
+
+    /// A component by handle.
+    ///
+    /// # Panics
+    /// If the handle belongs to another network (a caller contract violation).
+    pub fn get<C: Component>(&self, h: Handle<C>) -> &C {
+        self.components[h.index].as_any().downcast_ref().expect("handle of another network")
+    }
+
+    /// A component by handle, mutably (to change a source or a set point between steps).
+    ///
+    /// # Panics
+    /// If the handle belongs to another network (a caller contract violation).
+    pub fn get_mut<C: Component>(&mut self, h: Handle<C>) -> &mut C {
+        self.components[h.index].as_any_mut().downcast_mut().expect("handle of another network")
+    }
+}

@@ -1,0 +1,3 @@
+//! Validation against analytic solutions (each test states its reference and tolerance).
+
+mod emt;
