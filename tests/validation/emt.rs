@@ -1,7 +1,9 @@
 //! The EMT network engine against closed-form circuit transients.
 
 use std::f64::consts::TAU;
-use t2grid::plant::components::{Breaker, Capacitor, Fault, FaultKind, Resistor, SeriesRl, ThreePhaseSource, VoltageSource};
+use t2grid::plant::components::{
+    Breaker, Capacitor, Fault, FaultKind, Resistor, SeriesRl, ThreePhaseSource, VoltageSource,
+};
 use t2grid::plant::network::{NetworkBuilder, GROUND};
 
 /// RL step: a 100 V DC source behind 1 ohm into 9 ohm + 10 mH from rest.

@@ -1,3 +1,4 @@
 //! Validation against analytic solutions (each test states its reference and tolerance).
 
+mod dfig;
 mod emt;

@@ -1,10 +1,13 @@
 //! Network components: passive branches, sources, breakers and faults (companion models,
 //! `docs/models/emt_network.md`).
 
+mod companion;
+mod dfig;
 mod passive;
 mod source;
 mod switch;
 
+pub use dfig::{abc_to_dq, dq_to_abc, expj, steady_state_currents, Cplx, Dfig, DfigParams, DfigPu};
 pub use passive::{Capacitor, Resistor, SeriesRl};
 pub use source::{ThreePhaseSource, VoltageSource, Waveform};
 pub use switch::{Breaker, Fault, FaultKind};

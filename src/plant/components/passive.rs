@@ -2,8 +2,9 @@
 //! companion models.
 
 use super::any_component;
+use super::companion::RlCompanion;
 use crate::plant::error::{check, PlantError};
-use crate::plant::network::{Component, NodeId, Rhs, Solution, StepContext, Stamper};
+use crate::plant::network::{Component, InitContext, NodeId, Rhs, Solution, Stamper, StepContext};
 
 /// A resistor between two nodes.
 #[derive(Debug, Clone)]
@@ -39,21 +40,17 @@ impl Component for Resistor {
     any_component!();
 }
 
-/// A series R-L branch from `a` to `b` (an inductor when `r_ohm = 0`).
-///
-/// Trapezoidal rule on `L di/dt + R i = v`: `i_n = G v_n + h_n`, `G = 1 / (R + 2L/dt)`,
-/// `h_{n+1} = G (v_n + (2L/dt - R) i_n)` (docs/models/emt_network.md eq. 3).
+/// A series R-L branch from `a` to `b` (an inductor when `r_ohm = 0`), trapezoidal
+/// ([`RlCompanion`]).
 #[derive(Debug, Clone)]
 pub struct SeriesRl {
     name: String,
     a: NodeId,
     b: NodeId,
-    r_ohm: f64,
     l_h: f64,
-    g_siemens: f64,
-    history_a: f64,
-    current_a: f64,
-    initial_v: f64,
+    branch: RlCompanion,
+    g_damping_siemens: f64,
+    initial: (f64, f64),
 }
 
 impl SeriesRl {
@@ -62,20 +59,20 @@ impl SeriesRl {
         let name = name.into();
         check(r_ohm >= 0.0, &name, "r_ohm", r_ohm, "a resistance >= 0 [ohm]")?;
         check(l_h > 0.0, &name, "l_h", l_h, "a positive inductance [H]")?;
-        Ok(Self { name, a, b, r_ohm, l_h, g_siemens: 0.0, history_a: 0.0, current_a: 0.0, initial_v: 0.0 })
+        Ok(Self { name, a, b, l_h, branch: RlCompanion::new(r_ohm, l_h), g_damping_siemens: 0.0, initial: (0.0, 0.0) })
     }
 
     /// Start at `t = 0` with current `i_a` (from `a` to `b`) and branch voltage `v_v`; for a DC
     /// steady state `v_v = R i_a`. The first trapezoidal step averages this voltage with the next.
     pub fn with_initial(mut self, i_a: f64, v_v: f64) -> Self {
-        self.current_a = i_a;
-        self.initial_v = v_v;
+        self.initial = (i_a, v_v);
         self
     }
 
-    /// Branch current from `a` to `b` after the last step [A].
+    /// Branch current from `a` to `b` after the last step [A] (the R-L current, without the
+    /// numerical damping resistor's).
     pub fn current(&self) -> f64 {
-        self.current_a
+        self.branch.current_a
     }
 }
 
@@ -83,23 +80,19 @@ impl Component for SeriesRl {
     fn name(&self) -> &str {
         &self.name
     }
-    fn init(&mut self, dt_s: f64) -> Result<(), PlantError> {
-        let k = 2.0 * self.l_h / dt_s;
-        self.g_siemens = 1.0 / (self.r_ohm + k);
-        self.history_a = self.g_siemens * (self.initial_v + (k - self.r_ohm) * self.current_a);
+    fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
+        self.branch.init(ctx.dt_s, self.initial.1, self.initial.0);
+        self.g_damping_siemens = ctx.damping_conductance(self.l_h);
         Ok(())
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, _: crate::plant::network::SwitchState) {
-        st.conductance(self.a, self.b, self.g_siemens);
+        st.conductance(self.a, self.b, self.branch.g_siemens + self.g_damping_siemens);
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
-        rhs.current(self.a, self.b, self.history_a);
+        rhs.current(self.a, self.b, self.branch.history_a);
     }
-    fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
-        let v = sol.v(self.a) - sol.v(self.b);
-        self.current_a = self.g_siemens * v + self.history_a;
-        let k = 2.0 * self.l_h / ctx.dt_s;
-        self.history_a = self.g_siemens * (v + (k - self.r_ohm) * self.current_a);
+    fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
+        self.branch.step(sol.v(self.a) - sol.v(self.b));
     }
     any_component!();
 }
@@ -147,8 +140,8 @@ impl Component for Capacitor {
     fn name(&self) -> &str {
         &self.name
     }
-    fn init(&mut self, dt_s: f64) -> Result<(), PlantError> {
-        self.g_siemens = 2.0 * self.c_f / dt_s;
+    fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
+        self.g_siemens = 2.0 * self.c_f / ctx.dt_s;
         self.history_a = -(self.g_siemens * self.voltage_v + self.current_a);
         Ok(())
     }

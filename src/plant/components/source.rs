@@ -1,8 +1,9 @@
 //! Thevenin voltage sources: an EMF behind a series R-L (or R), as a Norton equivalent.
 
 use super::any_component;
+use super::companion::RlCompanion;
 use crate::plant::error::{check, PlantError};
-use crate::plant::network::{Component, NodeId, Rhs, Solution, StepContext, Stamper, SwitchState, GROUND};
+use crate::plant::network::{Component, InitContext, NodeId, Rhs, Solution, Stamper, StepContext, SwitchState, GROUND};
 use std::f64::consts::TAU;
 
 /// An EMF waveform.
@@ -26,13 +27,15 @@ impl Waveform {
     pub fn at(&self, t_s: f64) -> f64 {
         match *self {
             Self::Dc(v) => v,
-            Self::Cosine { amplitude_v, frequency_hz, phase_rad } => amplitude_v * (TAU * frequency_hz * t_s + phase_rad).cos(),
+            Self::Cosine { amplitude_v, frequency_hz, phase_rad } => {
+                amplitude_v * (TAU * frequency_hz * t_s + phase_rad).cos()
+            }
         }
     }
 }
 
 /// A single-phase Thevenin source from `neg` to `pos`: EMF `scale * e(t)` behind `r_ohm` in
-/// series with `l_h` (trapezoidal, as [`super::SeriesRl`]; pure resistive when `l_h = 0`).
+/// series with `l_h` ([`RlCompanion`]; pure resistive when `l_h = 0`).
 #[derive(Debug, Clone)]
 pub struct VoltageSource {
     name: String,
@@ -41,22 +44,28 @@ pub struct VoltageSource {
     emf: Waveform,
     /// Multiplier of the EMF (1 = nominal): a voltage sag is a scale below 1.
     pub scale: f64,
-    r_ohm: f64,
     l_h: f64,
-    g_siemens: f64,
-    history_a: f64,
-    current_a: f64,
+    branch: RlCompanion,
+    g_damping_siemens: f64,
     emf_v: f64,
 }
 
 impl VoltageSource {
     /// A source with waveform `emf` behind `r_ohm > 0` (or `r_ohm >= 0` with `l_h > 0`).
-    pub fn new(name: impl Into<String>, pos: NodeId, neg: NodeId, emf: Waveform, r_ohm: f64, l_h: f64) -> Result<Self, PlantError> {
+    pub fn new(
+        name: impl Into<String>,
+        pos: NodeId,
+        neg: NodeId,
+        emf: Waveform,
+        r_ohm: f64,
+        l_h: f64,
+    ) -> Result<Self, PlantError> {
         let name = name.into();
         check(r_ohm >= 0.0, &name, "r_ohm", r_ohm, "a resistance >= 0 [ohm]")?;
         check(l_h >= 0.0, &name, "l_h", l_h, "an inductance >= 0 [H]")?;
         check(r_ohm > 0.0 || l_h > 0.0, &name, "r_ohm", r_ohm, "a positive series impedance (r_ohm or l_h)")?;
-        Ok(Self { name, pos, neg, emf, scale: 1.0, r_ohm, l_h, g_siemens: 0.0, history_a: 0.0, current_a: 0.0, emf_v: 0.0 })
+        let branch = RlCompanion::new(r_ohm, l_h);
+        Ok(Self { name, pos, neg, emf, scale: 1.0, l_h, branch, g_damping_siemens: 0.0, emf_v: 0.0 })
     }
 
     /// A DC source of `v` volts behind `r_ohm`.
@@ -64,13 +73,9 @@ impl VoltageSource {
         Self::new(name, pos, neg, Waveform::Dc(v), r_ohm, 0.0)
     }
 
-    /// Current delivered into `pos` after the last step [A].
+    /// Current delivered into `pos` after the last step [A] (without the damping resistor's).
     pub fn current(&self) -> f64 {
-        self.current_a
-    }
-
-    fn k(&self, dt_s: f64) -> f64 {
-        2.0 * self.l_h / dt_s
+        self.branch.current_a
     }
 }
 
@@ -78,23 +83,23 @@ impl Component for VoltageSource {
     fn name(&self) -> &str {
         &self.name
     }
-    fn init(&mut self, dt_s: f64) -> Result<(), PlantError> {
-        self.g_siemens = 1.0 / (self.r_ohm + self.k(dt_s));
+    fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
+        self.branch.init(ctx.dt_s, 0.0, 0.0);
+        self.g_damping_siemens = ctx.damping_conductance(self.l_h);
         self.emf_v = self.scale * self.emf.at(0.0);
         Ok(())
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
-        st.conductance(self.pos, self.neg, self.g_siemens);
+        st.conductance(self.pos, self.neg, self.branch.g_siemens + self.g_damping_siemens);
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
         self.emf_v = self.scale * self.emf.at(ctx.t_s);
-        rhs.current(self.neg, self.pos, self.g_siemens * self.emf_v + self.history_a);
+        let g = self.branch.g_siemens + self.g_damping_siemens;
+        rhs.current(self.neg, self.pos, g * self.emf_v + self.branch.history_a);
     }
-    fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
-        // The series branch sees u = e - v; i = G u + h; h' = G (u + (2L/dt - R) i).
-        let u = self.emf_v - (sol.v(self.pos) - sol.v(self.neg));
-        self.current_a = self.g_siemens * u + self.history_a;
-        self.history_a = if self.l_h > 0.0 { self.g_siemens * (u + (self.k(ctx.dt_s) - self.r_ohm) * self.current_a) } else { 0.0 };
+    fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
+        // The series branch sees u = e - v.
+        self.branch.step(self.emf_v - (sol.v(self.pos) - sol.v(self.neg)));
     }
     any_component!();
 }
@@ -146,8 +151,8 @@ impl Component for ThreePhaseSource {
     fn name(&self) -> &str {
         &self.name
     }
-    fn init(&mut self, dt_s: f64) -> Result<(), PlantError> {
-        self.phases.iter_mut().try_for_each(|p| p.init(dt_s))
+    fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
+        self.phases.iter_mut().try_for_each(|p| p.init(ctx))
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, s: SwitchState) {
         self.phases.iter().for_each(|p| p.stamp_matrix(st, s));

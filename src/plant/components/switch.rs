@@ -3,7 +3,7 @@
 
 use super::any_component;
 use crate::plant::error::{check, PlantError};
-use crate::plant::network::{Component, NodeId, Rhs, Solution, StepContext, Stamper, SwitchId, SwitchState, GROUND};
+use crate::plant::network::{Component, NodeId, Rhs, Solution, Stamper, StepContext, SwitchId, SwitchState, GROUND};
 
 /// A breaker: one switch bit operating every pole `(a_i, b_i)` together. Closed: `r_on_ohm`;
 /// open: `r_off_ohm` (large, so that no node floats). It opens at the commanded instant, not at a
@@ -19,7 +19,13 @@ pub struct Breaker {
 
 impl Breaker {
     /// A breaker on `poles` controlled by `switch`.
-    pub fn new(name: impl Into<String>, poles: Vec<(NodeId, NodeId)>, switch: SwitchId, r_on_ohm: f64, r_off_ohm: f64) -> Result<Self, PlantError> {
+    pub fn new(
+        name: impl Into<String>,
+        poles: Vec<(NodeId, NodeId)>,
+        switch: SwitchId,
+        r_on_ohm: f64,
+        r_off_ohm: f64,
+    ) -> Result<Self, PlantError> {
         let name = name.into();
         check(r_on_ohm > 0.0, &name, "r_on_ohm", r_on_ohm, "a positive closed resistance [ohm]")?;
         check(r_off_ohm > r_on_ohm, &name, "r_off_ohm", r_off_ohm, "an open resistance above r_on_ohm [ohm]")?;
@@ -73,7 +79,13 @@ pub struct Fault {
 
 impl Fault {
     /// A fault of `kind` at `bus` through `r_fault_ohm > 0`, controlled by `switch`.
-    pub fn new(name: impl Into<String>, bus: [NodeId; 3], kind: FaultKind, r_fault_ohm: f64, switch: SwitchId) -> Result<Self, PlantError> {
+    pub fn new(
+        name: impl Into<String>,
+        bus: [NodeId; 3],
+        kind: FaultKind,
+        r_fault_ohm: f64,
+        switch: SwitchId,
+    ) -> Result<Self, PlantError> {
         let name = name.into();
         check(r_fault_ohm > 0.0, &name, "r_fault_ohm", r_fault_ohm, "a positive fault resistance [ohm]")?;
         if let FaultKind::LineToGround(p) = kind {

@@ -25,7 +25,8 @@ impl LinearSolver for DenseLu {
         let mut perm: Vec<usize> = (0..n).collect();
         let scale = matrix.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
         for k in 0..n {
-            let (p, pivot) = (k..n).map(|r| (r, lu[r * n + k].abs())).fold((k, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+            let (p, pivot) =
+                (k..n).map(|r| (r, lu[r * n + k].abs())).fold((k, -1.0), |a, b| if b.1 > a.1 { b } else { a });
             if pivot <= 1e-14 * scale {
                 return Err(perm[k]);
             }

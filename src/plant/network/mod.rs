@@ -80,6 +80,28 @@ pub struct StepContext {
     pub switches: SwitchState,
 }
 
+/// What components need to build their companion models.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitContext {
+    /// Step [s].
+    pub dt_s: f64,
+    /// When set to `alpha`, every inductive branch gets a parallel resistor `alpha 2L / dt`
+    /// (Dommel's damped trapezoidal rule): it damps the step-to-step voltage oscillation that
+    /// the plain trapezoidal rule leaves at nodes joined only by inductances after a
+    /// discontinuity, at an error of `w dt / (2 alpha)` of the branch admittance at `w`.
+    pub inductor_damping: Option<f64>,
+}
+
+impl InitContext {
+    /// The damping conductance [S] across an inductance `l_h` (0 without damping).
+    pub fn damping_conductance(&self, l_h: f64) -> f64 {
+        match self.inductor_damping {
+            Some(alpha) if l_h > 0.0 => self.dt_s / (2.0 * alpha * l_h),
+            _ => 0.0,
+        }
+    }
+}
+
 /// Writes conductances into the nodal matrix. Stamps touching [`GROUND`] are dropped here.
 pub struct Stamper<'a> {
     n: usize,
@@ -143,9 +165,9 @@ impl Solution<'_> {
 pub trait Component: Any + Send {
     /// Name, for errors and look-ups.
     fn name(&self) -> &str;
-    /// Compute companion conductances for step `dt_s`.
-    fn init(&mut self, dt_s: f64) -> Result<(), PlantError> {
-        let _ = dt_s;
+    /// Compute companion conductances for the step `ctx.dt_s`.
+    fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
+        let _ = ctx;
         Ok(())
     }
     /// Stamp conductances for the given switch state; called only when a factorization is built.
@@ -181,6 +203,7 @@ impl<C> Copy for Handle<C> {}
 /// Assembles a [`Network`].
 #[derive(Default)]
 pub struct NetworkBuilder {
+    inductor_damping: Option<f64>,
     nodes: Vec<String>,
     switches: Vec<(String, bool)>,
     components: Vec<Box<dyn Component>>,
@@ -190,6 +213,14 @@ impl NetworkBuilder {
     /// An empty network.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Damp every inductive branch with a parallel resistor `alpha 2L/dt` (see
+    /// [`InitContext::inductor_damping`]); `alpha` about 10 keeps the error below 0.1 % at 60 Hz
+    /// and 50 us.
+    pub fn damp_inductors(&mut self, alpha: f64) -> &mut Self {
+        self.inductor_damping = Some(alpha);
+        self
     }
 
     /// A new node.
@@ -221,9 +252,13 @@ impl NetworkBuilder {
         if self.switches.len() > 64 {
             return Err(PlantError::new(PlantErrorKind::TooManySwitches(self.switches.len())));
         }
+        if let Some(alpha) = self.inductor_damping {
+            super::error::check(alpha >= 1.0, "network", "inductor_damping", alpha, "a damping factor >= 1")?;
+        }
+        let ctx = InitContext { dt_s, inductor_damping: self.inductor_damping };
         let mut components = self.components;
         for c in &mut components {
-            c.init(dt_s)?;
+            c.init(&ctx)?;
         }
         let n = self.nodes.len();
         let state =
@@ -291,7 +326,10 @@ impl Network {
         let lu = &self.cache[&self.state.0];
         lu.solve(&self.rhs, &mut self.v);
         if let Some(i) = self.v.iter().position(|x| !x.is_finite()) {
-            let kind = PlantErrorKind::Diverged { variable: format!("voltage of node {}", self.node_names[i]), value: self.v[i] };
+            let kind = PlantErrorKind::Diverged {
+                variable: format!("voltage of node {}", self.node_names[i]),
+                value: self.v[i],
+            };
             return Err(PlantError::new(kind).at(ctx.t_s));
         }
         let sol = Solution { v: &self.v };
