@@ -9,7 +9,9 @@
 //! Derivations: `docs/models/emt_network.md`.
 
 pub mod components;
+pub mod drive_train;
 pub mod network;
+pub mod turbine;
 
 mod error;
 pub use error::{PlantError, PlantErrorKind};
