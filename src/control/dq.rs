@@ -139,6 +139,21 @@ impl Controller for DqController {
         }
     }
 
+    fn initialize(&mut self, output: Dq) {
+        self.reset();
+        match &mut self.axes {
+            Axes::Pi([d, q]) => {
+                d.preset(output.d);
+                q.preset(output.q);
+            }
+            Axes::Flc(axes) => {
+                let [d, q] = &mut **axes;
+                d.preset(output.d);
+                q.preset(output.q);
+            }
+        }
+    }
+
     fn step(&mut self, error: Dq, dt_s: f64) -> Result<Dq, ControlError> {
         check_step(error, dt_s)?;
         Ok(match &mut self.axes {

@@ -84,6 +84,11 @@ impl Flc {
         self.output = 0.0;
     }
 
+    /// Set the integrated output (clamped to the limits); the derivative memory is kept.
+    pub fn preset(&mut self, output: f64) {
+        self.output = output.clamp(self.gains.output_min_pu, self.gains.output_max_pu);
+    }
+
     /// The integrated output [pu].
     pub fn output(&self) -> f64 {
         self.output

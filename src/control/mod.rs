@@ -93,6 +93,9 @@ pub trait Controller: Send {
     fn kind(&self) -> ControllerKind;
     /// Clear every state (integrators, derivative memory).
     fn reset(&mut self);
+    /// Bumpless start: reset, then set the integrators so that a zero error keeps the command at
+    /// `output` (a plant started in a steady state keeps it).
+    fn initialize(&mut self, output: Dq);
     /// One sample: errors in, commands out (before decoupling), both per unit.
     fn step(&mut self, error: Dq, dt_s: f64) -> Result<Dq, ControlError>;
     /// Change one parameter while running; takes effect at the next step. A rejected value

@@ -44,6 +44,11 @@ impl Pi {
         self.integral = 0.0;
     }
 
+    /// Set the integrator so that zero error gives `output` (clamped to the limits).
+    pub fn preset(&mut self, output: f64) {
+        self.integral = output.clamp(self.gains.output_min_pu, self.gains.output_max_pu);
+    }
+
     /// The integrator state [pu].
     pub fn integral(&self) -> f64 {
         self.integral

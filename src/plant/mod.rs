@@ -9,8 +9,10 @@
 //! Derivations: `docs/models/emt_network.md`.
 
 pub mod components;
+pub mod dfig_plant;
 pub mod drive_train;
 pub mod network;
+pub mod pll;
 pub mod turbine;
 
 mod error;

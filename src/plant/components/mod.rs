@@ -2,11 +2,13 @@
 //! `docs/models/emt_network.md`).
 
 mod companion;
+mod converter;
 mod dfig;
 mod passive;
 mod source;
 mod switch;
 
+pub use converter::AveragedConverter;
 pub use dfig::{abc_to_dq, dq_to_abc, expj, steady_state_currents, Cplx, Dfig, DfigParams, DfigPu};
 pub use passive::{Capacitor, Resistor, SeriesRl};
 pub use source::{ThreePhaseSource, VoltageSource, Waveform};

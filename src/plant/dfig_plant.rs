@@ -1,0 +1,446 @@
+//! A grid-connected DFIG wind turbine: the network (grid Thevenin equivalent, transformer,
+//! stator bus with a fault switch), the machine, the averaged rotor- and grid-side converters
+//! with the DC link, the grid-side converter's own control, the PLL, the turbine and drive train,
+//! and the rotor-side reference calculator with its decoupling terms.
+//!
+//! The rotor-side current loops are the thesis's controller loops: the plant computes their
+//! errors ([`DfigPlant::rotor_current_errors`]) and takes the controller's command
+//! ([`DfigPlant::set_rotor_command`]); whatever controller runs there (PI, type-1, type-2, a
+//! ROS 2 node) is outside the plant. Per unit on the machine rating; the dq frame of all the
+//! control is the PLL's (stator-voltage oriented).
+
+use super::components::{abc_to_dq, dq_to_abc, expj, AveragedConverter, Cplx, Dfig, DfigParams, DfigPu, Fault, FaultKind, SeriesRl, ThreePhaseSource};
+use super::drive_train::{DriveTrain, DriveTrainParams};
+use super::error::{check, PlantError, PlantErrorKind};
+use super::network::{Handle, Network, NetworkBuilder, NodeId, SwitchId};
+use super::pll::Pll;
+use super::turbine::{Mppt, PitchController, Turbine};
+use crate::control::Dq;
+use std::f64::consts::TAU;
+
+/// Parameters of a DFIG on a grid (defaults: the thesis's real-time `smib` case where it is
+/// specific, REFERENCES.md §3 where it is silent).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DfigPlantParams {
+    /// Machine rating [VA] (2 MW, THESIS.md §3.7).
+    pub rating_va: f64,
+    /// Stator line-to-line voltage [V rms] (690).
+    pub v_rms_ll_v: f64,
+    /// Grid frequency [Hz] (60).
+    pub frequency_hz: f64,
+    /// Machine data in per unit of the rating (the MathWorks 1.5 MW set: the thesis gives none).
+    pub machine_pu: DfigPu,
+    /// Grid short-circuit power over the rating (a 230 kV grid: 20).
+    pub short_circuit_ratio: f64,
+    /// Grid X/R (10).
+    pub grid_x_over_r: f64,
+    /// Transformer leakage reactance and resistance [pu of the rating] (0.06, 0.006).
+    pub transformer_x_pu: f64,
+    /// Transformer winding resistance [pu].
+    pub transformer_r_pu: f64,
+    /// Converter rating over the machine rating (0.4, THESIS.md §3.7).
+    pub converter_fraction: f64,
+    /// Stator-to-rotor turns ratio (0.34, Abad et al.'s 2 MW machine).
+    pub turns_ratio: f64,
+    /// DC link voltage [V] (1150) and capacitance [F] (10 mF; REFERENCES.md §3).
+    pub dc_link_v: f64,
+    /// DC link capacitance [F].
+    pub dc_link_c_f: f64,
+    /// Largest modulation index (1.15: space-vector modulation).
+    pub max_modulation: f64,
+    /// Grid-side choke [pu of the converter rating] (L 0.3, R 0.003; REFERENCES.md §3).
+    pub gsc_choke_l_pu: f64,
+    /// Grid-side choke resistance [pu of the converter rating].
+    pub gsc_choke_r_pu: f64,
+    /// Grid-side current PI (kp 0.83, ki 5 pu) and DC voltage PI (kp 8, ki 400 pu).
+    pub gsc_current_pi: [f64; 2],
+    /// DC voltage PI gains.
+    pub gsc_dc_pi: [f64; 2],
+    /// Stator reactive power reference, generated [pu] (0).
+    pub q_ref_pu: f64,
+    /// Fault resistance [ohm] (0.001).
+    pub fault_r_ohm: f64,
+    /// Rated generator speed at base wind [pu] (1.2).
+    pub rated_speed_pu: f64,
+    /// Drive train.
+    pub drive_train: DriveTrainParams,
+    /// Initial wind speed [m/s] (12).
+    pub wind_m_s: f64,
+}
+
+impl Default for DfigPlantParams {
+    fn default() -> Self {
+        Self {
+            rating_va: 2.0e6,
+            v_rms_ll_v: 690.0,
+            frequency_hz: 60.0,
+            machine_pu: DfigPu::MATHWORKS_1_5MW,
+            short_circuit_ratio: 20.0,
+            grid_x_over_r: 10.0,
+            transformer_x_pu: 0.06,
+            transformer_r_pu: 0.006,
+            converter_fraction: 0.4,
+            turns_ratio: 0.34,
+            dc_link_v: 1150.0,
+            dc_link_c_f: 10e-3,
+            max_modulation: 1.15,
+            gsc_choke_l_pu: 0.3,
+            gsc_choke_r_pu: 0.003,
+            gsc_current_pi: [0.83, 5.0],
+            gsc_dc_pi: [8.0, 400.0],
+            q_ref_pu: 0.0,
+            fault_r_ohm: 1e-3,
+            rated_speed_pu: 1.2,
+            drive_train: DriveTrainParams::default(),
+            wind_m_s: 12.0,
+        }
+    }
+}
+
+/// Per-unit bases of the machine (peak phase quantities: `P = v_d i_d + v_q i_q` in pu).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bases {
+    /// Peak phase voltage [V].
+    pub v: f64,
+    /// Peak phase current [A].
+    pub i: f64,
+    /// Impedance [ohm].
+    pub z: f64,
+    /// Angular frequency [rad/s].
+    pub w: f64,
+    /// Power [W].
+    pub s: f64,
+}
+
+/// Measurements the telemetry and metrics read, per unit unless named otherwise.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DfigMeasurements {
+    /// Stator voltage magnitude [pu].
+    pub stator_voltage_pu: f64,
+    /// Stator active and reactive power, generated [pu].
+    pub stator_p_pu: f64,
+    /// Stator reactive power, generated [pu].
+    pub stator_q_pu: f64,
+    /// Total active power to the grid (stator + grid-side converter) [pu].
+    pub total_p_pu: f64,
+    /// DC link voltage [pu of nominal].
+    pub dc_link_pu: f64,
+    /// Rotor current in the PLL frame [pu].
+    pub rotor_current: Cplx,
+    /// Stator current magnitude [pu].
+    pub stator_current_pu: f64,
+    /// Generator speed [pu].
+    pub speed_pu: f64,
+    /// Electromagnetic torque, generated [pu].
+    pub torque_pu: f64,
+    /// Mechanical power from the turbine [pu].
+    pub mechanical_p_pu: f64,
+    /// Pitch [deg].
+    pub pitch_deg: f64,
+}
+
+/// The DFIG plant.
+pub struct DfigPlant {
+    p: DfigPlantParams,
+    bases: Bases,
+    machine: DfigParams,
+    net: Network,
+    grid: Handle<ThreePhaseSource>,
+    dfig: Handle<Dfig>,
+    gsc: Handle<AveragedConverter>,
+    stator_bus: [NodeId; 3],
+    fault_3ph: SwitchId,
+    fault_slg: SwitchId,
+    pll: Pll,
+    turbine: Turbine,
+    mppt: Mppt,
+    pitch: PitchController,
+    drive: DriveTrain,
+    dc_link_v: f64,
+    gsc_current_integral: Cplx,
+    gsc_dc_integral: f64,
+    /// Rotor-side command from the controller (before decoupling) [pu, PLL frame].
+    rotor_command: Cplx,
+    /// Wind speed [m/s].
+    pub wind_m_s: f64,
+    /// Reactive power reference, generated [pu].
+    pub q_ref_pu: f64,
+    rotor_reference: Cplx,
+}
+
+impl DfigPlant {
+    /// Build the plant at step `dt_s`, started in the steady state of its initial wind speed on
+    /// the MPPT curve.
+    pub fn new(p: DfigPlantParams, dt_s: f64) -> Result<Self, PlantError> {
+        check(p.rating_va > 0.0, "dfig_plant", "rating_va", p.rating_va, "a positive rating [VA]")?;
+        check(p.short_circuit_ratio > 1.0, "dfig_plant", "short_circuit_ratio", p.short_circuit_ratio, "a ratio above 1")?;
+        check(p.dc_link_c_f > 0.0, "dfig_plant", "dc_link_c_f", p.dc_link_c_f, "a positive capacitance [F]")?;
+        check(p.converter_fraction > 0.0 && p.converter_fraction <= 1.0, "dfig_plant", "converter_fraction", p.converter_fraction, "a fraction in (0, 1]")?;
+        let v = p.v_rms_ll_v * (2.0f64 / 3.0).sqrt();
+        let i = p.rating_va / (1.5 * v);
+        let w = TAU * p.frequency_hz;
+        let bases = Bases { v, i, z: v / i, w, s: p.rating_va };
+        let machine = DfigParams::from_pu(p.rating_va, p.v_rms_ll_v, p.frequency_hz, p.machine_pu);
+        let turbine = Turbine { base_speed_pu: p.rated_speed_pu, ..Turbine::default() };
+        let mppt = Mppt { speeds_pu: [0.7, 0.71, p.rated_speed_pu, p.rated_speed_pu + 0.01], power_c_pu: turbine.power_at_base_wind_pu };
+        mppt.validate()?;
+
+        // Operating point: optimal speed for the wind, MPPT power, Q reference; stator at 1 pu.
+        let speed = (p.rated_speed_pu * p.wind_m_s / turbine.base_wind_m_s).clamp(0.72, p.rated_speed_pu);
+        let p_total = mppt.power_pu(speed);
+        let slip = 1.0 - speed;
+        let lp = &p.machine_pu;
+        let (ls, lr, lm) = (lp.lls + lp.lm, lp.llr + lp.lm, lp.lm);
+        let v_s = Cplx::new(1.0, 0.0);
+        let i_r = rotor_reference(lp, v_s, p_total / (1.0 - slip), p.q_ref_pu);
+        // Stator current from v_s = R_s i_s + j psi_s, psi_s = L_s i_s + L_m i_r (pu, w = 1).
+        let i_s = (v_s - Cplx::new(0.0, lm) * i_r) / Cplx::new(lp.rs, ls);
+        let psi_r = i_r * lr + i_s * lm;
+        let v_r = i_r * lp.rr + Cplx::new(0.0, slip) * psi_r;
+        let p_rotor = (v_r * i_r.conj()).re; // into the rotor
+        // Grid-side converter delivers what the rotor draws from the DC link (into the bus).
+        let i_g = Cplx::new(-p_rotor / v_s.re, 0.0);
+        // The grid receives i_g - i_s; its EMF is v_s minus the drop across grid + transformer.
+        let z_grid = 1.0 / p.short_circuit_ratio;
+        let r_grid = z_grid / (1.0 + p.grid_x_over_r * p.grid_x_over_r).sqrt();
+        let z_total = Cplx::new(r_grid + p.transformer_r_pu, r_grid * p.grid_x_over_r + p.transformer_x_pu);
+        let emf = v_s - z_total * (i_g - i_s);
+
+        let mut b = NetworkBuilder::new();
+        b.damp_inductors(10.0);
+        let grid_bus = b.bus3("grid");
+        let stator_bus = b.bus3("stator");
+        let grid = b.add(ThreePhaseSource::new(
+            "grid",
+            grid_bus,
+            p.v_rms_ll_v * emf.norm(),
+            p.frequency_hz,
+            emf.arg(),
+            r_grid * bases.z,
+            r_grid * p.grid_x_over_r * bases.z / w,
+        )?);
+        let i_to_grid = i_g - i_s;
+        for k in 0..3 {
+            let phase = -(k as f64) * TAU / 3.0;
+            let i0 = (i_to_grid * expj(phase)).re * bases.i;
+            let rt = p.transformer_r_pu * bases.z;
+            let lt = p.transformer_x_pu * bases.z / w;
+            let u0 = (Cplx::new(p.transformer_r_pu, p.transformer_x_pu) * i_to_grid * expj(phase)).re * bases.v;
+            b.add(SeriesRl::new(format!("transformer.{k}"), stator_bus[k], grid_bus[k], rt, lt)?.with_initial(i0, u0));
+        }
+        let fault_3ph = b.switch("fault_3ph", false);
+        b.add(Fault::new("fault_3ph", stator_bus, FaultKind::ThreePhase, p.fault_r_ohm, fault_3ph)?);
+        let fault_slg = b.switch("fault_slg", false);
+        b.add(Fault::new("fault_slg", stator_bus, FaultKind::LineToGround(0), p.fault_r_ohm, fault_slg)?);
+        let mut m = Dfig::new("dfig", stator_bus, machine, speed * w)?;
+        m.rotor_voltage = v_r * bases.v;
+        m.set_steady_state(v_s * bases.v);
+        let dfig = b.add(m);
+        let conv_z = bases.z / p.converter_fraction;
+        let mut conv = AveragedConverter::new("gsc", stator_bus, p.gsc_choke_r_pu * conv_z, p.gsc_choke_l_pu * conv_z / w)?;
+        let z_choke = Cplx::new(p.gsc_choke_r_pu, p.gsc_choke_l_pu) / p.converter_fraction;
+        let e_g = v_s + z_choke * i_g;
+        conv.set_initial(dq_to_abc(v_s * bases.v, 0.0), dq_to_abc(e_g * bases.v, 0.0), dq_to_abc(i_g * bases.i, 0.0));
+        let gsc = b.add(conv);
+        let net = b.build(dt_s)?;
+
+        let t_mech = turbine.torque_pu(p.wind_m_s, speed, 0.0);
+        let drive = DriveTrain::new(p.drive_train, speed, t_mech)?;
+        let q_ref = p.q_ref_pu;
+        let wind = p.wind_m_s;
+        Ok(Self {
+            bases,
+            machine,
+            net,
+            grid,
+            dfig,
+            gsc,
+            stator_bus,
+            fault_3ph,
+            fault_slg,
+            pll: Pll::new(p.frequency_hz, 0.0),
+            turbine,
+            mppt,
+            pitch: PitchController::new(3.0, 30.0, p.rated_speed_pu + 0.01, 45.0, 2.0),
+            drive,
+            dc_link_v: p.dc_link_v,
+            gsc_current_integral: e_g - v_s,
+            gsc_dc_integral: -i_g.re,
+            rotor_command: Cplx::default(),
+            wind_m_s: wind,
+            q_ref_pu: q_ref,
+            rotor_reference: i_r,
+            p,
+        })
+        .map(|mut plant| {
+            plant.rotor_command = v_r - plant.decoupling(i_r, i_s, v_s);
+            plant
+        })
+    }
+
+    /// Per-unit bases.
+    pub fn bases(&self) -> Bases {
+        self.bases
+    }
+
+    /// Simulation time [s].
+    pub fn time_s(&self) -> f64 {
+        self.net.time_s()
+    }
+
+    /// The controller command that holds the initial steady state (for a bumpless start).
+    pub fn steady_rotor_command(&self) -> Dq {
+        Dq { d: self.rotor_command.re, q: self.rotor_command.im }
+    }
+
+    /// Decoupling terms (THESIS.md eqs 3.21-3.22 written for any dq frame):
+    /// `j w_slip (sigma L_r i_r + (L_m / L_s) psi_s)`, `psi_s = (v_s - R_s i_s) / j` (pu).
+    fn decoupling(&self, i_r: Cplx, i_s: Cplx, v_s: Cplx) -> Cplx {
+        let lp = &self.p.machine_pu;
+        let (ls, lr, lm) = (lp.lls + lp.lm, lp.llr + lp.lm, lp.lm);
+        let sigma = 1.0 - lm * lm / (ls * lr);
+        let psi_s = (v_s - i_s * lp.rs) / Cplx::new(0.0, 1.0);
+        let slip_w = 1.0 - self.drive.generator_speed_pu;
+        Cplx::new(0.0, slip_w) * (i_r * (sigma * lr) + psi_s * (lm / ls))
+    }
+
+    /// Apply or clear a fault (`"fault_3ph"` or `"fault_slg"`).
+    pub fn set_fault(&mut self, name: &str, on: bool) -> Result<(), PlantError> {
+        let s = match name {
+            "fault_3ph" => self.fault_3ph,
+            "fault_slg" => self.fault_slg,
+            _ => return Err(PlantError::new(PlantErrorKind::UnknownName { what: "fault", name: name.into() })),
+        };
+        self.net.set_switch(s, on);
+        Ok(())
+    }
+
+    /// Scale the grid EMF (1 nominal, 0.85 for a 0.15 pu sag).
+    pub fn set_grid_voltage_scale(&mut self, scale: f64) {
+        self.net.get_mut(self.grid).set_scale(scale);
+    }
+
+    /// Rotor currents in the PLL frame [pu].
+    fn rotor_current_pll(&self) -> Cplx {
+        let m = self.net.get(self.dfig);
+        let theta_machine = (self.bases.w * self.net.time_s()) % TAU;
+        m.rotor_current() / self.bases.i * expj(theta_machine - self.pll.angle_rad)
+    }
+
+    fn stator_pll(&self) -> (Cplx, Cplx) {
+        let m = self.net.get(self.dfig);
+        let rot = expj((self.bases.w * self.net.time_s()) % TAU - self.pll.angle_rad);
+        (m.stator_voltage() / self.bases.v * rot, m.stator_current() / self.bases.i * rot)
+    }
+
+    /// The rotor-current control errors `i_r_ref - i_r` [pu] (d: active power, q: reactive),
+    /// with the references from MPPT and the Q set point (eq 3.16).
+    pub fn rotor_current_errors(&mut self) -> Dq {
+        let (v_s, _) = self.stator_pll();
+        let speed = self.drive.generator_speed_pu;
+        let p_stator = self.mppt.power_pu(speed) / speed.max(0.5);
+        let v = Cplx::new(v_s.re.max(0.1), 0.0);
+        self.rotor_reference = rotor_reference(&self.p.machine_pu, v, p_stator, self.q_ref_pu);
+        let e = self.rotor_reference - self.rotor_current_pll();
+        Dq { d: e.re, q: e.im }
+    }
+
+    /// The controller's command for the rotor-side converter [pu], before decoupling.
+    pub fn set_rotor_command(&mut self, c: Dq) {
+        self.rotor_command = Cplx::new(c.d, c.q);
+    }
+
+    /// Advance one network step: mechanics, grid-side control, rotor-side voltage (command +
+    /// decoupling, limited by the DC link), network, DC link.
+    pub fn step(&mut self) -> Result<(), PlantError> {
+        let dt = self.net.dt_s();
+        let w = self.bases.w;
+        // Mechanics.
+        let torque_e = -self.net.get(self.dfig).torque_nm() / (self.bases.s / (w / self.machine.pole_pairs));
+        let beta = self.pitch.step(self.drive.generator_speed_pu, dt);
+        let t_mech = self.turbine.torque_pu(self.wind_m_s, self.drive.turbine_speed_pu, beta);
+        self.drive.step(t_mech, torque_e, dt);
+        let speed_pu = self.drive.generator_speed_pu;
+        // PLL on the stator bus.
+        let v_abc = self.net.get(self.gsc).bus_voltages();
+        let v_bus = self.pll.step(v_abc, dt) / self.bases.v;
+        let theta = self.pll.angle_rad;
+        let theta_machine = (w * (self.net.time_s() + dt)) % TAU;
+        // Grid-side converter: DC voltage and current PI loops, decoupled, in the PLL frame.
+        let vdc_limit = self.p.max_modulation * self.dc_link_v / 2.0 / self.bases.v;
+        let gsc = self.net.get(self.gsc);
+        let i_g = abc_to_dq(gsc.currents(), theta) / self.bases.i;
+        let e_dc = self.dc_link_v / self.p.dc_link_v - 1.0;
+        let [kp_dc, ki_dc] = self.p.gsc_dc_pi;
+        self.gsc_dc_integral += ki_dc * e_dc * dt;
+        let i_limit = self.p.converter_fraction * 1.1;
+        let i_gd_ref = (kp_dc * e_dc + self.gsc_dc_integral).clamp(-i_limit, i_limit);
+        let i_ref = Cplx::new(i_gd_ref, 0.0);
+        let [kp_i, ki_i] = self.p.gsc_current_pi;
+        let err = i_ref - i_g;
+        self.gsc_current_integral += err * (ki_i * dt);
+        let x_choke = self.p.gsc_choke_l_pu / self.p.converter_fraction;
+        let mut e_g = v_bus + err * kp_i + self.gsc_current_integral + Cplx::new(0.0, x_choke) * i_g;
+        if e_g.norm() > vdc_limit {
+            e_g *= vdc_limit / e_g.norm();
+        }
+        self.net.get_mut(self.gsc).set_emf(dq_to_abc(e_g * self.bases.v, theta));
+        // Rotor-side converter: command + decoupling, limited by the DC link.
+        let (v_s, i_s) = self.stator_pll();
+        let i_r = self.rotor_current_pll();
+        let mut v_r = self.rotor_command + self.decoupling(i_r, i_s, v_s);
+        let vr_limit = self.p.max_modulation * self.dc_link_v / 2.0 * self.p.turns_ratio / self.bases.v;
+        if v_r.norm() > vr_limit {
+            v_r *= vr_limit / v_r.norm();
+        }
+        let m = self.net.get_mut(self.dfig);
+        m.rotor_speed_rad_s = speed_pu * w;
+        m.rotor_voltage = v_r * self.bases.v * expj(theta - theta_machine);
+        self.net.step()?;
+        // DC link energy balance: what the rotor draws and the grid-side converter delivers.
+        let p_rotor = self.net.get(self.dfig).rotor_power_w();
+        let p_gsc = self.net.get(self.gsc).emf_power_w();
+        let energy = 0.5 * self.p.dc_link_c_f * self.dc_link_v * self.dc_link_v - (p_rotor + p_gsc) * dt;
+        self.dc_link_v = (2.0 * energy.max(0.0) / self.p.dc_link_c_f).sqrt();
+        if !self.dc_link_v.is_finite() || !speed_pu.is_finite() {
+            let kind = PlantErrorKind::Diverged { variable: "dc link voltage or speed".into(), value: self.dc_link_v };
+            return Err(PlantError::new(kind).at(self.net.time_s()));
+        }
+        Ok(())
+    }
+
+    /// Measurements for telemetry and metrics.
+    pub fn measurements(&self) -> DfigMeasurements {
+        let m = self.net.get(self.dfig);
+        let (p_s, q_s) = m.stator_power();
+        let gsc = self.net.get(self.gsc);
+        let p_g: f64 = gsc.currents().iter().zip(gsc.bus_voltages()).map(|(i, v)| i * v).sum();
+        let (v_s, i_s) = self.stator_pll();
+        DfigMeasurements {
+            stator_voltage_pu: v_s.norm(),
+            stator_p_pu: -p_s / self.bases.s,
+            stator_q_pu: -q_s / self.bases.s,
+            total_p_pu: (-p_s + p_g) / self.bases.s,
+            dc_link_pu: self.dc_link_v / self.p.dc_link_v,
+            rotor_current: self.rotor_current_pll(),
+            stator_current_pu: i_s.norm(),
+            speed_pu: self.drive.generator_speed_pu,
+            torque_pu: -m.torque_nm() / (self.bases.s / (self.bases.w / self.machine.pole_pairs)),
+            mechanical_p_pu: self.turbine.power_pu(self.wind_m_s, self.drive.turbine_speed_pu, self.pitch.angle_deg()),
+            pitch_deg: self.pitch.angle_deg(),
+        }
+    }
+
+    /// The stator bus nodes.
+    pub fn stator_bus(&self) -> [NodeId; 3] {
+        self.stator_bus
+    }
+}
+
+/// Rotor current references (eq 3.16 in per unit, stator-voltage orientation, motor-convention
+/// currents): `i_rd = (L_s / (L_m v_sd)) P_gen`, `i_rq = -(L_s / (L_m v_sd)) Q_gen - v_sd / L_m`.
+pub fn rotor_reference(m: &DfigPu, v_s: Cplx, p_gen_pu: f64, q_gen_pu: f64) -> Cplx {
+    let ls = m.lls + m.lm;
+    let k = ls / (m.lm * v_s.re);
+    Cplx::new(k * p_gen_pu, -k * q_gen_pu - v_s.re / m.lm)
+}

@@ -1,0 +1,62 @@
+//! Synchronous-reference-frame phase-locked loop: drives the q component of the measured
+//! voltage (in its own frame) to zero with a PI on the normalized `v_q / |v|`, so the frame's
+//! d axis follows the voltage (stator-voltage orientation, THESIS.md §3.3).
+
+use crate::plant::components::{abc_to_dq, Cplx};
+use std::f64::consts::TAU;
+
+/// SRF-PLL state and gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pll {
+    /// Proportional gain [rad/s per unit of normalized v_q].
+    pub kp: f64,
+    /// Integral gain [rad/s^2 per unit].
+    pub ki: f64,
+    nominal_rad_s: f64,
+    integral_rad_s: f64,
+    /// Frame angle [rad].
+    pub angle_rad: f64,
+    /// Estimated angular frequency [rad/s].
+    pub frequency_rad_s: f64,
+}
+
+impl Pll {
+    /// A PLL at nominal frequency `f_hz`, locked to angle `angle_rad`. Gains for a ~20 Hz loop
+    /// bandwidth, damping 0.7 (kp = 2 zeta w_n, ki = w_n^2 with w_n = 2 pi 20).
+    pub fn new(f_hz: f64, angle_rad: f64) -> Self {
+        let wn = TAU * 20.0;
+        Self { kp: 2.0 * 0.7 * wn, ki: wn * wn, nominal_rad_s: TAU * f_hz, integral_rad_s: 0.0, angle_rad, frequency_rad_s: TAU * f_hz }
+    }
+
+    /// Track the phase voltages `v_abc`; returns the voltage vector in the new frame.
+    pub fn step(&mut self, v_abc: [f64; 3], dt_s: f64) -> Cplx {
+        let v = abc_to_dq(v_abc, self.angle_rad);
+        let norm = v.norm();
+        let err = if norm > 1e-9 { v.im / norm } else { 0.0 };
+        self.integral_rad_s += self.ki * err * dt_s;
+        self.frequency_rad_s = self.nominal_rad_s + self.kp * err + self.integral_rad_s;
+        self.angle_rad = (self.angle_rad + self.frequency_rad_s * dt_s).rem_euclid(TAU);
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::components::dq_to_abc;
+
+    #[test]
+    fn locks_onto_a_phase_and_frequency_step() {
+        let mut pll = Pll::new(60.0, 0.0);
+        let dt = 50e-6;
+        let w = TAU * 61.0;
+        let mut v = Cplx::new(0.0, 0.0);
+        for k in 0..40_000 {
+            let t = k as f64 * dt;
+            // A 61 Hz voltage starting 0.5 rad ahead.
+            v = pll.step(dq_to_abc(Cplx::new(100.0, 0.0), w * t + 0.5), dt);
+        }
+        assert!(v.im.abs() < 1e-3 * 100.0, "q component {}", v.im);
+        assert!((pll.frequency_rad_s - w).abs() < 1e-3 * w);
+    }
+}
