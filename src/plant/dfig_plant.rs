@@ -9,7 +9,10 @@
 //! ROS 2 node) is outside the plant. Per unit on the machine rating; the dq frame of all the
 //! control is the PLL's (stator-voltage oriented).
 
-use super::components::{abc_to_dq, dq_to_abc, expj, AveragedConverter, Cplx, Dfig, DfigParams, DfigPu, Fault, FaultKind, SeriesRl, ThreePhaseSource};
+use super::components::{
+    abc_to_dq, dq_to_abc, expj, AveragedConverter, Cplx, Dfig, DfigParams, DfigPu, Fault, FaultKind, SeriesRl,
+    ThreePhaseSource,
+};
 use super::drive_train::{DriveTrain, DriveTrainParams};
 use super::error::{check, PlantError, PlantErrorKind};
 use super::network::{Handle, Network, NetworkBuilder, NodeId, SwitchId};
@@ -62,6 +65,22 @@ pub struct DfigPlantParams {
     pub fault_r_ohm: f64,
     /// Rated generator speed at base wind [pu] (1.2).
     pub rated_speed_pu: f64,
+    /// Crowbar resistance [pu of the machine impedance, referred] (0.3).
+    pub crowbar_r_pu: f64,
+    /// Crowbar trigger: rotor current [pu] (2.0) or DC link voltage [pu] (1.1).
+    pub crowbar_trigger_current_pu: f64,
+    /// Crowbar trigger on the DC link voltage [pu].
+    pub crowbar_trigger_dc_pu: f64,
+    /// Crowbar release: rotor current below [pu] (1.2), after at least `crowbar_min_on_s` (0.06 s).
+    pub crowbar_release_current_pu: f64,
+    /// Shortest time the crowbar stays on [s].
+    pub crowbar_min_on_s: f64,
+    /// DC chopper: on above / off below [pu of the DC voltage] (1.1 / 1.05), resistance [ohm] (2).
+    pub chopper_on_pu: f64,
+    /// DC chopper release threshold [pu].
+    pub chopper_off_pu: f64,
+    /// DC chopper resistance [ohm].
+    pub chopper_r_ohm: f64,
     /// Drive train.
     pub drive_train: DriveTrainParams,
     /// Initial wind speed [m/s] (12).
@@ -91,6 +110,14 @@ impl Default for DfigPlantParams {
             q_ref_pu: 0.0,
             fault_r_ohm: 1e-3,
             rated_speed_pu: 1.2,
+            crowbar_r_pu: 0.3,
+            crowbar_trigger_current_pu: 2.0,
+            crowbar_trigger_dc_pu: 1.1,
+            crowbar_release_current_pu: 1.2,
+            crowbar_min_on_s: 0.06,
+            chopper_on_pu: 1.1,
+            chopper_off_pu: 1.05,
+            chopper_r_ohm: 2.0,
             drive_train: DriveTrainParams::default(),
             wind_m_s: 12.0,
         }
@@ -137,6 +164,12 @@ pub struct DfigMeasurements {
     pub mechanical_p_pu: f64,
     /// Pitch [deg].
     pub pitch_deg: f64,
+    /// Rotor-current errors (reference minus measurement) [pu], also while the crowbar is on.
+    pub rotor_current_error: Cplx,
+    /// Crowbar shorting the rotor.
+    pub crowbar_on: bool,
+    /// DC chopper conducting.
+    pub chopper_on: bool,
 }
 
 /// The DFIG plant.
@@ -151,6 +184,9 @@ pub struct DfigPlant {
     stator_bus: [NodeId; 3],
     fault_3ph: SwitchId,
     fault_slg: SwitchId,
+    crowbar: SwitchId,
+    crowbar_since_s: Option<f64>,
+    chopper_on: bool,
     pll: Pll,
     turbine: Turbine,
     mppt: Mppt,
@@ -173,16 +209,31 @@ impl DfigPlant {
     /// the MPPT curve.
     pub fn new(p: DfigPlantParams, dt_s: f64) -> Result<Self, PlantError> {
         check(p.rating_va > 0.0, "dfig_plant", "rating_va", p.rating_va, "a positive rating [VA]")?;
-        check(p.short_circuit_ratio > 1.0, "dfig_plant", "short_circuit_ratio", p.short_circuit_ratio, "a ratio above 1")?;
+        check(
+            p.short_circuit_ratio > 1.0,
+            "dfig_plant",
+            "short_circuit_ratio",
+            p.short_circuit_ratio,
+            "a ratio above 1",
+        )?;
         check(p.dc_link_c_f > 0.0, "dfig_plant", "dc_link_c_f", p.dc_link_c_f, "a positive capacitance [F]")?;
-        check(p.converter_fraction > 0.0 && p.converter_fraction <= 1.0, "dfig_plant", "converter_fraction", p.converter_fraction, "a fraction in (0, 1]")?;
+        check(
+            p.converter_fraction > 0.0 && p.converter_fraction <= 1.0,
+            "dfig_plant",
+            "converter_fraction",
+            p.converter_fraction,
+            "a fraction in (0, 1]",
+        )?;
         let v = p.v_rms_ll_v * (2.0f64 / 3.0).sqrt();
         let i = p.rating_va / (1.5 * v);
         let w = TAU * p.frequency_hz;
         let bases = Bases { v, i, z: v / i, w, s: p.rating_va };
         let machine = DfigParams::from_pu(p.rating_va, p.v_rms_ll_v, p.frequency_hz, p.machine_pu);
         let turbine = Turbine { base_speed_pu: p.rated_speed_pu, ..Turbine::default() };
-        let mppt = Mppt { speeds_pu: [0.7, 0.71, p.rated_speed_pu, p.rated_speed_pu + 0.01], power_c_pu: turbine.power_at_base_wind_pu };
+        let mppt = Mppt {
+            speeds_pu: [0.7, 0.71, p.rated_speed_pu, p.rated_speed_pu + 0.01],
+            power_c_pu: turbine.power_at_base_wind_pu,
+        };
         mppt.validate()?;
 
         // Operating point: optimal speed for the wind, MPPT power, Q reference; stator at 1 pu.
@@ -198,7 +249,7 @@ impl DfigPlant {
         let psi_r = i_r * lr + i_s * lm;
         let v_r = i_r * lp.rr + Cplx::new(0.0, slip) * psi_r;
         let p_rotor = (v_r * i_r.conj()).re; // into the rotor
-        // Grid-side converter delivers what the rotor draws from the DC link (into the bus).
+                                             // Grid-side converter delivers what the rotor draws from the DC link (into the bus).
         let i_g = Cplx::new(-p_rotor / v_s.re, 0.0);
         // The grid receives i_g - i_s; its EMF is v_s minus the drop across grid + transformer.
         let z_grid = 1.0 / p.short_circuit_ratio;
@@ -232,12 +283,15 @@ impl DfigPlant {
         b.add(Fault::new("fault_3ph", stator_bus, FaultKind::ThreePhase, p.fault_r_ohm, fault_3ph)?);
         let fault_slg = b.switch("fault_slg", false);
         b.add(Fault::new("fault_slg", stator_bus, FaultKind::LineToGround(0), p.fault_r_ohm, fault_slg)?);
-        let mut m = Dfig::new("dfig", stator_bus, machine, speed * w)?;
+        let crowbar = b.switch("crowbar", false);
+        let mut m =
+            Dfig::new("dfig", stator_bus, machine, speed * w)?.with_crowbar(crowbar, p.crowbar_r_pu * bases.z)?;
         m.rotor_voltage = v_r * bases.v;
         m.set_steady_state(v_s * bases.v);
         let dfig = b.add(m);
         let conv_z = bases.z / p.converter_fraction;
-        let mut conv = AveragedConverter::new("gsc", stator_bus, p.gsc_choke_r_pu * conv_z, p.gsc_choke_l_pu * conv_z / w)?;
+        let mut conv =
+            AveragedConverter::new("gsc", stator_bus, p.gsc_choke_r_pu * conv_z, p.gsc_choke_l_pu * conv_z / w)?;
         let z_choke = Cplx::new(p.gsc_choke_r_pu, p.gsc_choke_l_pu) / p.converter_fraction;
         let e_g = v_s + z_choke * i_g;
         conv.set_initial(dq_to_abc(v_s * bases.v, 0.0), dq_to_abc(e_g * bases.v, 0.0), dq_to_abc(i_g * bases.i, 0.0));
@@ -258,6 +312,9 @@ impl DfigPlant {
             stator_bus,
             fault_3ph,
             fault_slg,
+            crowbar,
+            crowbar_since_s: None,
+            chopper_on: false,
             pll: Pll::new(p.frequency_hz, 0.0),
             turbine,
             mppt,
@@ -333,9 +390,21 @@ impl DfigPlant {
         (m.stator_voltage() / self.bases.v * rot, m.stator_current() / self.bases.i * rot)
     }
 
-    /// The rotor-current control errors `i_r_ref - i_r` [pu] (d: active power, q: reactive),
-    /// with the references from MPPT and the Q set point (eq 3.16).
+    /// The rotor-current control errors `i_r_ref - i_r` [pu] (d: active power, q: reactive)
+    /// sent to the controller, with the references from MPPT and the Q set point (eq 3.16).
+    /// While the crowbar blocks the rotor-side converter they are zero, so the controller holds
+    /// its command and resumes from it when the converter is released (the raw errors stay in
+    /// [`DfigMeasurements::rotor_current_error`]).
     pub fn rotor_current_errors(&mut self) -> Dq {
+        let e = self.raw_rotor_current_errors();
+        if self.crowbar_since_s.is_some() {
+            Dq::default()
+        } else {
+            e
+        }
+    }
+
+    fn raw_rotor_current_errors(&mut self) -> Dq {
         let (v_s, _) = self.stator_pll();
         let speed = self.drive.generator_speed_pu;
         let p_stator = self.mppt.power_pu(speed) / speed.max(0.5);
@@ -400,13 +469,39 @@ impl DfigPlant {
         // DC link energy balance: what the rotor draws and the grid-side converter delivers.
         let p_rotor = self.net.get(self.dfig).rotor_power_w();
         let p_gsc = self.net.get(self.gsc).emf_power_w();
-        let energy = 0.5 * self.p.dc_link_c_f * self.dc_link_v * self.dc_link_v - (p_rotor + p_gsc) * dt;
+        let p_chopper = if self.chopper_on { self.dc_link_v * self.dc_link_v / self.p.chopper_r_ohm } else { 0.0 };
+        let energy = 0.5 * self.p.dc_link_c_f * self.dc_link_v * self.dc_link_v - (p_rotor + p_gsc + p_chopper) * dt;
         self.dc_link_v = (2.0 * energy.max(0.0) / self.p.dc_link_c_f).sqrt();
+        self.protection();
         if !self.dc_link_v.is_finite() || !speed_pu.is_finite() {
             let kind = PlantErrorKind::Diverged { variable: "dc link voltage or speed".into(), value: self.dc_link_v };
             return Err(PlantError::new(kind).at(self.net.time_s()));
         }
         Ok(())
+    }
+
+    /// Crowbar and chopper trigger/release logic, applied from the next step.
+    fn protection(&mut self) {
+        let t = self.net.time_s();
+        let i_r = self.net.get(self.dfig).rotor_current().norm() / self.bases.i;
+        let v_dc = self.dc_link_v / self.p.dc_link_v;
+        let p = &self.p;
+        match self.crowbar_since_s {
+            None if i_r > p.crowbar_trigger_current_pu || v_dc > p.crowbar_trigger_dc_pu => {
+                self.crowbar_since_s = Some(t);
+                self.net.set_switch(self.crowbar, true);
+            }
+            Some(since) if t - since >= p.crowbar_min_on_s && i_r < p.crowbar_release_current_pu => {
+                self.crowbar_since_s = None;
+                self.net.set_switch(self.crowbar, false);
+            }
+            _ => {}
+        }
+        if v_dc > p.chopper_on_pu {
+            self.chopper_on = true;
+        } else if v_dc < p.chopper_off_pu {
+            self.chopper_on = false;
+        }
     }
 
     /// Measurements for telemetry and metrics.
@@ -428,6 +523,9 @@ impl DfigPlant {
             torque_pu: -m.torque_nm() / (self.bases.s / (self.bases.w / self.machine.pole_pairs)),
             mechanical_p_pu: self.turbine.power_pu(self.wind_m_s, self.drive.turbine_speed_pu, self.pitch.angle_deg()),
             pitch_deg: self.pitch.angle_deg(),
+            rotor_current_error: self.rotor_reference - self.rotor_current_pll(),
+            crowbar_on: self.crowbar_since_s.is_some(),
+            chopper_on: self.chopper_on,
         }
     }
 

@@ -49,15 +49,33 @@ impl DriveTrain {
     /// A drive train at a steady state: both masses at `speed_pu`, the shaft carrying `torque_pu`.
     pub fn new(p: DriveTrainParams, speed_pu: f64, torque_pu: f64) -> Result<Self, PlantError> {
         check(p.h_turbine_s > 0.0, "drive_train", "h_turbine_s", p.h_turbine_s, "a positive inertia constant [s]")?;
-        check(p.h_generator_s > 0.0, "drive_train", "h_generator_s", p.h_generator_s, "a positive inertia constant [s]")?;
-        check(p.stiffness_pu_per_rad > 0.0, "drive_train", "stiffness_pu_per_rad", p.stiffness_pu_per_rad, "a positive stiffness")?;
+        check(
+            p.h_generator_s > 0.0,
+            "drive_train",
+            "h_generator_s",
+            p.h_generator_s,
+            "a positive inertia constant [s]",
+        )?;
+        check(
+            p.stiffness_pu_per_rad > 0.0,
+            "drive_train",
+            "stiffness_pu_per_rad",
+            p.stiffness_pu_per_rad,
+            "a positive stiffness",
+        )?;
         check(p.damping_pu >= 0.0, "drive_train", "damping_pu", p.damping_pu, "a damping >= 0")?;
-        Ok(Self { p, turbine_speed_pu: speed_pu, generator_speed_pu: speed_pu, twist_rad: torque_pu / p.stiffness_pu_per_rad })
+        Ok(Self {
+            p,
+            turbine_speed_pu: speed_pu,
+            generator_speed_pu: speed_pu,
+            twist_rad: torque_pu / p.stiffness_pu_per_rad,
+        })
     }
 
     /// Shaft torque [pu].
     pub fn shaft_torque_pu(&self) -> f64 {
-        self.p.stiffness_pu_per_rad * self.twist_rad + self.p.damping_pu * (self.turbine_speed_pu - self.generator_speed_pu)
+        self.p.stiffness_pu_per_rad * self.twist_rad
+            + self.p.damping_pu * (self.turbine_speed_pu - self.generator_speed_pu)
     }
 
     /// Advance `dt_s` with turbine torque `t_mech_pu` and generator torque `t_elec_pu` held
@@ -74,7 +92,9 @@ impl DriveTrain {
     /// `sqrt(K w_base (H_t + H_g) / (2 H_t H_g))`.
     pub fn shaft_mode_rad_s(&self) -> f64 {
         let p = &self.p;
-        (p.stiffness_pu_per_rad * p.base_rad_s * (p.h_turbine_s + p.h_generator_s) / (2.0 * p.h_turbine_s * p.h_generator_s)).sqrt()
+        (p.stiffness_pu_per_rad * p.base_rad_s * (p.h_turbine_s + p.h_generator_s)
+            / (2.0 * p.h_turbine_s * p.h_generator_s))
+            .sqrt()
     }
 }
 

@@ -25,7 +25,14 @@ impl Pll {
     /// bandwidth, damping 0.7 (kp = 2 zeta w_n, ki = w_n^2 with w_n = 2 pi 20).
     pub fn new(f_hz: f64, angle_rad: f64) -> Self {
         let wn = TAU * 20.0;
-        Self { kp: 2.0 * 0.7 * wn, ki: wn * wn, nominal_rad_s: TAU * f_hz, integral_rad_s: 0.0, angle_rad, frequency_rad_s: TAU * f_hz }
+        Self {
+            kp: 2.0 * 0.7 * wn,
+            ki: wn * wn,
+            nominal_rad_s: TAU * f_hz,
+            integral_rad_s: 0.0,
+            angle_rad,
+            frequency_rad_s: TAU * f_hz,
+        }
     }
 
     /// Track the phase voltages `v_abc`; returns the voltage vector in the new frame.

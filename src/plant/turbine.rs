@@ -78,7 +78,13 @@ impl Mppt {
         let s = self.speeds_pu;
         let ordered = s.windows(2).all(|w| w[0] < w[1]) && s[0] > 0.0;
         check(ordered, "mppt", "speeds_pu[0]", s[0], "increasing positive speeds A < B < C < D [pu]")?;
-        check(self.power_c_pu > 0.0 && self.power_c_pu < 1.0, "mppt", "power_c_pu", self.power_c_pu, "a power in (0, 1) [pu]")
+        check(
+            self.power_c_pu > 0.0 && self.power_c_pu < 1.0,
+            "mppt",
+            "power_c_pu",
+            self.power_c_pu,
+            "a power in (0, 1) [pu]",
+        )
     }
 
     /// Power reference [pu] at generator speed `w_pu`.
@@ -119,8 +125,22 @@ pub struct PitchController {
 
 impl PitchController {
     /// A controller at zero pitch.
-    pub fn new(kp_deg_per_pu: f64, ki_deg_per_pu_s: f64, speed_limit_pu: f64, max_deg: f64, max_rate_deg_s: f64) -> Self {
-        Self { kp_deg_per_pu, ki_deg_per_pu_s, speed_limit_pu, max_deg, max_rate_deg_s, integral_deg: 0.0, angle_deg: 0.0 }
+    pub fn new(
+        kp_deg_per_pu: f64,
+        ki_deg_per_pu_s: f64,
+        speed_limit_pu: f64,
+        max_deg: f64,
+        max_rate_deg_s: f64,
+    ) -> Self {
+        Self {
+            kp_deg_per_pu,
+            ki_deg_per_pu_s,
+            speed_limit_pu,
+            max_deg,
+            max_rate_deg_s,
+            integral_deg: 0.0,
+            angle_deg: 0.0,
+        }
     }
 
     /// The pitch angle [deg].
@@ -154,7 +174,10 @@ mod tests {
     fn cp_max_is_0_48_at_lambda_8_1() {
         // REFERENCES.md §3: cp_max = 0.48 at lambda = 8.1, beta = 0.
         assert!((power_coefficient(8.1, 0.0) - 0.48).abs() < 1e-3);
-        let best = (600..1000).map(|i| i as f64 / 100.0).map(|l| (power_coefficient(l, 0.0), l)).fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+        let best = (600..1000)
+            .map(|i| i as f64 / 100.0)
+            .map(|l| (power_coefficient(l, 0.0), l))
+            .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
         assert!((best.1 - 8.1).abs() < 0.1 && (best.0 - 0.48).abs() < 2e-3, "{best:?}");
         assert!(power_coefficient(8.1, 10.0) < 0.3, "pitching reduces cp");
     }

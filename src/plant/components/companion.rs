@@ -14,6 +14,7 @@ pub(crate) struct RlCompanion {
     pub history_a: f64,
     /// Branch current after the last step [A].
     pub current_a: f64,
+    voltage_v: f64,
 }
 
 impl RlCompanion {
@@ -28,11 +29,28 @@ impl RlCompanion {
         self.k_ohm = 2.0 * self.l_h / dt_s;
         self.g_siemens = 1.0 / (self.r_ohm + self.k_ohm);
         self.current_a = i0_a;
+        self.voltage_v = u0_v;
         self.history_a = if self.l_h > 0.0 { self.g_siemens * (u0_v + (self.k_ohm - self.r_ohm) * i0_a) } else { 0.0 };
+    }
+
+    /// Change the resistance between steps (a crowbar switching into a machine's rotor): the
+    /// conductance and the history are recomputed from the last step's voltage and current.
+    pub fn set_resistance(&mut self, r_ohm: f64) {
+        self.r_ohm = r_ohm;
+        self.g_siemens = 1.0 / (r_ohm + self.k_ohm);
+        if self.l_h > 0.0 {
+            self.history_a = self.g_siemens * (self.voltage_v + (self.k_ohm - r_ohm) * self.current_a);
+        }
+    }
+
+    /// The conductance this branch would have with resistance `r_ohm` [S].
+    pub fn conductance_with(&self, r_ohm: f64) -> f64 {
+        1.0 / (r_ohm + self.k_ohm)
     }
 
     /// The branch current for branch voltage `u_v` of this step; updates the history.
     pub fn step(&mut self, u_v: f64) -> f64 {
+        self.voltage_v = u_v;
         self.current_a = self.g_siemens * u_v + self.history_a;
         self.history_a =
             if self.l_h > 0.0 { self.g_siemens * (u_v + (self.k_ohm - self.r_ohm) * self.current_a) } else { 0.0 };

@@ -4,7 +4,7 @@
 use super::any_component;
 use super::companion::RlCompanion;
 use crate::plant::error::{check, PlantError};
-use crate::plant::network::{Component, InitContext, NodeId, Rhs, Solution, StepContext, Stamper, SwitchState, GROUND};
+use crate::plant::network::{Component, InitContext, NodeId, Rhs, Solution, Stamper, StepContext, SwitchState, GROUND};
 
 /// An averaged converter with choke `r_ohm`, `l_h` per phase. Its owner sets the phase EMFs
 /// before each step ([`AveragedConverter::set_emf`]).

@@ -16,7 +16,9 @@
 use super::any_component;
 use super::companion::RlCompanion;
 use crate::plant::error::{check, PlantError};
-use crate::plant::network::{Component, InitContext, NodeId, Rhs, Solution, Stamper, StepContext, SwitchState, GROUND};
+use crate::plant::network::{
+    Component, InitContext, NodeId, Rhs, Solution, Stamper, StepContext, SwitchId, SwitchState, GROUND,
+};
 use std::f64::consts::TAU;
 
 /// A space vector `d + j q` (num-complex's `Complex64`).
@@ -148,6 +150,10 @@ pub struct Dfig {
     i_s: Cplx,
     v_s: Cplx,
     i_s_abc: [f64; 3],
+    /// Crowbar: its switch bit and resistance (referred) [ohm]; while closed the rotor is shorted
+    /// through it and the converter's voltage is ignored.
+    crowbar: Option<(SwitchId, f64)>,
+    crowbar_on: bool,
     /// Phase voltage, EMF and current at t = 0 for the history terms (steady-state start).
     pending_history: Option<([f64; 3], [f64; 3], [f64; 3])>,
 }
@@ -183,7 +189,41 @@ impl Dfig {
             v_s: Cplx::default(),
             i_s_abc: [0.0; 3],
             pending_history: None,
+            crowbar: None,
+            crowbar_on: false,
         })
+    }
+
+    /// Add a crowbar of `r_ohm` (referred to the stator) switched by `switch`.
+    pub fn with_crowbar(mut self, switch: SwitchId, r_ohm: f64) -> Result<Self, PlantError> {
+        check(r_ohm > 0.0, &self.name, "crowbar_r_ohm", r_ohm, "a positive resistance [ohm]")?;
+        self.crowbar = Some((switch, r_ohm));
+        Ok(self)
+    }
+
+    /// True while the crowbar shorts the rotor.
+    pub fn crowbar_on(&self) -> bool {
+        self.crowbar_on
+    }
+
+    /// Rotor circuit resistance: the winding, plus the crowbar while it is on [ohm].
+    fn rotor_r(&self) -> f64 {
+        self.p.rr_ohm + self.crowbar.filter(|_| self.crowbar_on).map_or(0.0, |c| c.1)
+    }
+
+    /// The rotor voltage the rotor sees: the converter's, or 0 while the crowbar shorts it.
+    fn v_r(&self) -> Cplx {
+        if self.crowbar_on {
+            Cplx::new(0.0, 0.0)
+        } else {
+            self.rotor_voltage
+        }
+    }
+
+    /// The stator branch resistance `R_s + k^2 R_rotor` for a crowbar state [ohm].
+    fn stator_r(&self, crowbar_on: bool) -> f64 {
+        let rr = self.p.rr_ohm + self.crowbar.filter(|_| crowbar_on).map_or(0.0, |c| c.1);
+        self.p.rs_ohm + self.k_r * self.k_r * rr
     }
 
     /// Machine parameters.
@@ -200,7 +240,7 @@ impl Dfig {
     fn dpsi(&self, psi_r: Cplx, i_s: Cplx) -> Cplx {
         let i_r = self.rotor_current_of(psi_r, i_s);
         let slip_w = self.w_s - self.rotor_speed_rad_s;
-        self.rotor_voltage - i_r * self.p.rr_ohm - J * psi_r * slip_w
+        self.v_r() - i_r * self.rotor_r() - J * psi_r * slip_w
     }
 
     fn rotor_current_of(&self, psi_r: Cplx, i_s: Cplx) -> Cplx {
@@ -209,8 +249,8 @@ impl Dfig {
 
     /// The EMF behind the transient inductance for a rotor flux.
     fn emf(&self, psi_r: Cplx) -> Cplx {
-        let rr_lr = self.p.rr_ohm / self.p.lr_h();
-        (self.rotor_voltage - psi_r * rr_lr + J * psi_r * self.rotor_speed_rad_s) * self.k_r
+        let rr_lr = self.rotor_r() / self.p.lr_h();
+        (self.v_r() - psi_r * rr_lr + J * psi_r * self.rotor_speed_rad_s) * self.k_r
     }
 
     /// Stator current (into the machine), machine frame [A].
@@ -257,7 +297,7 @@ impl Dfig {
 
     /// Rotor active power into the rotor [W]: `1.5 Re(v_r i_r*)`.
     pub fn rotor_power_w(&self) -> f64 {
-        1.5 * (self.rotor_voltage * self.rotor_current().conj()).re
+        1.5 * (self.v_r() * self.rotor_current().conj()).re
     }
 
     /// Put the machine in the steady state for stator voltage `v_s` (machine frame), the
@@ -306,12 +346,20 @@ impl Component for Dfig {
         }
         Ok(())
     }
-    fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
-        for (&n, branch) in self.bus.iter().zip(&self.stator) {
-            st.conductance(n, GROUND, branch.g_siemens + self.g_damping_siemens);
+    fn stamp_matrix(&self, st: &mut Stamper<'_>, switches: SwitchState) {
+        let crowbar = self.crowbar.is_some_and(|c| switches.closed(c.0));
+        let g = self.stator[0].conductance_with(self.stator_r(crowbar)) + self.g_damping_siemens;
+        for &n in &self.bus {
+            st.conductance(n, GROUND, g);
         }
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
+        let crowbar = self.crowbar.is_some_and(|c| ctx.switches.closed(c.0));
+        if crowbar != self.crowbar_on {
+            self.crowbar_on = crowbar;
+            let r = self.stator_r(crowbar);
+            self.stator.iter_mut().for_each(|b| b.set_resistance(r));
+        }
         self.emf_v = dq_to_abc(self.emf(self.psi_r_predicted), self.theta(ctx.t_s));
         for ((&n, branch), &e) in self.bus.iter().zip(&self.stator).zip(&self.emf_v) {
             // Current leaving the node into the machine: G (v - e) + h.
@@ -329,9 +377,9 @@ impl Component for Dfig {
         // Trapezoidal corrector for the rotor flux given the new stator current (linear in
         // psi_r, solved exactly), then an Adams-Bashforth-2 predictor for the next step's EMF.
         let h = 0.5 * ctx.dt_s;
-        let rr_lr = self.p.rr_ohm / self.p.lr_h();
+        let rr_lr = self.rotor_r() / self.p.lr_h();
         let slip_w = self.w_s - self.rotor_speed_rad_s;
-        let forced = self.rotor_voltage + self.i_s * (rr_lr * self.p.lm_h);
+        let forced = self.v_r() + self.i_s * (rr_lr * self.p.lm_h);
         let rhs = self.psi_r + self.dpsi_previous * h + forced * h;
         let psi_new = rhs / Cplx::new(1.0 + h * rr_lr, h * slip_w);
         let dpsi_new = self.dpsi(psi_new, self.i_s);
