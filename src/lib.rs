@@ -5,12 +5,18 @@
 //! - [`fuzzy`]: type-1 and interval type-2 fuzzy sets, rule bases, inference, type reduction;
 //! - [`params`]: ROS 2 parameter files (the one configuration format of every node);
 //! - [`control`]: the [`control::Controller`] trait, PI and fuzzy controllers;
+//! - [`metrics`]: settling times, peaks, ISE, comparison tables;
 //! - [`plant`]: the EMT engine and its component models;
+//! - [`scenario`]: scenario files -> timed events;
+//! - [`sim`]: the in-process simulator (plant + controller + events, no DDS);
 //! - [`plot`]: PNG figures (membership functions, control surfaces).
 #![warn(missing_docs)]
 
 pub mod control;
 pub mod fuzzy;
+pub mod metrics;
 pub mod params;
 pub mod plant;
 pub mod plot;
+pub mod scenario;
+pub mod sim;

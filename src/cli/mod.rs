@@ -2,6 +2,7 @@
 //! docs, in its own module.
 
 mod flc;
+mod sim;
 
 use clap::{Parser, Subcommand};
 
@@ -19,11 +20,17 @@ enum Command {
     /// Evaluate, tabulate and plot fuzzy controllers from their parameter files.
     #[command(subcommand)]
     Flc(flc::FlcCommand),
+    /// Run one scenario in process with one controller: trace CSV, metrics JSON.
+    Sim(sim::SimArgs),
+    /// Run one scenario with PI, type-1 and type-2: the thesis's comparison table and plots.
+    Compare(sim::CompareArgs),
 }
 
 /// Run the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Flc(c) => flc::run(c),
+        Command::Sim(a) => sim::run_sim(a),
+        Command::Compare(a) => sim::run_compare(a),
     }
 }

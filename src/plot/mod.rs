@@ -139,3 +139,63 @@ pub fn control_surfaces(path: &Path, systems: &[(&str, &Fls)], grid: usize) -> R
     }
     root.present().map_err(wrap(path))
 }
+
+/// One panel of a time-series figure: a title, a y label and one line per labelled run.
+pub struct Panel<'a> {
+    /// Panel title.
+    pub title: &'a str,
+    /// y-axis label.
+    pub y_label: &'a str,
+    /// (label, points) per run.
+    pub series: Vec<(&'a str, Vec<(f64, f64)>)>,
+}
+
+/// Stacked time-series panels sharing the time axis (the thesis's figure layout: stator voltage,
+/// P, Q, DC link, rotor current).
+pub fn time_series(path: &Path, panels: &[Panel<'_>]) -> Result<(), PlotError> {
+    register_font();
+    let root = BitMapBackend::new(path, (1000, 220 * panels.len() as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(wrap(path))?;
+    let areas = root.split_evenly((panels.len(), 1));
+    for (panel, area) in panels.iter().zip(&areas) {
+        let points = panel.series.iter().flat_map(|s| s.1.iter());
+        let (mut t0, mut t1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        for &(t, y) in points {
+            t0 = t0.min(t);
+            t1 = t1.max(t);
+            if y.is_finite() {
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+        if !(t0 < t1) {
+            continue;
+        }
+        let pad = ((y1 - y0) * 0.08).max(1e-3);
+        let mut chart = ChartBuilder::on(area)
+            .caption(panel.title, ("sans-serif", 16))
+            .margin(6)
+            .x_label_area_size(26)
+            .y_label_area_size(50)
+            .build_cartesian_2d(t0..t1, (y0 - pad)..(y1 + pad))
+            .map_err(wrap(path))?;
+        chart.configure_mesh().x_desc("t [s]").y_desc(panel.y_label).light_line_style(WHITE.mix(0.0)).draw().map_err(wrap(path))?;
+        for (k, (label, pts)) in panel.series.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(1)))
+                .map_err(wrap(path))?
+                .label(*label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], color.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK.mix(0.3))
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(wrap(path))?;
+    }
+    root.present().map_err(wrap(path))
+}

@@ -1,0 +1,191 @@
+//! `t2grid sim` and `t2grid compare`: run chapter-3 scenarios in process.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use t2grid::control::DqController;
+use t2grid::metrics::{thesis_table_3_4, RunMetrics};
+use t2grid::params::ParamFile;
+use t2grid::plot::{time_series, Panel};
+use t2grid::scenario::Scenario;
+use t2grid::sim::{self, System, Trace};
+
+/// Which controller closes the rotor-side current loops.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Kind {
+    /// PI (THESIS.md Table 3.3).
+    Pi,
+    /// Type-1 FLC.
+    T1,
+    /// Interval type-2 FLC.
+    It2,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Pi => "pi",
+            Self::T1 => "t1",
+            Self::It2 => "it2",
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// Scenario name (params/scenarios/NAME.yaml) or path.
+    scenario: String,
+    /// Controller of the rotor-side current loops.
+    #[arg(long, value_enum, default_value = "it2")]
+    controller: Kind,
+    /// A controller parameter file instead of the scenario's default for the kind.
+    #[arg(long)]
+    controller_file: Option<PathBuf>,
+    /// Output directory (default out/SCENARIO-CONTROLLER).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Scenario name (params/scenarios/NAME.yaml) or path.
+    scenario: String,
+    /// Output directory (default out/SCENARIO).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn controller_file(scenario: &Scenario, kind: Kind) -> PathBuf {
+    let c = &scenario.controllers;
+    let chosen = match kind {
+        Kind::Pi => c.pi.clone(),
+        Kind::T1 => c.t1.clone(),
+        Kind::It2 => c.it2.clone(),
+    };
+    chosen.unwrap_or_else(|| {
+        let stem = match kind {
+            Kind::Pi => "ch3_rt_pi",
+            Kind::T1 => "ch3_rt_t1flc",
+            Kind::It2 => "ch3_rt_it2flc",
+        };
+        PathBuf::from(format!("params/controllers/{stem}.yaml"))
+    })
+}
+
+/// Run one scenario with one controller, with a progress bar.
+fn run_one(system: &System, scenario: &Scenario, file: &Path) -> Result<Trace> {
+    let (_, map) = ParamFile::load(file)?.only_node()?;
+    let mut controller = DqController::from_params(map)?;
+    let bar = ProgressBar::new((scenario.duration_s * 10.0).round() as u64);
+    bar.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} x0.1 s simulated").unwrap_or(ProgressStyle::default_bar()));
+    bar.set_message(format!("{} / {}", scenario.name, file.display()));
+    let trace = sim::run(system, scenario, &mut controller, |t| bar.set_position((t * 10.0) as u64))
+        .with_context(|| format!("running {} with {}", scenario.name, file.display()))?;
+    bar.finish_and_clear();
+    Ok(trace)
+}
+
+fn load(scenario: &str) -> Result<(Scenario, System)> {
+    let root = Path::new(".");
+    let (s, path) = Scenario::load(scenario, root)?;
+    let system = System::load_named(&s.system, root).with_context(|| format!("system `{}` of {}", s.system, path.display()))?;
+    Ok((s, system))
+}
+
+fn write_trace(trace: &Trace, path: &Path) -> Result<()> {
+    let f = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    trace.write_csv(std::io::BufWriter::new(f)).with_context(|| format!("writing {}", path.display()))
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or("-".into(), |x| format!("{x:.3}"))
+}
+
+pub fn run_sim(a: SimArgs) -> Result<()> {
+    let (scenario, system) = load(&a.scenario)?;
+    let file = a.controller_file.clone().unwrap_or_else(|| controller_file(&scenario, a.controller));
+    let started = std::time::Instant::now();
+    let trace = run_one(&system, &scenario, &file)?;
+    let wall = started.elapsed().as_secs_f64();
+    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.controller.name())));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    write_trace(&trace, &out.join("trace.csv"))?;
+    let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
+    let m = RunMetrics::of(&trace, on, off);
+    std::fs::write(out.join("metrics.json"), serde_json::to_string_pretty(&m)?)?;
+    println!("{}: {} with {} ({} s simulated in {:.2} s wall, {:.0}x real time)", scenario.name, scenario.description, file.display(), scenario.duration_s, wall, scenario.duration_s / wall);
+    println!("  voltage during fault {} pu, DC link peak {:.3} pu, rotor current peak {:.3} pu", fmt(m.voltage_during_fault_pu), m.dc_link_peak_pu, m.rotor_current_peak_pu);
+    println!("  settling after clearing: stator current {} s, rotor current {} s, power {} s; ISE {:.4}", fmt(m.stator_current_settling_s), fmt(m.rotor_current_settling_s), fmt(m.power_settling_s), m.ise);
+    println!("wrote {} and {}", out.join("trace.csv").display(), out.join("metrics.json").display());
+    Ok(())
+}
+
+pub fn run_compare(a: CompareArgs) -> Result<()> {
+    let (scenario, system) = load(&a.scenario)?;
+    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}", scenario.name)));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
+    let mut rows = Vec::new();
+    for kind in [Kind::Pi, Kind::T1, Kind::It2] {
+        let trace = run_one(&system, &scenario, &controller_file(&scenario, kind))?;
+        write_trace(&trace, &out.join(format!("trace_{}.csv", kind.name())))?;
+        let m = RunMetrics::of(&trace, on, off);
+        rows.push((kind, m, trace));
+    }
+    if rows.is_empty() {
+        bail!("no controller ran");
+    }
+    println!("{} - {}", scenario.name, scenario.description);
+    println!("{:<6}{:>18}{:>16}{:>20}{:>20}{:>13}{:>13}{:>10}", "", "V during fault", "DC link peak", "stator I settling", "rotor I settling", "rotor I peak", "P settling", "ISE");
+    println!("{:<6}{:>18}{:>16}{:>20}{:>20}{:>13}{:>13}{:>10}", "", "[pu] ours|thesis", "[pu] ours|thesis", "[s] ours|thesis", "[s] ours|thesis", "[pu]", "[s]", "[pu2 s]");
+    let mut csv = String::from("controller,voltage_during_fault_pu,thesis_voltage_pu,dc_link_peak_pu,thesis_dc_link_peak_pu,stator_current_settling_s,thesis_stator_settling_s,rotor_current_settling_s,thesis_rotor_settling_s,rotor_current_peak_pu,power_settling_s,ise\n");
+    let thesis_applies = scenario.name == "ch3_three_phase_fault";
+    let mut json = Vec::new();
+    for (kind, m, _) in &rows {
+        let t = thesis_table_3_4(kind.name()).filter(|_| thesis_applies);
+        let th = |i: usize| t.map_or("-".to_string(), |v| format!("{:.3}", v[i]));
+        println!(
+            "{:<6}{:>18}{:>16}{:>20}{:>20}{:>13.3}{:>13}{:>10.4}",
+            kind.name(),
+            format!("{}|{}", fmt(m.voltage_during_fault_pu), th(0)),
+            format!("{:.3}|{}", m.dc_link_peak_pu, th(1)),
+            format!("{}|{}", fmt(m.stator_current_settling_s), th(2)),
+            format!("{}|{}", fmt(m.rotor_current_settling_s), th(3)),
+            m.rotor_current_peak_pu,
+            fmt(m.power_settling_s),
+            m.ise
+        );
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            kind.name(),
+            fmt(m.voltage_during_fault_pu),
+            th(0),
+            m.dc_link_peak_pu,
+            th(1),
+            fmt(m.stator_current_settling_s),
+            th(2),
+            fmt(m.rotor_current_settling_s),
+            th(3),
+            m.rotor_current_peak_pu,
+            fmt(m.power_settling_s),
+            m.ise
+        ));
+        json.push(serde_json::json!({"controller": kind.name(), "metrics": m, "thesis_table_3_4": t}));
+    }
+    std::fs::write(out.join("comparison.csv"), csv)?;
+    std::fs::write(out.join("comparison.json"), serde_json::to_string_pretty(&json)?)?;
+    let series = |f: fn(&t2grid::sim::TraceRow) -> f64| -> Vec<(&str, Vec<(f64, f64)>)> {
+        rows.iter().map(|(k, _, tr)| (k.name(), tr.rows.iter().map(|r| (r.t_s, f(r))).collect())).collect()
+    };
+    let panels = [
+        Panel { title: "stator voltage", y_label: "pu", series: series(|r| r.stator_voltage_pu) },
+        Panel { title: "active power to the grid", y_label: "pu", series: series(|r| r.total_p_pu) },
+        Panel { title: "stator reactive power", y_label: "pu", series: series(|r| r.stator_q_pu) },
+        Panel { title: "DC link voltage", y_label: "pu", series: series(|r| r.dc_link_pu) },
+        Panel { title: "rotor current", y_label: "pu", series: series(|r| r.rotor_current_pu) },
+    ];
+    time_series(&out.join("responses.png"), &panels)?;
+    println!("wrote {}/comparison.csv, comparison.json, responses.png and the traces", out.display());
+    Ok(())
+}

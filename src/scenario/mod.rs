@@ -1,0 +1,180 @@
+//! Scenario files (`params/scenarios/NAME.yaml`, DESIGN.md §7): a system, a duration and timed
+//! events. The same file drives `t2grid sim` and (with the ROS 2 issue) the scenario node.
+//!
+//! ```yaml
+//! name: ch3_three_phase_fault
+//! description: three-phase short circuit at the DFIG terminals for 0.08 s (THESIS.md 3.7.4)
+//! system: smib
+//! duration_s: 3.0
+//! events:
+//!   - {at_s: 1.0, fault: fault_3ph, on: true}
+//!   - {at_s: 1.08, fault: fault_3ph, on: false}
+//!   - {at_s: 2.0, wind_m_s: 10.0}
+//!   - {at_s: 2.0, grid_voltage_pu: 0.85}
+//!   - {at_s: 2.0, q_ref_pu: 0.1}
+//! ```
+
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// A scenario file could not be used.
+#[derive(Debug, Error)]
+#[error("scenario {path}: {message}")]
+pub struct ScenarioError {
+    /// The file.
+    pub path: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// One timed event.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged, deny_unknown_fields)]
+pub enum Action {
+    /// Apply (`on: true`) or clear a fault switch of the system.
+    Fault {
+        /// Fault switch name (`fault_3ph`, `fault_slg`).
+        fault: String,
+        /// Applied or cleared.
+        on: bool,
+    },
+    /// Step the wind speed [m/s].
+    Wind {
+        /// New wind speed [m/s].
+        wind_m_s: f64,
+    },
+    /// Scale the grid's EMF (a remote sag: 0.85 for 0.15 pu).
+    GridVoltage {
+        /// EMF scale [pu].
+        grid_voltage_pu: f64,
+    },
+    /// Change the reactive power reference [pu, generated].
+    ReactivePower {
+        /// New reference [pu].
+        q_ref_pu: f64,
+    },
+}
+
+/// An event: when and what.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct Event {
+    /// Simulation time [s].
+    pub at_s: f64,
+    /// What happens.
+    #[serde(flatten)]
+    pub action: Action,
+}
+
+/// Controller files per kind, when a scenario uses others than the chapter-3 real-time ones.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerFiles {
+    /// PI controller file.
+    pub pi: Option<PathBuf>,
+    /// Type-1 FLC file.
+    pub t1: Option<PathBuf>,
+    /// Interval type-2 FLC file.
+    pub it2: Option<PathBuf>,
+}
+
+/// A scenario.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name (the file stem by convention).
+    pub name: String,
+    /// What it reproduces.
+    #[serde(default)]
+    pub description: String,
+    /// System name (`params/systems/NAME.yaml`).
+    pub system: String,
+    /// Simulated time [s].
+    pub duration_s: f64,
+    /// Timed events, applied in time order.
+    #[serde(default)]
+    pub events: Vec<Event>,
+    /// The window whose metrics the comparison reports: fault on and clearing times [s].
+    #[serde(default)]
+    pub disturbance_s: Option<[f64; 2]>,
+    /// Controller files per kind (default: params/controllers/ch3_rt_*.yaml).
+    #[serde(default)]
+    pub controllers: ControllerFiles,
+}
+
+impl Scenario {
+    /// Parse and validate scenario text; `path` names it in errors.
+    pub fn from_yaml_str(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let err = |message: String| ScenarioError { path: path.display().to_string(), message };
+        let mut s: Scenario = serde_yaml::from_str(text).map_err(|e| err(e.to_string()))?;
+        if !(s.duration_s.is_finite() && s.duration_s > 0.0) {
+            return Err(err(format!("duration_s = {} is invalid; expected a positive time [s]", s.duration_s)));
+        }
+        for (i, e) in s.events.iter().enumerate() {
+            if !(e.at_s.is_finite() && e.at_s >= 0.0 && e.at_s <= s.duration_s) {
+                return Err(err(format!("event {i}: at_s = {} is outside the run [0, {}] s", e.at_s, s.duration_s)));
+            }
+            let bad = match &e.action {
+                Action::Wind { wind_m_s } => !(wind_m_s.is_finite() && *wind_m_s >= 0.0 && *wind_m_s < 60.0),
+                Action::GridVoltage { grid_voltage_pu } => !(grid_voltage_pu.is_finite() && *grid_voltage_pu >= 0.0 && *grid_voltage_pu < 2.0),
+                Action::ReactivePower { q_ref_pu } => !(q_ref_pu.is_finite() && q_ref_pu.abs() <= 1.0),
+                Action::Fault { .. } => false,
+            };
+            if bad {
+                return Err(err(format!(
+                    "event {i}: {:?} is out of range (wind 0-60 m/s, grid voltage 0-2 pu, q_ref -1..1 pu)",
+                    e.action
+                )));
+            }
+        }
+        s.events.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+        Ok(s)
+    }
+
+    /// Load a scenario by path, or by name from `params/scenarios/NAME.yaml` under `root`.
+    pub fn load(name_or_path: &str, root: &Path) -> Result<(Self, PathBuf), ScenarioError> {
+        let as_path = Path::new(name_or_path);
+        let path = if as_path.extension().is_some() || as_path.components().count() > 1 {
+            as_path.to_path_buf()
+        } else {
+            root.join("params/scenarios").join(format!("{name_or_path}.yaml"))
+        };
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            let known = known_scenarios(root).join(", ");
+            ScenarioError { path: path.display().to_string(), message: format!("cannot read it ({e}); known scenarios: {known}") }
+        })?;
+        Ok((Self::from_yaml_str(&text, &path)?, path))
+    }
+}
+
+/// Names of the scenario files under `root/params/scenarios`.
+pub fn known_scenarios(root: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(root.join("params/scenarios"))
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .filter_map(|e| e.path().file_stem().map(|s| s.to_string_lossy().into_owned()))
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_events_and_rejects_unknown_keys() {
+        let text = "name: x\nsystem: smib\nduration_s: 2\nevents:\n  - {at_s: 1.5, wind_m_s: 10}\n  - {at_s: 1.0, fault: fault_3ph, on: true}\n";
+        let s = Scenario::from_yaml_str(text, Path::new("x.yaml")).unwrap();
+        assert_eq!(s.events[0].action, Action::Fault { fault: "fault_3ph".into(), on: true });
+        assert_eq!(s.events[1].action, Action::Wind { wind_m_s: 10.0 });
+        let e = Scenario::from_yaml_str("name: x\nsystem: smib\nduration_s: 2\nsteps: 3\n", Path::new("x.yaml")).unwrap_err();
+        assert!(e.to_string().contains("unknown field `steps`"), "{e}");
+        let e = Scenario::from_yaml_str("name: x\nsystem: smib\nduration_s: 2\nevents:\n  - {at_s: 3, wind_m_s: 9}\n", Path::new("x.yaml")).unwrap_err();
+        assert!(e.to_string().contains("outside the run"), "{e}");
+        let e = Scenario::from_yaml_str("name: x\nsystem: smib\nduration_s: 2\nevents:\n  - {at_s: 1, wind: 9}\n", Path::new("x.yaml")).unwrap_err();
+        assert!(e.to_string().contains("x.yaml"), "{e}");
+    }
+}

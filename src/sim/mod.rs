@@ -1,0 +1,85 @@
+//! The in-process simulator: the plant, a controller and a scenario's events stepped together
+//! without DDS (batch work, tests, tuning). Each network step, in order:
+//! 1. apply the scenario events due at this time;
+//! 2. at a control sample: read the control errors, step the controller, queue its command
+//!    (applied `command_delay_periods` samples later, as a sampled controller board does);
+//! 3. step the plant;
+//! 4. record a trace row at the recording period.
+
+mod system;
+mod trace;
+
+pub use system::{SimConfig, System};
+pub use trace::{Trace, TraceRow};
+
+use crate::control::{ControlError, Controller, Dq};
+use crate::plant::dfig_plant::DfigPlant;
+use crate::plant::PlantError;
+use crate::scenario::{Action, Scenario};
+use std::collections::VecDeque;
+use thiserror::Error;
+
+/// Why a run stopped.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// The plant failed (diverged, singular network ...).
+    #[error("plant: {0}")]
+    Plant(#[from] PlantError),
+    /// The controller failed.
+    #[error("controller at t = {time_s} s: {source}")]
+    Control {
+        /// Simulation time [s].
+        time_s: f64,
+        /// The controller's error.
+        source: ControlError,
+    },
+}
+
+/// Run `scenario` on `system` with `controller`. `progress(t)` is called every simulated 0.1 s.
+pub fn run(
+    system: &System,
+    scenario: &Scenario,
+    controller: &mut dyn Controller,
+    mut progress: impl FnMut(f64),
+) -> Result<Trace, SimError> {
+    let cfg = &system.config;
+    let dt = cfg.step_s;
+    let mut plant = DfigPlant::new(system.plant.clone(), dt)?;
+    controller.initialize(plant.steady_rotor_command());
+    let steps = (scenario.duration_s / dt).round() as usize;
+    let control_every = cfg.control_steps();
+    let record_every = cfg.record_steps();
+    let progress_every = (0.1 / dt).round().max(1.0) as usize;
+    let mut queue: VecDeque<Dq> = std::iter::repeat_n(plant.steady_rotor_command(), cfg.command_delay_periods).collect();
+    let mut events = scenario.events.iter().peekable();
+    let mut trace = Trace::with_capacity(steps / record_every + 1);
+    let mut command = plant.steady_rotor_command();
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        while let Some(e) = events.next_if(|e| e.at_s <= t + 0.5 * dt) {
+            match &e.action {
+                Action::Fault { fault, on } => plant.set_fault(fault, *on).map_err(|e| e.at(t))?,
+                Action::Wind { wind_m_s } => plant.wind_m_s = *wind_m_s,
+                Action::GridVoltage { grid_voltage_pu } => plant.set_grid_voltage_scale(*grid_voltage_pu),
+                Action::ReactivePower { q_ref_pu } => plant.q_ref_pu = *q_ref_pu,
+            }
+        }
+        if k % control_every == 0 {
+            let error = plant.rotor_current_errors();
+            command = controller.step(error, cfg.control_period_s).map_err(|source| SimError::Control { time_s: t, source })?;
+            queue.push_back(command);
+            if let Some(applied) = queue.pop_front() {
+                plant.set_rotor_command(applied);
+            }
+        }
+        plant.step()?;
+        if k % record_every == 0 {
+            trace.push(TraceRow::new(plant.time_s(), &plant.measurements(), plant.wind_m_s, command));
+        }
+        if k % progress_every == 0 {
+            progress(t);
+        }
+    }
+    Ok(trace)
+}

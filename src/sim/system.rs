@@ -1,0 +1,137 @@
+//! System files: the `/plant` node's ROS 2 parameters (`params/systems/NAME.yaml`).
+
+use crate::params::{ParamError, ParamErrorKind, ParamMap, ParamReader};
+use crate::plant::components::DfigPu;
+use crate::plant::dfig_plant::DfigPlantParams;
+use std::path::Path;
+
+/// Stepping settings (DESIGN.md §4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Network step [s] (50 us, as the RTDS).
+    pub step_s: f64,
+    /// Controller sample [s] (100 us), a whole number of steps.
+    pub control_period_s: f64,
+    /// Control periods between a sample and the application of its command (1).
+    pub command_delay_periods: usize,
+    /// Trace recording period [s] (0.5 ms), a whole number of steps.
+    pub record_period_s: f64,
+}
+
+impl SimConfig {
+    /// Steps per control period.
+    pub fn control_steps(&self) -> usize {
+        (self.control_period_s / self.step_s).round() as usize
+    }
+
+    /// Steps per recorded row.
+    pub fn record_steps(&self) -> usize {
+        (self.record_period_s / self.step_s).round() as usize
+    }
+}
+
+/// A system: which plant, its parameters and the stepping settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct System {
+    /// System name.
+    pub name: String,
+    /// Stepping.
+    pub config: SimConfig,
+    /// Plant parameters.
+    pub plant: DfigPlantParams,
+}
+
+fn multiple(r: &ParamReader<'_>, key: &str, period: f64, step: f64) -> Result<(), ParamError> {
+    let n = period / step;
+    r.ensure(
+        n >= 1.0 - 1e-9 && (n - n.round()).abs() < 1e-6,
+        key,
+        period,
+        &format!("a whole multiple of step_s ({step} s), at least one step"),
+    )
+}
+
+impl System {
+    /// Read a system from the `plant` node of its parameter file.
+    pub fn load(path: &Path) -> Result<Self, ParamError> {
+        Self::from_params(&ParamMap::load(path, "plant")?)
+    }
+
+    /// Load `params/systems/NAME.yaml` under `root`.
+    pub fn load_named(name: &str, root: &Path) -> Result<Self, ParamError> {
+        Self::load(&root.join("params/systems").join(format!("{name}.yaml")))
+    }
+
+    /// Validate the `plant` node's parameters.
+    pub fn from_params(map: &ParamMap) -> Result<Self, ParamError> {
+        let r = ParamReader::new(map);
+        let name = r.choice("system", None, &["smib"])?.to_string();
+        let d = DfigPlantParams::default();
+        let step_s = r.f64_in("step_s", Some(50e-6), 1e-6, 1e-3)?;
+        let control_period_s = r.f64_in("control_period_s", Some(100e-6), 1e-6, 0.1)?;
+        multiple(&r, "control_period_s", control_period_s, step_s)?;
+        let record_period_s = r.f64_in("record_period_s", Some(5e-4), 1e-6, 1.0)?;
+        multiple(&r, "record_period_s", record_period_s, step_s)?;
+        let command_delay_periods = r.usize_in("command_delay_periods", 1, 0, 100)?;
+        let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(key, Some(default), min, max);
+        let m = d.machine_pu;
+        let machine_pu = DfigPu {
+            rs: f("machine.rs_pu", m.rs, 0.0, 1.0)?,
+            lls: f("machine.lls_pu", m.lls, 1e-4, 10.0)?,
+            lm: f("machine.lm_pu", m.lm, 1e-3, 100.0)?,
+            rr: f("machine.rr_pu", m.rr, 1e-6, 1.0)?,
+            llr: f("machine.llr_pu", m.llr, 1e-4, 10.0)?,
+            pole_pairs: f("machine.pole_pairs", m.pole_pairs, 1.0, 50.0)?,
+        };
+        let dt = d.drive_train;
+        let drive_train = crate::plant::drive_train::DriveTrainParams {
+            h_turbine_s: f("drive_train.h_turbine_s", dt.h_turbine_s, 1e-3, 100.0)?,
+            h_generator_s: f("drive_train.h_generator_s", dt.h_generator_s, 1e-3, 100.0)?,
+            stiffness_pu_per_rad: f("drive_train.stiffness_pu_per_rad", dt.stiffness_pu_per_rad, 1e-3, 1e3)?,
+            damping_pu: f("drive_train.damping_pu", dt.damping_pu, 0.0, 100.0)?,
+            base_rad_s: dt.base_rad_s,
+        };
+        let pair = |key: &str, default: [f64; 2]| -> Result<[f64; 2], ParamError> {
+            let v = r.opt_f64_array(key, Some(2))?.unwrap_or(default.to_vec());
+            r.ensure(v.iter().all(|x| *x >= 0.0), key, format!("{v:?}"), "two gains >= 0 [kp, ki]")?;
+            Ok([v[0], v[1]])
+        };
+        let plant = DfigPlantParams {
+            rating_va: f("rating_va", d.rating_va, 1e3, 1e9)?,
+            v_rms_ll_v: f("v_rms_ll_v", d.v_rms_ll_v, 1.0, 1e6)?,
+            frequency_hz: f("frequency_hz", d.frequency_hz, 1.0, 1000.0)?,
+            machine_pu,
+            short_circuit_ratio: f("grid.short_circuit_ratio", d.short_circuit_ratio, 1.01, 1e6)?,
+            grid_x_over_r: f("grid.x_over_r", d.grid_x_over_r, 0.1, 1e3)?,
+            transformer_x_pu: f("transformer.x_pu", d.transformer_x_pu, 1e-4, 1.0)?,
+            transformer_r_pu: f("transformer.r_pu", d.transformer_r_pu, 0.0, 1.0)?,
+            converter_fraction: f("converter.rating_fraction", d.converter_fraction, 0.05, 1.0)?,
+            turns_ratio: f("converter.turns_ratio", d.turns_ratio, 0.01, 10.0)?,
+            dc_link_v: f("dc_link.v_v", d.dc_link_v, 1.0, 1e5)?,
+            dc_link_c_f: f("dc_link.c_f", d.dc_link_c_f, 1e-6, 10.0)?,
+            max_modulation: f("converter.max_modulation", d.max_modulation, 0.1, 1.2)?,
+            gsc_choke_l_pu: f("gsc.choke_l_pu", d.gsc_choke_l_pu, 1e-3, 5.0)?,
+            gsc_choke_r_pu: f("gsc.choke_r_pu", d.gsc_choke_r_pu, 0.0, 1.0)?,
+            gsc_current_pi: pair("gsc.current_pi", d.gsc_current_pi)?,
+            gsc_dc_pi: pair("gsc.dc_voltage_pi", d.gsc_dc_pi)?,
+            q_ref_pu: f("q_ref_pu", d.q_ref_pu, -1.0, 1.0)?,
+            fault_r_ohm: f("fault_r_ohm", d.fault_r_ohm, 1e-6, 1e6)?,
+            rated_speed_pu: f("rated_speed_pu", d.rated_speed_pu, 0.8, 1.5)?,
+            crowbar_r_pu: f("crowbar.r_pu", d.crowbar_r_pu, 1e-3, 10.0)?,
+            crowbar_trigger_current_pu: f("crowbar.trigger_current_pu", d.crowbar_trigger_current_pu, 0.5, 20.0)?,
+            crowbar_trigger_dc_pu: f("crowbar.trigger_dc_pu", d.crowbar_trigger_dc_pu, 1.0, 3.0)?,
+            crowbar_release_current_pu: f("crowbar.release_current_pu", d.crowbar_release_current_pu, 0.1, 20.0)?,
+            crowbar_min_on_s: f("crowbar.min_on_s", d.crowbar_min_on_s, 0.0, 10.0)?,
+            chopper_on_pu: f("chopper.on_pu", d.chopper_on_pu, 1.0, 3.0)?,
+            chopper_off_pu: f("chopper.off_pu", d.chopper_off_pu, 1.0, 3.0)?,
+            chopper_r_ohm: f("chopper.r_ohm", d.chopper_r_ohm, 1e-3, 1e6)?,
+            drive_train,
+            wind_m_s: f("wind_m_s", d.wind_m_s, 3.0, 30.0)?,
+        };
+        if plant.chopper_off_pu >= plant.chopper_on_pu {
+            return Err(r.error("chopper.off_pu", ParamErrorKind::Invalid("must be below chopper.on_pu".into())));
+        }
+        r.finish()?;
+        Ok(Self { name, config: SimConfig { step_s, control_period_s, command_delay_periods, record_period_s }, plant })
+    }
+}

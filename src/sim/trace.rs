@@ -1,0 +1,112 @@
+//! The recorded trace of a run (CSV until the bag writer of the bags issue replaces it).
+
+use crate::control::Dq;
+use crate::plant::dfig_plant::DfigMeasurements;
+use std::io::Write;
+
+/// One recorded instant, per unit unless named otherwise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceRow {
+    /// Time [s].
+    pub t_s: f64,
+    /// Stator voltage magnitude.
+    pub stator_voltage_pu: f64,
+    /// Stator active power, generated.
+    pub stator_p_pu: f64,
+    /// Stator reactive power, generated.
+    pub stator_q_pu: f64,
+    /// Active power to the grid (stator + grid-side converter).
+    pub total_p_pu: f64,
+    /// DC link voltage.
+    pub dc_link_pu: f64,
+    /// Rotor current magnitude.
+    pub rotor_current_pu: f64,
+    /// Stator current magnitude.
+    pub stator_current_pu: f64,
+    /// Generator speed.
+    pub speed_pu: f64,
+    /// Wind speed [m/s].
+    pub wind_m_s: f64,
+    /// Rotor-current errors (raw, also while the crowbar is on).
+    pub error_d: f64,
+    /// q-axis error.
+    pub error_q: f64,
+    /// Controller command (before decoupling).
+    pub command_d: f64,
+    /// q-axis command.
+    pub command_q: f64,
+    /// Crowbar on.
+    pub crowbar: bool,
+}
+
+impl TraceRow {
+    /// A row from the plant's measurements and the last control exchange.
+    pub fn new(t_s: f64, m: &DfigMeasurements, wind_m_s: f64, command: Dq) -> Self {
+        Self {
+            t_s,
+            stator_voltage_pu: m.stator_voltage_pu,
+            stator_p_pu: m.stator_p_pu,
+            stator_q_pu: m.stator_q_pu,
+            total_p_pu: m.total_p_pu,
+            dc_link_pu: m.dc_link_pu,
+            rotor_current_pu: m.rotor_current.norm(),
+            stator_current_pu: m.stator_current_pu,
+            speed_pu: m.speed_pu,
+            wind_m_s,
+            error_d: m.rotor_current_error.re,
+            error_q: m.rotor_current_error.im,
+            command_d: command.d,
+            command_q: command.q,
+            crowbar: m.crowbar_on,
+        }
+    }
+}
+
+/// A run's rows in time order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trace {
+    /// The rows.
+    pub rows: Vec<TraceRow>,
+}
+
+impl Trace {
+    /// An empty trace with room for `n` rows.
+    pub fn with_capacity(n: usize) -> Self {
+        Self { rows: Vec::with_capacity(n) }
+    }
+
+    /// Append a row.
+    pub fn push(&mut self, row: TraceRow) {
+        self.rows.push(row);
+    }
+
+    /// The CSV header.
+    pub const HEADER: &'static str = "t_s,stator_voltage_pu,stator_p_pu,stator_q_pu,total_p_pu,dc_link_pu,rotor_current_pu,stator_current_pu,speed_pu,wind_m_s,error_d_pu,error_q_pu,command_d_pu,command_q_pu,crowbar";
+
+    /// Write as CSV.
+    pub fn write_csv(&self, mut w: impl Write) -> std::io::Result<()> {
+        writeln!(w, "{}", Self::HEADER)?;
+        for r in &self.rows {
+            writeln!(
+                w,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                r.t_s,
+                r.stator_voltage_pu,
+                r.stator_p_pu,
+                r.stator_q_pu,
+                r.total_p_pu,
+                r.dc_link_pu,
+                r.rotor_current_pu,
+                r.stator_current_pu,
+                r.speed_pu,
+                r.wind_m_s,
+                r.error_d,
+                r.error_q,
+                r.command_d,
+                r.command_q,
+                r.crowbar as u8
+            )?;
+        }
+        Ok(())
+    }
+}
