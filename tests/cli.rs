@@ -97,3 +97,54 @@ fn bad_input_exits_2_and_names_the_problem() {
     assert!(stderr(&o).contains("no/such/file.yaml") && stderr(&o).contains("cannot read"), "{}", stderr(&o));
     assert!(!Path::new("no").exists());
 }
+
+#[test]
+fn sim_writes_a_trace_and_metrics_and_compare_the_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = t2grid(&["sim", "ch3_three_phase_fault", "--controller", "pi", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    assert!(csv.starts_with("t_s,stator_voltage_pu"));
+    assert!(csv.lines().count() > 5000, "3 s at 0.5 ms");
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let v = metrics["voltage_during_fault_pu"].as_f64().unwrap();
+    assert!(v < 0.2, "a terminal fault collapses the voltage: {v}");
+
+    let cmp = dir.path().join("cmp");
+    let o = t2grid(&["compare", "ch3_three_phase_fault", "--out", cmp.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = stdout(&o);
+    for row in ["pi ", "t1 ", "it2 "] {
+        assert!(table.lines().any(|l| l.starts_with(row)), "no {row} row in\n{table}");
+    }
+    assert!(table.contains("0.150"), "the thesis's type-2 voltage beside ours:\n{table}");
+    assert!(cmp.join("responses.png").exists() && cmp.join("comparison.json").exists());
+}
+
+#[test]
+fn unknown_scenarios_and_bad_scenario_files_are_named() {
+    let o = t2grid(&["sim", "ch9_nothing"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("ch9_nothing") && e.contains("known scenarios: ch3_slg_fault, ch3_three_phase_fault"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.yaml");
+    std::fs::write(
+        &bad,
+        "name: bad\nsystem: smib\nduration_s: 1\nevents:\n  - {at_s: 0.5, fault: fault_3ph, on: true, extra: 1}\n",
+    )
+    .unwrap();
+    let o = t2grid(&["sim", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("bad.yaml"), "{}", stderr(&o));
+    std::fs::write(
+        &bad,
+        "name: bad\nsystem: smib\nduration_s: 1\nevents:\n  - {at_s: 0.5, fault: fault_xyz, on: true}\n",
+    )
+    .unwrap();
+    let o = t2grid(&["sim", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no fault named `fault_xyz`") && stderr(&o).contains("t = 0.5"), "{}", stderr(&o));
+}

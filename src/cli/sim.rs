@@ -78,7 +78,10 @@ fn run_one(system: &System, scenario: &Scenario, file: &Path) -> Result<Trace> {
     let (_, map) = ParamFile::load(file)?.only_node()?;
     let mut controller = DqController::from_params(map)?;
     let bar = ProgressBar::new((scenario.duration_s * 10.0).round() as u64);
-    bar.set_style(ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} x0.1 s simulated").unwrap_or(ProgressStyle::default_bar()));
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} x0.1 s simulated")
+            .unwrap_or(ProgressStyle::default_bar()),
+    );
     bar.set_message(format!("{} / {}", scenario.name, file.display()));
     let trace = sim::run(system, scenario, &mut controller, |t| bar.set_position((t * 10.0) as u64))
         .with_context(|| format!("running {} with {}", scenario.name, file.display()))?;
@@ -89,7 +92,8 @@ fn run_one(system: &System, scenario: &Scenario, file: &Path) -> Result<Trace> {
 fn load(scenario: &str) -> Result<(Scenario, System)> {
     let root = Path::new(".");
     let (s, path) = Scenario::load(scenario, root)?;
-    let system = System::load_named(&s.system, root).with_context(|| format!("system `{}` of {}", s.system, path.display()))?;
+    let system =
+        System::load_named(&s.system, root).with_context(|| format!("system `{}` of {}", s.system, path.display()))?;
     Ok((s, system))
 }
 
@@ -114,9 +118,28 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
     let m = RunMetrics::of(&trace, on, off);
     std::fs::write(out.join("metrics.json"), serde_json::to_string_pretty(&m)?)?;
-    println!("{}: {} with {} ({} s simulated in {:.2} s wall, {:.0}x real time)", scenario.name, scenario.description, file.display(), scenario.duration_s, wall, scenario.duration_s / wall);
-    println!("  voltage during fault {} pu, DC link peak {:.3} pu, rotor current peak {:.3} pu", fmt(m.voltage_during_fault_pu), m.dc_link_peak_pu, m.rotor_current_peak_pu);
-    println!("  settling after clearing: stator current {} s, rotor current {} s, power {} s; ISE {:.4}", fmt(m.stator_current_settling_s), fmt(m.rotor_current_settling_s), fmt(m.power_settling_s), m.ise);
+    println!(
+        "{}: {} with {} ({} s simulated in {:.2} s wall, {:.0}x real time)",
+        scenario.name,
+        scenario.description,
+        file.display(),
+        scenario.duration_s,
+        wall,
+        scenario.duration_s / wall
+    );
+    println!(
+        "  voltage during fault {} pu, DC link peak {:.3} pu, rotor current peak {:.3} pu",
+        fmt(m.voltage_during_fault_pu),
+        m.dc_link_peak_pu,
+        m.rotor_current_peak_pu
+    );
+    println!(
+        "  settling after clearing: stator current {} s, rotor current {} s, power {} s; ISE {:.4}",
+        fmt(m.stator_current_settling_s),
+        fmt(m.rotor_current_settling_s),
+        fmt(m.power_settling_s),
+        m.ise
+    );
     println!("wrote {} and {}", out.join("trace.csv").display(), out.join("metrics.json").display());
     Ok(())
 }
@@ -137,8 +160,21 @@ pub fn run_compare(a: CompareArgs) -> Result<()> {
         bail!("no controller ran");
     }
     println!("{} - {}", scenario.name, scenario.description);
-    println!("{:<6}{:>18}{:>16}{:>20}{:>20}{:>13}{:>13}{:>10}", "", "V during fault", "DC link peak", "stator I settling", "rotor I settling", "rotor I peak", "P settling", "ISE");
-    println!("{:<6}{:>18}{:>16}{:>20}{:>20}{:>13}{:>13}{:>10}", "", "[pu] ours|thesis", "[pu] ours|thesis", "[s] ours|thesis", "[s] ours|thesis", "[pu]", "[s]", "[pu2 s]");
+    println!(
+        "{:<6}{:>18}{:>16}{:>20}{:>20}{:>13}{:>13}{:>10}",
+        "",
+        "V during fault",
+        "DC link peak",
+        "stator I settling",
+        "rotor I settling",
+        "rotor I peak",
+        "P settling",
+        "ISE"
+    );
+    println!(
+        "{:<6}{:>18}{:>16}{:>20}{:>20}{:>13}{:>13}{:>10}",
+        "", "[pu] ours|thesis", "[pu] ours|thesis", "[s] ours|thesis", "[s] ours|thesis", "[pu]", "[s]", "[pu2 s]"
+    );
     let mut csv = String::from("controller,voltage_during_fault_pu,thesis_voltage_pu,dc_link_peak_pu,thesis_dc_link_peak_pu,stator_current_settling_s,thesis_stator_settling_s,rotor_current_settling_s,thesis_rotor_settling_s,rotor_current_peak_pu,power_settling_s,ise\n");
     let thesis_applies = scenario.name == "ch3_three_phase_fault";
     let mut json = Vec::new();

@@ -54,7 +54,8 @@ impl RunMetrics {
     pub fn of(trace: &Trace, on_s: f64, off_s: f64) -> Self {
         let rows = &trace.rows;
         let after: Vec<&TraceRow> = rows.iter().filter(|r| r.t_s >= on_s).collect();
-        let during: Vec<f64> = rows.iter().filter(|r| r.t_s >= on_s + 0.01 && r.t_s <= off_s).map(|r| r.stator_voltage_pu).collect();
+        let during: Vec<f64> =
+            rows.iter().filter(|r| r.t_s >= on_s + 0.01 && r.t_s <= off_s).map(|r| r.stator_voltage_pu).collect();
         let dt = if rows.len() > 1 { rows[1].t_s - rows[0].t_s } else { 0.0 };
         Self {
             voltage_during_fault_pu: (!during.is_empty()).then(|| during.iter().sum::<f64>() / during.len() as f64),

@@ -182,8 +182,10 @@ pub struct DfigPlant {
     dfig: Handle<Dfig>,
     gsc: Handle<AveragedConverter>,
     stator_bus: [NodeId; 3],
-    fault_3ph: SwitchId,
-    fault_slg: SwitchId,
+    fault_3ph: Handle<Fault>,
+    fault_slg: Handle<Fault>,
+    /// Faults told to clear: each phase opens at its next current zero.
+    clearing: Vec<Handle<Fault>>,
     crowbar: SwitchId,
     crowbar_since_s: Option<f64>,
     chopper_on: bool,
@@ -261,7 +263,7 @@ impl DfigPlant {
         b.damp_inductors(10.0);
         let grid_bus = b.bus3("grid");
         let stator_bus = b.bus3("stator");
-        let grid = b.add(ThreePhaseSource::new(
+        let mut source = ThreePhaseSource::new(
             "grid",
             grid_bus,
             p.v_rms_ll_v * emf.norm(),
@@ -269,8 +271,14 @@ impl DfigPlant {
             emf.arg(),
             r_grid * bases.z,
             r_grid * p.grid_x_over_r * bases.z / w,
-        )?);
+        )?;
         let i_to_grid = i_g - i_s;
+        // The source delivers -i_to_grid into the grid bus, across its own impedance.
+        let z_grid_pu = Cplx::new(r_grid, r_grid * p.grid_x_over_r);
+        let i_src = dq_to_abc(-i_to_grid * bases.i, 0.0);
+        let u_src = dq_to_abc(-z_grid_pu * i_to_grid * bases.v, 0.0);
+        source.set_initial(i_src, u_src);
+        let grid = b.add(source);
         for k in 0..3 {
             let phase = -(k as f64) * TAU / 3.0;
             let i0 = (i_to_grid * expj(phase)).re * bases.i;
@@ -279,10 +287,12 @@ impl DfigPlant {
             let u0 = (Cplx::new(p.transformer_r_pu, p.transformer_x_pu) * i_to_grid * expj(phase)).re * bases.v;
             b.add(SeriesRl::new(format!("transformer.{k}"), stator_bus[k], grid_bus[k], rt, lt)?.with_initial(i0, u0));
         }
-        let fault_3ph = b.switch("fault_3ph", false);
-        b.add(Fault::new("fault_3ph", stator_bus, FaultKind::ThreePhase, p.fault_r_ohm, fault_3ph)?);
-        let fault_slg = b.switch("fault_slg", false);
-        b.add(Fault::new("fault_slg", stator_bus, FaultKind::LineToGround(0), p.fault_r_ohm, fault_slg)?);
+        let switches_3ph = ["a", "b", "c"].map(|ph| b.switch(format!("fault_3ph.{ph}"), false));
+        let fault_3ph =
+            b.add(Fault::new("fault_3ph", stator_bus, FaultKind::ThreePhase, p.fault_r_ohm, &switches_3ph)?);
+        let switch_slg = b.switch("fault_slg.a", false);
+        let fault_slg =
+            b.add(Fault::new("fault_slg", stator_bus, FaultKind::LineToGround(0), p.fault_r_ohm, &[switch_slg])?);
         let crowbar = b.switch("crowbar", false);
         let mut m =
             Dfig::new("dfig", stator_bus, machine, speed * w)?.with_crowbar(crowbar, p.crowbar_r_pu * bases.z)?;
@@ -312,6 +322,7 @@ impl DfigPlant {
             stator_bus,
             fault_3ph,
             fault_slg,
+            clearing: Vec::new(),
             crowbar,
             crowbar_since_s: None,
             chopper_on: false,
@@ -361,15 +372,36 @@ impl DfigPlant {
         Cplx::new(0.0, slip_w) * (i_r * (sigma * lr) + psi_s * (lm / ls))
     }
 
-    /// Apply or clear a fault (`"fault_3ph"` or `"fault_slg"`).
+    /// Apply a fault (`"fault_3ph"` or `"fault_slg"`) at once, or clear it: then each phase
+    /// opens at its next current zero, as a circuit breaker does.
     pub fn set_fault(&mut self, name: &str, on: bool) -> Result<(), PlantError> {
-        let s = match name {
+        let h = match name {
             "fault_3ph" => self.fault_3ph,
             "fault_slg" => self.fault_slg,
             _ => return Err(PlantError::new(PlantErrorKind::UnknownName { what: "fault", name: name.into() })),
         };
-        self.net.set_switch(s, on);
+        self.clearing.retain(|c| c.index() != h.index());
+        if on {
+            let switches = self.net.get(h).switches().to_vec();
+            switches.into_iter().for_each(|s| self.net.set_switch(s, true));
+        } else {
+            self.clearing.push(h);
+        }
         Ok(())
+    }
+
+    /// Open the phases of clearing faults that passed a current zero.
+    fn clear_at_current_zeros(&mut self) {
+        for k in 0..self.clearing.len() {
+            let mut zeros: [Option<SwitchId>; 3] = [None; 3];
+            for (slot, s) in zeros.iter_mut().zip(self.net.get(self.clearing[k]).phases_past_current_zero()) {
+                *slot = Some(s);
+            }
+            zeros.into_iter().flatten().for_each(|s| self.net.set_switch(s, false));
+        }
+        let state = self.net.switches();
+        let net = &self.net;
+        self.clearing.retain(|h| net.get(*h).switches().iter().any(|s| state.closed(*s)));
     }
 
     /// Scale the grid EMF (1 nominal, 0.85 for a 0.15 pu sag).
@@ -473,6 +505,7 @@ impl DfigPlant {
         let energy = 0.5 * self.p.dc_link_c_f * self.dc_link_v * self.dc_link_v - (p_rotor + p_gsc + p_chopper) * dt;
         self.dc_link_v = (2.0 * energy.max(0.0) / self.p.dc_link_c_f).sqrt();
         self.protection();
+        self.clear_at_current_zeros();
         if !self.dc_link_v.is_finite() || !speed_pu.is_finite() {
             let kind = PlantErrorKind::Diverged { variable: "dc link voltage or speed".into(), value: self.dc_link_v };
             return Err(PlantError::new(kind).at(self.net.time_s()));

@@ -179,7 +179,13 @@ pub fn time_series(path: &Path, panels: &[Panel<'_>]) -> Result<(), PlotError> {
             .y_label_area_size(50)
             .build_cartesian_2d(t0..t1, (y0 - pad)..(y1 + pad))
             .map_err(wrap(path))?;
-        chart.configure_mesh().x_desc("t [s]").y_desc(panel.y_label).light_line_style(WHITE.mix(0.0)).draw().map_err(wrap(path))?;
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc(panel.y_label)
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(wrap(path))?;
         for (k, (label, pts)) in panel.series.iter().enumerate() {
             let color = Palette99::pick(k).to_rgba();
             chart

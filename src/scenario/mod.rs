@@ -116,7 +116,9 @@ impl Scenario {
             }
             let bad = match &e.action {
                 Action::Wind { wind_m_s } => !(wind_m_s.is_finite() && *wind_m_s >= 0.0 && *wind_m_s < 60.0),
-                Action::GridVoltage { grid_voltage_pu } => !(grid_voltage_pu.is_finite() && *grid_voltage_pu >= 0.0 && *grid_voltage_pu < 2.0),
+                Action::GridVoltage { grid_voltage_pu } => {
+                    !(grid_voltage_pu.is_finite() && *grid_voltage_pu >= 0.0 && *grid_voltage_pu < 2.0)
+                }
                 Action::ReactivePower { q_ref_pu } => !(q_ref_pu.is_finite() && q_ref_pu.abs() <= 1.0),
                 Action::Fault { .. } => false,
             };
@@ -141,7 +143,10 @@ impl Scenario {
         };
         let text = std::fs::read_to_string(&path).map_err(|e| {
             let known = known_scenarios(root).join(", ");
-            ScenarioError { path: path.display().to_string(), message: format!("cannot read it ({e}); known scenarios: {known}") }
+            ScenarioError {
+                path: path.display().to_string(),
+                message: format!("cannot read it ({e}); known scenarios: {known}"),
+            }
         })?;
         Ok((Self::from_yaml_str(&text, &path)?, path))
     }
@@ -170,11 +175,20 @@ mod tests {
         let s = Scenario::from_yaml_str(text, Path::new("x.yaml")).unwrap();
         assert_eq!(s.events[0].action, Action::Fault { fault: "fault_3ph".into(), on: true });
         assert_eq!(s.events[1].action, Action::Wind { wind_m_s: 10.0 });
-        let e = Scenario::from_yaml_str("name: x\nsystem: smib\nduration_s: 2\nsteps: 3\n", Path::new("x.yaml")).unwrap_err();
+        let e = Scenario::from_yaml_str("name: x\nsystem: smib\nduration_s: 2\nsteps: 3\n", Path::new("x.yaml"))
+            .unwrap_err();
         assert!(e.to_string().contains("unknown field `steps`"), "{e}");
-        let e = Scenario::from_yaml_str("name: x\nsystem: smib\nduration_s: 2\nevents:\n  - {at_s: 3, wind_m_s: 9}\n", Path::new("x.yaml")).unwrap_err();
+        let e = Scenario::from_yaml_str(
+            "name: x\nsystem: smib\nduration_s: 2\nevents:\n  - {at_s: 3, wind_m_s: 9}\n",
+            Path::new("x.yaml"),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("outside the run"), "{e}");
-        let e = Scenario::from_yaml_str("name: x\nsystem: smib\nduration_s: 2\nevents:\n  - {at_s: 1, wind: 9}\n", Path::new("x.yaml")).unwrap_err();
+        let e = Scenario::from_yaml_str(
+            "name: x\nsystem: smib\nduration_s: 2\nevents:\n  - {at_s: 1, wind: 9}\n",
+            Path::new("x.yaml"),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("x.yaml"), "{e}");
     }
 }

@@ -51,7 +51,8 @@ pub fn run(
     let control_every = cfg.control_steps();
     let record_every = cfg.record_steps();
     let progress_every = (0.1 / dt).round().max(1.0) as usize;
-    let mut queue: VecDeque<Dq> = std::iter::repeat_n(plant.steady_rotor_command(), cfg.command_delay_periods).collect();
+    let mut queue: VecDeque<Dq> =
+        std::iter::repeat_n(plant.steady_rotor_command(), cfg.command_delay_periods).collect();
     let mut events = scenario.events.iter().peekable();
     let mut trace = Trace::with_capacity(steps / record_every + 1);
     let mut command = plant.steady_rotor_command();
@@ -67,7 +68,9 @@ pub fn run(
         }
         if k % control_every == 0 {
             let error = plant.rotor_current_errors();
-            command = controller.step(error, cfg.control_period_s).map_err(|source| SimError::Control { time_s: t, source })?;
+            command = controller
+                .step(error, cfg.control_period_s)
+                .map_err(|source| SimError::Control { time_s: t, source })?;
             queue.push_back(command);
             if let Some(applied) = queue.pop_front() {
                 plant.set_rotor_command(applied);

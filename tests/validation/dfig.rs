@@ -126,8 +126,8 @@ fn terminal_short_circuit_matches_the_transient_solution() {
     b.damp_inductors(10.0);
     let bus = b.bus3("stator");
     b.add(ThreePhaseSource::new("grid", bus, V_LL, F_HZ, 0.0, 0.01 * z, 0.1 * z / w_s).unwrap());
-    let fault = b.switch("fault", false);
-    b.add(Fault::new("fault", bus, FaultKind::ThreePhase, 1e-6, fault).unwrap());
+    let fault = ["a", "b", "c"].map(|p| b.switch(format!("fault.{p}"), false));
+    b.add(Fault::new("fault", bus, FaultKind::ThreePhase, 1e-6, &fault).unwrap());
     let mut dfig = Dfig::new("dfig", bus, p, w_r).unwrap();
     let v_grid = Cplx::new(V_LL * (2.0f64 / 3.0).sqrt(), 0.0);
     dfig.set_steady_state(v_grid);
@@ -142,7 +142,7 @@ fn terminal_short_circuit_matches_the_transient_solution() {
     let rot = expj(w_s * t0);
     let psi_s0 = net.get(h).stator_flux() * rot;
     let psi_r0 = net.get(h).rotor_flux() * rot;
-    net.set_switch(fault, true);
+    fault.iter().for_each(|&s| net.set_switch(s, true));
 
     // Closed-form solution of d/dt [psi_s, psi_r] = A [psi_s, psi_r].
     let (ls, lr, lm) = (p.ls_h(), p.lr_h(), p.lm_h);

@@ -100,8 +100,8 @@ fn faults_switch_cached_factorizations_and_match_the_phasor_fault_current() {
     for (k, &n) in load.iter().enumerate() {
         b.add(Resistor::new(format!("load{k}"), n, GROUND, 2.0).unwrap());
     }
-    let fault_sw = b.switch("fault", false);
-    b.add(Fault::new("fault", load, FaultKind::ThreePhase, rf, fault_sw).unwrap());
+    let fault_sw = ["a", "b", "c"].map(|p| b.switch(format!("fault.{p}"), false));
+    b.add(Fault::new("fault", load, FaultKind::ThreePhase, rf, &fault_sw).unwrap());
     let dt = 50e-6;
     let mut net = b.build(dt).unwrap();
     assert_eq!(net.factorizations(), 1);
@@ -111,7 +111,7 @@ fn faults_switch_cached_factorizations_and_match_the_phasor_fault_current() {
     let (zr, zx) = (rs + rp, w * ls);
     let fault_peak = v_ll * (2.0f64 / 3.0).sqrt() / (zr * zr + zx * zx).sqrt();
     for cycle in 0..3 {
-        net.set_switch(fault_sw, true);
+        fault_sw.iter().for_each(|&s| net.set_switch(s, true));
         for _ in 0..2000 {
             net.step().unwrap();
         }
@@ -121,7 +121,7 @@ fn faults_switch_cached_factorizations_and_match_the_phasor_fault_current() {
             peak = peak.max(net.get(src).currents()[0].abs());
         }
         assert!((peak - fault_peak).abs() < 2e-3 * fault_peak, "cycle {cycle}: {peak} vs {fault_peak}");
-        net.set_switch(fault_sw, false);
+        fault_sw.iter().for_each(|&s| net.set_switch(s, false));
         for _ in 0..1000 {
             net.step().unwrap();
         }
@@ -132,7 +132,7 @@ fn faults_switch_cached_factorizations_and_match_the_phasor_fault_current() {
     let bus = b2.bus3("bus");
     b2.add(ThreePhaseSource::new("grid", bus, v_ll, f, 0.0, rs, ls).unwrap());
     let sw = b2.switch("slg", true);
-    b2.add(Fault::new("slg", bus, FaultKind::LineToGround(1), rf, sw).unwrap());
+    b2.add(Fault::new("slg", bus, FaultKind::LineToGround(1), rf, &[sw]).unwrap());
     let mut net2 = b2.build(dt).unwrap();
     for _ in 0..2000 {
         net2.step().unwrap();

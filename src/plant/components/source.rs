@@ -48,6 +48,7 @@ pub struct VoltageSource {
     branch: RlCompanion,
     g_damping_siemens: f64,
     emf_v: f64,
+    initial: (f64, f64),
 }
 
 impl VoltageSource {
@@ -65,12 +66,29 @@ impl VoltageSource {
         check(l_h >= 0.0, &name, "l_h", l_h, "an inductance >= 0 [H]")?;
         check(r_ohm > 0.0 || l_h > 0.0, &name, "r_ohm", r_ohm, "a positive series impedance (r_ohm or l_h)")?;
         let branch = RlCompanion::new(r_ohm, l_h);
-        Ok(Self { name, pos, neg, emf, scale: 1.0, l_h, branch, g_damping_siemens: 0.0, emf_v: 0.0 })
+        Ok(Self {
+            name,
+            pos,
+            neg,
+            emf,
+            scale: 1.0,
+            l_h,
+            branch,
+            g_damping_siemens: 0.0,
+            emf_v: 0.0,
+            initial: (0.0, 0.0),
+        })
     }
 
     /// A DC source of `v` volts behind `r_ohm`.
     pub fn dc(name: impl Into<String>, pos: NodeId, neg: NodeId, v: f64, r_ohm: f64) -> Result<Self, PlantError> {
         Self::new(name, pos, neg, Waveform::Dc(v), r_ohm, 0.0)
+    }
+
+    /// Start at t = 0 delivering `current_a` into `pos` with `branch_v` across the series
+    /// impedance (EMF minus terminal voltage): a steady-state start.
+    pub fn set_initial(&mut self, current_a: f64, branch_v: f64) {
+        self.initial = (current_a, branch_v);
     }
 
     /// Current delivered into `pos` after the last step [A] (without the damping resistor's).
@@ -84,7 +102,7 @@ impl Component for VoltageSource {
         &self.name
     }
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
-        self.branch.init(ctx.dt_s, 0.0, 0.0);
+        self.branch.init(ctx.dt_s, self.initial.1, self.initial.0);
         self.g_damping_siemens = ctx.damping_conductance(self.l_h);
         self.emf_v = self.scale * self.emf.at(0.0);
         Ok(())
@@ -139,6 +157,14 @@ impl ThreePhaseSource {
     /// Scale all three EMFs (1 = nominal; 0.85 = a 0.15 pu sag).
     pub fn set_scale(&mut self, scale: f64) {
         self.phases.iter_mut().for_each(|p| p.scale = scale);
+    }
+
+    /// Start from a steady state: per phase the current delivered into the bus and the voltage
+    /// across the source impedance at t = 0.
+    pub fn set_initial(&mut self, currents_a: [f64; 3], branch_v: [f64; 3]) {
+        for (k, p) in self.phases.iter_mut().enumerate() {
+            p.set_initial(currents_a[k], branch_v[k]);
+        }
     }
 
     /// Phase currents delivered into the bus [A].

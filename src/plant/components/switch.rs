@@ -68,37 +68,68 @@ pub enum FaultKind {
     LineToGround(usize),
 }
 
-/// A fault at a three-phase bus, applied while its switch bit is closed.
+/// A fault at a three-phase bus: each faulted phase to ground through the fault resistance while
+/// that phase's switch bit is closed. One bit per phase, so that a clearing breaker can open each
+/// phase at its own current zero ([`Fault::phases_past_current_zero`]), as a real one does.
 pub struct Fault {
     name: String,
-    bus: [NodeId; 3],
-    kind: FaultKind,
+    phases: Vec<NodeId>,
+    switches: Vec<SwitchId>,
     g_siemens: f64,
-    switch: SwitchId,
+    currents_a: Vec<f64>,
+    crossed: Vec<bool>,
 }
 
 impl Fault {
-    /// A fault of `kind` at `bus` through `r_fault_ohm > 0`, controlled by `switch`.
+    /// A fault of `kind` at `bus` through `r_fault_ohm > 0`, one switch per faulted phase
+    /// (three for a three-phase fault, one for a line-to-ground fault).
     pub fn new(
         name: impl Into<String>,
         bus: [NodeId; 3],
         kind: FaultKind,
         r_fault_ohm: f64,
-        switch: SwitchId,
+        switches: &[SwitchId],
     ) -> Result<Self, PlantError> {
         let name = name.into();
         check(r_fault_ohm > 0.0, &name, "r_fault_ohm", r_fault_ohm, "a positive fault resistance [ohm]")?;
-        if let FaultKind::LineToGround(p) = kind {
-            check(p < 3, &name, "phase", p as f64, "0, 1 or 2 (a, b, c)")?;
-        }
-        Ok(Self { name, bus, kind, g_siemens: 1.0 / r_fault_ohm, switch })
+        let phases: Vec<NodeId> = match kind {
+            FaultKind::ThreePhase => bus.to_vec(),
+            FaultKind::LineToGround(p) => {
+                check(p < 3, &name, "phase", p as f64, "0, 1 or 2 (a, b, c)")?;
+                vec![bus[p]]
+            }
+        };
+        check(
+            switches.len() == phases.len(),
+            &name,
+            "switches",
+            switches.len() as f64,
+            "one switch per faulted phase",
+        )?;
+        let n = phases.len();
+        Ok(Self {
+            name,
+            phases,
+            switches: switches.to_vec(),
+            g_siemens: 1.0 / r_fault_ohm,
+            currents_a: vec![0.0; n],
+            crossed: vec![false; n],
+        })
     }
 
-    fn phases(&self) -> &[NodeId] {
-        match self.kind {
-            FaultKind::ThreePhase => &self.bus,
-            FaultKind::LineToGround(p) => std::slice::from_ref(&self.bus[p]),
-        }
+    /// The switch of every faulted phase.
+    pub fn switches(&self) -> &[SwitchId] {
+        &self.switches
+    }
+
+    /// Fault current of every faulted phase after the last step [A] (to ground).
+    pub fn currents(&self) -> &[f64] {
+        &self.currents_a
+    }
+
+    /// The switches of the closed phases whose current passed through zero in the last step.
+    pub fn phases_past_current_zero(&self) -> impl Iterator<Item = SwitchId> + '_ {
+        self.switches.iter().zip(&self.crossed).filter(|(_, c)| **c).map(|(s, _)| *s)
     }
 }
 
@@ -107,12 +138,20 @@ impl Component for Fault {
         &self.name
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, s: SwitchState) {
-        if s.closed(self.switch) {
-            for &n in self.phases() {
+        for (&n, &sw) in self.phases.iter().zip(&self.switches) {
+            if s.closed(sw) {
                 st.conductance(n, GROUND, self.g_siemens);
             }
         }
     }
     fn stamp_rhs(&mut self, _: &mut Rhs<'_>, _: &StepContext) {}
+    fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
+        for k in 0..self.phases.len() {
+            let closed = ctx.switches.closed(self.switches[k]);
+            let i = if closed { self.g_siemens * sol.v(self.phases[k]) } else { 0.0 };
+            self.crossed[k] = closed && i * self.currents_a[k] <= 0.0 && self.currents_a[k] != 0.0;
+            self.currents_a[k] = i;
+        }
+    }
     any_component!();
 }

@@ -193,6 +193,13 @@ pub struct Handle<C> {
     _type: PhantomData<fn() -> C>,
 }
 
+impl<C> Handle<C> {
+    /// Position of the component in its network.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+}
+
 impl<C> Clone for Handle<C> {
     fn clone(&self) -> Self {
         *self
