@@ -168,7 +168,7 @@ pub fn time_series(path: &Path, panels: &[Panel<'_>]) -> Result<(), PlotError> {
                 y1 = y1.max(y);
             }
         }
-        if !(t0 < t1) {
+        if t0 >= t1 {
             continue;
         }
         let pad = ((y1 - y0) * 0.08).max(1e-3);
