@@ -412,13 +412,13 @@ impl DfigPlant {
     /// Rotor currents in the PLL frame [pu].
     fn rotor_current_pll(&self) -> Cplx {
         let m = self.net.get(self.dfig);
-        let theta_machine = (self.bases.w * self.net.time_s()) % TAU;
+        let theta_machine = self.bases.w * self.net.time_s();
         m.rotor_current() / self.bases.i * expj(theta_machine - self.pll.angle_rad)
     }
 
     fn stator_pll(&self) -> (Cplx, Cplx) {
         let m = self.net.get(self.dfig);
-        let rot = expj((self.bases.w * self.net.time_s()) % TAU - self.pll.angle_rad);
+        let rot = expj(self.bases.w * self.net.time_s() - self.pll.angle_rad);
         (m.stator_voltage() / self.bases.v * rot, m.stator_current() / self.bases.i * rot)
     }
 
@@ -466,7 +466,7 @@ impl DfigPlant {
         let v_abc = self.net.get(self.gsc).bus_voltages();
         let v_bus = self.pll.step(v_abc, dt) / self.bases.v;
         let theta = self.pll.angle_rad;
-        let theta_machine = (w * (self.net.time_s() + dt)) % TAU;
+        let theta_machine = w * (self.net.time_s() + dt);
         // Grid-side converter: DC voltage and current PI loops, decoupled, in the PLL frame.
         let vdc_limit = self.p.max_modulation * self.dc_link_v / 2.0 / self.bases.v;
         let gsc = self.net.get(self.gsc);
@@ -482,8 +482,8 @@ impl DfigPlant {
         self.gsc_current_integral += err * (ki_i * dt);
         let x_choke = self.p.gsc_choke_l_pu / self.p.converter_fraction;
         let mut e_g = v_bus + err * kp_i + self.gsc_current_integral + Cplx::new(0.0, x_choke) * i_g;
-        if e_g.norm() > vdc_limit {
-            e_g *= vdc_limit / e_g.norm();
+        if e_g.norm_sqr().sqrt() > vdc_limit {
+            e_g *= vdc_limit / e_g.norm_sqr().sqrt();
         }
         self.net.get_mut(self.gsc).set_emf(dq_to_abc(e_g * self.bases.v, theta));
         // Rotor-side converter: command + decoupling, limited by the DC link.
@@ -491,8 +491,8 @@ impl DfigPlant {
         let i_r = self.rotor_current_pll();
         let mut v_r = self.rotor_command + self.decoupling(i_r, i_s, v_s);
         let vr_limit = self.p.max_modulation * self.dc_link_v / 2.0 * self.p.turns_ratio / self.bases.v;
-        if v_r.norm() > vr_limit {
-            v_r *= vr_limit / v_r.norm();
+        if v_r.norm_sqr().sqrt() > vr_limit {
+            v_r *= vr_limit / v_r.norm_sqr().sqrt();
         }
         let m = self.net.get_mut(self.dfig);
         m.rotor_speed_rad_s = speed_pu * w;

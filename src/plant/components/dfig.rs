@@ -233,7 +233,7 @@ impl Dfig {
 
     /// Frame angle at `t_s`.
     fn theta(&self, t_s: f64) -> f64 {
-        (self.w_s * t_s) % TAU
+        self.w_s * t_s
     }
 
     /// `dpsi_r/dt` at a state (rotor flux, stator current).

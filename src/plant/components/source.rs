@@ -91,6 +91,13 @@ impl VoltageSource {
         self.initial = (current_a, branch_v);
     }
 
+    /// Stamp the Norton injection for an EMF value `emf_v` (before scaling) of this step.
+    fn stamp_emf(&mut self, rhs: &mut Rhs<'_>, emf_v: f64) {
+        self.emf_v = self.scale * emf_v;
+        let g = self.branch.g_siemens + self.g_damping_siemens;
+        rhs.current(self.neg, self.pos, g * self.emf_v + self.branch.history_a);
+    }
+
     /// Current delivered into `pos` after the last step [A] (without the damping resistor's).
     pub fn current(&self) -> f64 {
         self.branch.current_a
@@ -111,9 +118,7 @@ impl Component for VoltageSource {
         st.conductance(self.pos, self.neg, self.branch.g_siemens + self.g_damping_siemens);
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
-        self.emf_v = self.scale * self.emf.at(ctx.t_s);
-        let g = self.branch.g_siemens + self.g_damping_siemens;
-        rhs.current(self.neg, self.pos, g * self.emf_v + self.branch.history_a);
+        self.stamp_emf(rhs, self.emf.at(ctx.t_s));
     }
     fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
         // The series branch sees u = e - v.
@@ -127,6 +132,9 @@ impl Component for VoltageSource {
 pub struct ThreePhaseSource {
     name: String,
     phases: [VoltageSource; 3],
+    amplitude_v: f64,
+    frequency_hz: f64,
+    phase_rad: f64,
 }
 
 impl ThreePhaseSource {
@@ -151,7 +159,7 @@ impl ThreePhaseSource {
             phases.push(VoltageSource::new(format!("{name}.{}", ["a", "b", "c"][k]), node, GROUND, emf, r_ohm, l_h)?);
         }
         let phases: [VoltageSource; 3] = phases.try_into().unwrap_or_else(|_| unreachable!("three phases"));
-        Ok(Self { name, phases })
+        Ok(Self { name, phases, amplitude_v, frequency_hz, phase_rad })
     }
 
     /// Scale all three EMFs (1 = nominal; 0.85 = a 0.15 pu sag).
@@ -184,7 +192,13 @@ impl Component for ThreePhaseSource {
         self.phases.iter().for_each(|p| p.stamp_matrix(st, s));
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
-        self.phases.iter_mut().for_each(|p| p.stamp_rhs(rhs, ctx));
+        // One sin/cos for the three phases: cos(x - k 2pi/3) = cos x cos(k 2pi/3) + sin x sin(k 2pi/3).
+        let (s, c) = (TAU * self.frequency_hz * ctx.t_s + self.phase_rad).sin_cos();
+        let h = 0.5 * 3.0f64.sqrt();
+        let emf = [c, -0.5 * c + h * s, -0.5 * c - h * s].map(|x| self.amplitude_v * x);
+        for (p, e) in self.phases.iter_mut().zip(emf) {
+            p.stamp_emf(rhs, e);
+        }
     }
     fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
         self.phases.iter_mut().for_each(|p| p.post_step(sol, ctx));

@@ -28,7 +28,6 @@ pub use lu::{DenseLu, LinearSolver};
 
 use super::error::{PlantError, PlantErrorKind};
 use std::any::Any;
-use std::collections::HashMap;
 use std::marker::PhantomData;
 
 /// A network node (a phase conductor at a bus, or an internal node).
@@ -277,7 +276,8 @@ impl NetworkBuilder {
             state,
             dt_s,
             t_s: 0.0,
-            cache: HashMap::new(),
+            cache: Vec::new(),
+            current: 0,
             rhs: vec![0.0; n],
             v: vec![0.0; n],
             factorizations: 0,
@@ -295,29 +295,37 @@ pub struct Network {
     state: SwitchState,
     dt_s: f64,
     t_s: f64,
-    cache: HashMap<u64, DenseLu>,
+    /// One factorization per switch state seen, and the one in use.
+    cache: Vec<(u64, DenseLu)>,
+    current: usize,
     rhs: Vec<f64>,
     v: Vec<f64>,
     factorizations: usize,
 }
 
 impl Network {
-    /// The factors of the current switch state, built on first use.
-    fn factors(&mut self) -> Result<&DenseLu, PlantError> {
+    /// Select the factors of the current switch state, building them on first use.
+    fn factors(&mut self) -> Result<(), PlantError> {
         let key = self.state.0;
-        if !self.cache.contains_key(&key) {
-            let n = self.node_names.len();
-            let mut g = vec![0.0; n * n];
-            let mut st = Stamper { n, g: &mut g };
-            for c in &self.components {
-                c.stamp_matrix(&mut st, self.state);
-            }
-            let lu = DenseLu::factorize(n, &g)
-                .map_err(|node| PlantError::new(PlantErrorKind::Singular { switch_state: key, node }).at(self.t_s))?;
-            self.cache.insert(key, lu);
-            self.factorizations += 1;
+        if self.cache.get(self.current).is_some_and(|(k, _)| *k == key) {
+            return Ok(());
         }
-        Ok(&self.cache[&key])
+        if let Some(i) = self.cache.iter().position(|(k, _)| *k == key) {
+            self.current = i;
+            return Ok(());
+        }
+        let n = self.node_names.len();
+        let mut g = vec![0.0; n * n];
+        let mut st = Stamper { n, g: &mut g };
+        for c in &self.components {
+            c.stamp_matrix(&mut st, self.state);
+        }
+        let lu = DenseLu::factorize(n, &g)
+            .map_err(|node| PlantError::new(PlantErrorKind::Singular { switch_state: key, node }).at(self.t_s))?;
+        self.cache.push((key, lu));
+        self.current = self.cache.len() - 1;
+        self.factorizations += 1;
+        Ok(())
     }
 
     /// Advance one step: stamp, solve, post-step (see the module docs). Allocates nothing once
@@ -330,8 +338,7 @@ impl Network {
             c.stamp_rhs(&mut rhs, &ctx);
         }
         self.factors()?;
-        let lu = &self.cache[&self.state.0];
-        lu.solve(&self.rhs, &mut self.v);
+        self.cache[self.current].1.solve(&self.rhs, &mut self.v);
         if let Some(i) = self.v.iter().position(|x| !x.is_finite()) {
             let kind = PlantErrorKind::Diverged {
                 variable: format!("voltage of node {}", self.node_names[i]),
