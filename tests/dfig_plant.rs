@@ -83,3 +83,23 @@ fn runs_are_bit_identical() {
     });
     assert_eq!(a, b);
 }
+
+#[test]
+fn a_wind_step_from_12_to_10_m_s_settles_on_the_mppt_curve() {
+    // REFERENCES.md §3: on the cubic curve 10 m/s gives 0.73 (10/12)^3 = 0.42 pu at 1.0 pu speed.
+    // Near the optimum the turbine and MPPT curves are tangent, so the speed creeps in with a
+    // time constant of about 2H / (3 P) = 8 s: after 17 s it is within 0.03 pu and still falling.
+    let trace = run("ch3_rt_it2flc.yaml", 18.0, |t, p| {
+        if (t - 1.0).abs() < DT / 2.0 {
+            p.wind_m_s = 10.0;
+        }
+    });
+    let mppt = t2grid::plant::turbine::Mppt::default();
+    let (_, last) = trace.last().unwrap();
+    let (_, earlier) = trace.iter().rev().find(|(t, _)| *t < 16.0).unwrap();
+    assert!((last.speed_pu - 1.0).abs() < 0.03 && last.speed_pu < earlier.speed_pu, "speed {}", last.speed_pu);
+    // On the curve: the output tracks the MPPT power of the present speed (less the losses).
+    let on_curve = mppt.power_pu(last.speed_pu);
+    assert!((last.total_p_pu - on_curve).abs() < 0.03 * on_curve, "P {} vs MPPT {on_curve}", last.total_p_pu);
+    assert!((last.mechanical_p_pu - 0.4225).abs() < 0.01, "mechanical power {}", last.mechanical_p_pu);
+}

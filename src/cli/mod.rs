@@ -24,6 +24,8 @@ enum Command {
     Sim(sim::SimArgs),
     /// Run one scenario with PI, type-1 and type-2: the thesis's comparison table and plots.
     Compare(sim::CompareArgs),
+    /// Reproduce a chapter: every scenario x every controller, one report directory.
+    Reproduce(sim::ReproduceArgs),
 }
 
 /// Run the parsed command.
@@ -32,5 +34,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Flc(c) => flc::run(c),
         Command::Sim(a) => sim::run_sim(a),
         Command::Compare(a) => sim::run_compare(a),
+        Command::Reproduce(a) => sim::run_reproduce(a),
     }
 }

@@ -5,7 +5,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use t2grid::control::DqController;
-use t2grid::metrics::{thesis_table_3_4, RunMetrics};
+use t2grid::metrics::{thesis_values, RunMetrics};
 use t2grid::params::ParamFile;
 use t2grid::plot::{time_series, Panel};
 use t2grid::scenario::Scenario;
@@ -145,8 +145,51 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
 }
 
 pub fn run_compare(a: CompareArgs) -> Result<()> {
-    let (scenario, system) = load(&a.scenario)?;
-    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}", scenario.name)));
+    let out = a.out.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "out/{}",
+            Path::new(&a.scenario).file_stem().map_or(a.scenario.clone(), |s| s.to_string_lossy().into_owned())
+        ))
+    });
+    print!("{}", compare(&a.scenario, &out)?);
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// The chapter to reproduce (ch3).
+    #[arg(value_parser = ["ch3"])]
+    chapter: String,
+    /// Output directory (default out/reproduce_CHAPTER).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// Every scenario of the chapter x every controller: one report directory.
+pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
+    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/reproduce_{}", a.chapter)));
+    let scenarios: Vec<String> = t2grid::scenario::known_scenarios(Path::new("."))
+        .into_iter()
+        .filter(|s| s.starts_with(&format!("{}_", a.chapter)))
+        .collect();
+    if scenarios.is_empty() {
+        bail!("no {} scenarios in params/scenarios", a.chapter);
+    }
+    let mut report = format!("# t2grid reproduce {}\n\nEvery scenario with PI, type-1 and type-2; ours | the thesis's (- where it gives no number).\n\n", a.chapter);
+    for s in &scenarios {
+        let table = compare(s, &out.join(s))?;
+        print!("{table}\n");
+        report.push_str(&format!("```\n{table}```\n\nPlots: {s}/responses.png\n\n"));
+    }
+    std::fs::write(out.join("report.md"), &report)
+        .with_context(|| format!("writing {}", out.join("report.md").display()))?;
+    println!("wrote {}/report.md and a directory per scenario", out.display());
+    Ok(())
+}
+
+/// Run the three controllers on a scenario, write the comparison files into `out`, return the table.
+fn compare(scenario_name: &str, out: &Path) -> Result<String> {
+    let (scenario, system) = load(scenario_name)?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
     let mut rows = Vec::new();
@@ -159,30 +202,31 @@ pub fn run_compare(a: CompareArgs) -> Result<()> {
     if rows.is_empty() {
         bail!("no controller ran");
     }
-    println!("{} - {}", scenario.name, scenario.description);
-    println!(
-        "{:<6}{:>18}{:>16}{:>20}{:>20}{:>13}{:>13}{:>10}",
-        "",
+    let mut table = format!("{} - {}\n", scenario.name, scenario.description);
+    let head = [
         "V during fault",
         "DC link peak",
         "stator I settling",
         "rotor I settling",
         "rotor I peak",
         "P settling",
-        "ISE"
-    );
-    println!(
-        "{:<6}{:>18}{:>16}{:>20}{:>20}{:>13}{:>13}{:>10}",
-        "", "[pu] ours|thesis", "[pu] ours|thesis", "[s] ours|thesis", "[s] ours|thesis", "[pu]", "[s]", "[pu2 s]"
-    );
+        "ISE",
+    ];
+    let units =
+        ["[pu] ours|thesis", "[pu] ours|thesis", "[s] ours|thesis", "[s] ours|thesis", "[pu]", "[s]", "[pu2 s]"];
+    for h in [head, units] {
+        table.push_str(&format!(
+            "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13}{:>13}{:>10}\n",
+            "", h[0], h[1], h[2], h[3], h[4], h[5], h[6]
+        ));
+    }
     let mut csv = String::from("controller,voltage_during_fault_pu,thesis_voltage_pu,dc_link_peak_pu,thesis_dc_link_peak_pu,stator_current_settling_s,thesis_stator_settling_s,rotor_current_settling_s,thesis_rotor_settling_s,rotor_current_peak_pu,power_settling_s,ise\n");
-    let thesis_applies = scenario.name == "ch3_three_phase_fault";
     let mut json = Vec::new();
     for (kind, m, _) in &rows {
-        let t = thesis_table_3_4(kind.name()).filter(|_| thesis_applies);
-        let th = |i: usize| t.map_or("-".to_string(), |v| format!("{:.3}", v[i]));
-        println!(
-            "{:<6}{:>18}{:>16}{:>20}{:>20}{:>13.3}{:>13}{:>10.4}",
+        let t = thesis_values(&scenario.name, kind.name());
+        let th = |i: usize| fmt(t[i]);
+        table.push_str(&format!(
+            "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13.3}{:>13}{:>10.4}\n",
             kind.name(),
             format!("{}|{}", fmt(m.voltage_during_fault_pu), th(0)),
             format!("{:.3}|{}", m.dc_link_peak_pu, th(1)),
@@ -191,7 +235,7 @@ pub fn run_compare(a: CompareArgs) -> Result<()> {
             m.rotor_current_peak_pu,
             fmt(m.power_settling_s),
             m.ise
-        );
+        ));
         csv.push_str(&format!(
             "{},{},{},{},{},{},{},{},{},{},{},{}\n",
             kind.name(),
@@ -207,7 +251,7 @@ pub fn run_compare(a: CompareArgs) -> Result<()> {
             fmt(m.power_settling_s),
             m.ise
         ));
-        json.push(serde_json::json!({"controller": kind.name(), "metrics": m, "thesis_table_3_4": t}));
+        json.push(serde_json::json!({"controller": kind.name(), "metrics": m, "thesis": t}));
     }
     std::fs::write(out.join("comparison.csv"), csv)?;
     std::fs::write(out.join("comparison.json"), serde_json::to_string_pretty(&json)?)?;
@@ -222,6 +266,6 @@ pub fn run_compare(a: CompareArgs) -> Result<()> {
         Panel { title: "rotor current", y_label: "pu", series: series(|r| r.rotor_current_pu) },
     ];
     time_series(&out.join("responses.png"), &panels)?;
-    println!("wrote {}/comparison.csv, comparison.json, responses.png and the traces", out.display());
-    Ok(())
+    table.push_str(&format!("wrote {}/comparison.csv, comparison.json, responses.png and the traces\n", out.display()));
+    Ok(table)
 }

@@ -69,14 +69,20 @@ impl RunMetrics {
     }
 }
 
-/// The thesis's Table 3.4 row of a controller (three-phase fault): voltage during the fault,
-/// DC link peak, stator and rotor current settling times.
-pub fn thesis_table_3_4(controller: &str) -> Option<[f64; 4]> {
-    match controller {
-        "pi" => Some([0.10, 1.342, 0.66, 0.76]),
-        "t1" => Some([0.13, 1.341, 0.36, 0.46]),
-        "it2" => Some([0.15, 1.340, 0.18, 0.26]),
-        _ => None,
+/// What the thesis reports for a scenario and controller (`pi`, `t1`, `it2`), in the order of
+/// the comparison table: voltage during the fault, DC link peak, stator and rotor current
+/// settling times. Table 3.4 for the three-phase fault, §3.5.1 for the remote sag; `None` where
+/// the thesis gives no number.
+pub fn thesis_values(scenario: &str, controller: &str) -> [Option<f64>; 4] {
+    match (scenario, controller) {
+        ("ch3_three_phase_fault", "pi") => [Some(0.10), Some(1.342), Some(0.66), Some(0.76)],
+        ("ch3_three_phase_fault", "t1") => [Some(0.13), Some(1.341), Some(0.36), Some(0.46)],
+        ("ch3_three_phase_fault", "it2") => [Some(0.15), Some(1.340), Some(0.18), Some(0.26)],
+        ("ch3_remote_sag", "t1") => [Some(0.85), None, None, None],
+        ("ch3_remote_sag", "it2") => [Some(0.86), None, None, None],
+        ("ch3_slg_fault", "pi") => [None, Some(1.09), None, None],
+        ("ch3_slg_fault", "it2") => [None, Some(1.035), None, None],
+        _ => [None; 4],
     }
 }
 

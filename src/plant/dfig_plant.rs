@@ -10,12 +10,12 @@
 //! control is the PLL's (stator-voltage oriented).
 
 use super::components::{
-    abc_to_dq, dq_to_abc, expj, AveragedConverter, Cplx, Dfig, DfigParams, DfigPu, Fault, FaultKind, SeriesRl,
-    ThreePhaseSource,
+    abc_to_dq, dq_to_abc, expj, AveragedConverter, Breaker, Capacitor, Cplx, Dfig, DfigParams, DfigPu, Fault,
+    FaultKind, SeriesRl, ThreePhaseSource,
 };
 use super::drive_train::{DriveTrain, DriveTrainParams};
 use super::error::{check, PlantError, PlantErrorKind};
-use super::network::{Handle, Network, NetworkBuilder, NodeId, SwitchId};
+use super::network::{Handle, Network, NetworkBuilder, NodeId, SwitchId, GROUND};
 use super::pll::Pll;
 use super::turbine::{Mppt, PitchController, Turbine};
 use crate::control::Dq;
@@ -81,6 +81,9 @@ pub struct DfigPlantParams {
     pub chopper_off_pu: f64,
     /// DC chopper resistance [ohm].
     pub chopper_r_ohm: f64,
+    /// The MATLAB study's 25 kV feeder with its load between the transformer and the grid
+    /// (`None`: the transformer connects straight to the grid, as in `smib`).
+    pub feeder: Option<FeederParams>,
     /// Drive train.
     pub drive_train: DriveTrainParams,
     /// Initial wind speed [m/s] (12).
@@ -118,10 +121,35 @@ impl Default for DfigPlantParams {
             chopper_on_pu: 1.1,
             chopper_off_pu: 1.05,
             chopper_r_ohm: 2.0,
+            feeder: None,
             drive_train: DriveTrainParams::default(),
             wind_m_s: 12.0,
         }
     }
+}
+
+/// A medium-voltage feeder (pi-section line), a constant-impedance load at its wind-farm end
+/// behind a breaker (`load_breaker`), and the transformer to the grid at its other end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeederParams {
+    /// Feeder voltage [V rms line-to-line] (25 kV).
+    pub v_rms_ll_v: f64,
+    /// Length [km] (30).
+    pub length_km: f64,
+    /// Positive-sequence resistance [ohm/km].
+    pub line_r_ohm_per_km: f64,
+    /// Positive-sequence inductance [H/km].
+    pub line_l_h_per_km: f64,
+    /// Positive-sequence capacitance [F/km]; 0 for a short-line model (series impedance only).
+    pub line_c_f_per_km: f64,
+    /// Load active power at 1 pu voltage [W].
+    pub load_p_w: f64,
+    /// Load reactive power at 1 pu voltage [var].
+    pub load_q_var: f64,
+    /// Grid transformer (feeder to the HV grid) reactance [pu of the rating].
+    pub hv_transformer_x_pu: f64,
+    /// Grid transformer resistance [pu of the rating].
+    pub hv_transformer_r_pu: f64,
 }
 
 /// Per-unit bases of the machine (peak phase quantities: `P = v_d i_d + v_q i_q` in pu).
@@ -184,6 +212,8 @@ pub struct DfigPlant {
     stator_bus: [NodeId; 3],
     fault_3ph: Handle<Fault>,
     fault_slg: Handle<Fault>,
+    /// The feeder load's breaker, when the system has a feeder.
+    load_breaker: Option<SwitchId>,
     /// Faults told to clear: each phase opens at its next current zero.
     clearing: Vec<Handle<Fault>>,
     crowbar: SwitchId,
@@ -253,16 +283,80 @@ impl DfigPlant {
         let p_rotor = (v_r * i_r.conj()).re; // into the rotor
                                              // Grid-side converter delivers what the rotor draws from the DC link (into the bus).
         let i_g = Cplx::new(-p_rotor / v_s.re, 0.0);
-        // The grid receives i_g - i_s; its EMF is v_s minus the drop across grid + transformer.
+        // Walk from the stator bus to the grid with phasors (pu, currents towards the grid) to
+        // start every branch in the steady state and find the grid EMF.
         let z_grid = 1.0 / p.short_circuit_ratio;
         let r_grid = z_grid / (1.0 + p.grid_x_over_r * p.grid_x_over_r).sqrt();
-        let z_total = Cplx::new(r_grid + p.transformer_r_pu, r_grid * p.grid_x_over_r + p.transformer_x_pu);
-        let emf = v_s - z_total * (i_g - i_s);
-
+        let z_grid_pu = Cplx::new(r_grid, r_grid * p.grid_x_over_r);
+        let z_t = Cplx::new(p.transformer_r_pu, p.transformer_x_pu);
+        let i_gen = i_g - i_s;
+        let v_b = v_s - z_t * i_gen;
         let mut b = NetworkBuilder::new();
         b.damp_inductors(10.0);
-        let grid_bus = b.bus3("grid");
         let stator_bus = b.bus3("stator");
+        let to_abc = |x: Cplx, base: f64| dq_to_abc(x * base, 0.0);
+        let series = |b: &mut NetworkBuilder, name: &str, from: [NodeId; 3], to: [NodeId; 3], z: Cplx, i: Cplx| {
+            let (i0, u0) = (to_abc(i, bases.i), to_abc(z * i, bases.v));
+            for k in 0..3 {
+                let rl = SeriesRl::new(format!("{name}.{k}"), from[k], to[k], z.re * bases.z, z.im * bases.z / w)?;
+                b.add(rl.with_initial(i0[k], u0[k]));
+            }
+            Ok::<(), PlantError>(())
+        };
+        let bus_b = b.bus3("transformer_hv");
+        series(&mut b, "transformer", stator_bus, bus_b, z_t, i_gen)?;
+        let mut load_breaker = None;
+        let (grid_bus, i_out, v_grid) = match &p.feeder {
+            None => (bus_b, i_gen, v_b),
+            Some(f) => {
+                let z_base_mv = f.v_rms_ll_v * f.v_rms_ll_v / p.rating_va;
+                let z_line = Cplx::new(f.line_r_ohm_per_km, w * f.line_l_h_per_km) * (f.length_km / z_base_mv);
+                let half_b = w * f.line_c_f_per_km * f.length_km * z_base_mv / 2.0;
+                let s_load = Cplx::new(f.load_p_w, f.load_q_var) / p.rating_va;
+                // Constant impedance drawing s_load at 1 pu: Z = |V|^2 / S*.
+                let z_load = Cplx::new(1.0, 0.0) / s_load.conj();
+                let i_load = v_b / z_load;
+                let i_cb = v_b * Cplx::new(0.0, half_b);
+                let i_line = i_gen - i_load - i_cb;
+                let bus_a = b.bus3("feeder_grid_end");
+                series(&mut b, "feeder", bus_b, bus_a, z_line, i_line)?;
+                let v_a = v_b - z_line * i_line;
+                let i_ca = v_a * Cplx::new(0.0, half_b);
+                let c_f = half_b / (w * bases.z);
+                let shunts = if c_f > 0.0 {
+                    [(bus_b, v_b, i_cb, "wind_farm"), (bus_a, v_a, i_ca, "grid")].to_vec()
+                } else {
+                    Vec::new()
+                };
+                for (bus, v, i, end) in shunts {
+                    let (v0, i0) = (to_abc(v, bases.v), to_abc(i, bases.i));
+                    for k in 0..3 {
+                        b.add(
+                            Capacitor::new(format!("feeder_c_{end}.{k}"), bus[k], GROUND, c_f)?
+                                .with_initial(v0[k], i0[k]),
+                        );
+                    }
+                }
+                let load_bus = b.bus3("load");
+                let sw = b.switch("load_breaker", true);
+                b.add(Breaker::new(
+                    "load_breaker",
+                    (0..3).map(|k| (bus_b[k], load_bus[k])).collect(),
+                    sw,
+                    1e-6 * bases.z,
+                    1e6 * bases.z,
+                )?);
+                let to_ground = [GROUND; 3];
+                series(&mut b, "load", load_bus, to_ground, z_load, i_load)?;
+                load_breaker = Some(sw);
+                let i_hv = i_line - i_ca;
+                let z_hv = Cplx::new(f.hv_transformer_r_pu, f.hv_transformer_x_pu);
+                let grid_bus = b.bus3("grid");
+                series(&mut b, "transformer_grid", bus_a, grid_bus, z_hv, i_hv)?;
+                (grid_bus, i_hv, v_a - z_hv * i_hv)
+            }
+        };
+        let emf = v_grid - z_grid_pu * i_out;
         let mut source = ThreePhaseSource::new(
             "grid",
             grid_bus,
@@ -272,21 +366,9 @@ impl DfigPlant {
             r_grid * bases.z,
             r_grid * p.grid_x_over_r * bases.z / w,
         )?;
-        let i_to_grid = i_g - i_s;
-        // The source delivers -i_to_grid into the grid bus, across its own impedance.
-        let z_grid_pu = Cplx::new(r_grid, r_grid * p.grid_x_over_r);
-        let i_src = dq_to_abc(-i_to_grid * bases.i, 0.0);
-        let u_src = dq_to_abc(-z_grid_pu * i_to_grid * bases.v, 0.0);
-        source.set_initial(i_src, u_src);
+        // The source delivers -i_out into the grid bus, across its own impedance.
+        source.set_initial(to_abc(-i_out, bases.i), to_abc(-z_grid_pu * i_out, bases.v));
         let grid = b.add(source);
-        for k in 0..3 {
-            let phase = -(k as f64) * TAU / 3.0;
-            let i0 = (i_to_grid * expj(phase)).re * bases.i;
-            let rt = p.transformer_r_pu * bases.z;
-            let lt = p.transformer_x_pu * bases.z / w;
-            let u0 = (Cplx::new(p.transformer_r_pu, p.transformer_x_pu) * i_to_grid * expj(phase)).re * bases.v;
-            b.add(SeriesRl::new(format!("transformer.{k}"), stator_bus[k], grid_bus[k], rt, lt)?.with_initial(i0, u0));
-        }
         let switches_3ph = ["a", "b", "c"].map(|ph| b.switch(format!("fault_3ph.{ph}"), false));
         let fault_3ph =
             b.add(Fault::new("fault_3ph", stator_bus, FaultKind::ThreePhase, p.fault_r_ohm, &switches_3ph)?);
@@ -323,6 +405,7 @@ impl DfigPlant {
             fault_3ph,
             fault_slg,
             clearing: Vec::new(),
+            load_breaker,
             crowbar,
             crowbar_since_s: None,
             chopper_on: false,
@@ -388,6 +471,17 @@ impl DfigPlant {
             self.clearing.push(h);
         }
         Ok(())
+    }
+
+    /// Open or close a breaker of the system (`load_breaker`).
+    pub fn set_breaker(&mut self, name: &str, closed: bool) -> Result<(), PlantError> {
+        match (name, self.load_breaker) {
+            ("load_breaker", Some(s)) => {
+                self.net.set_switch(s, closed);
+                Ok(())
+            }
+            _ => Err(PlantError::new(PlantErrorKind::UnknownName { what: "breaker", name: name.into() })),
+        }
     }
 
     /// Open the phases of clearing faults that passed a current zero.

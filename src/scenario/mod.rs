@@ -39,6 +39,13 @@ pub enum Action {
         /// Applied or cleared.
         on: bool,
     },
+    /// Open (`closed: false`) or close a breaker of the system (`load_breaker`).
+    Breaker {
+        /// Breaker name.
+        breaker: String,
+        /// Closed or open.
+        closed: bool,
+    },
     /// Step the wind speed [m/s].
     Wind {
         /// New wind speed [m/s].
@@ -120,7 +127,7 @@ impl Scenario {
                     !(grid_voltage_pu.is_finite() && *grid_voltage_pu >= 0.0 && *grid_voltage_pu < 2.0)
                 }
                 Action::ReactivePower { q_ref_pu } => !(q_ref_pu.is_finite() && q_ref_pu.abs() <= 1.0),
-                Action::Fault { .. } => false,
+                Action::Fault { .. } | Action::Breaker { .. } => false,
             };
             if bad {
                 return Err(err(format!(

@@ -61,6 +61,7 @@ pub fn run(
         while let Some(e) = events.next_if(|e| e.at_s <= t + 0.5 * dt) {
             match &e.action {
                 Action::Fault { fault, on } => plant.set_fault(fault, *on).map_err(|e| e.at(t))?,
+                Action::Breaker { breaker, closed } => plant.set_breaker(breaker, *closed).map_err(|e| e.at(t))?,
                 Action::Wind { wind_m_s } => plant.wind_m_s = *wind_m_s,
                 Action::GridVoltage { grid_voltage_pu } => plant.set_grid_voltage_scale(*grid_voltage_pu),
                 Action::ReactivePower { q_ref_pu } => plant.q_ref_pu = *q_ref_pu,

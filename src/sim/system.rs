@@ -2,7 +2,7 @@
 
 use crate::params::{ParamError, ParamErrorKind, ParamMap, ParamReader};
 use crate::plant::components::DfigPu;
-use crate::plant::dfig_plant::DfigPlantParams;
+use crate::plant::dfig_plant::{DfigPlantParams, FeederParams};
 use std::path::Path;
 
 /// Stepping settings (DESIGN.md §4).
@@ -65,7 +65,7 @@ impl System {
     /// Validate the `plant` node's parameters.
     pub fn from_params(map: &ParamMap) -> Result<Self, ParamError> {
         let r = ParamReader::new(map);
-        let name = r.choice("system", None, &["smib"])?.to_string();
+        let name = r.choice("system", None, &["smib", "windfarm_25kv"])?.to_string();
         let d = DfigPlantParams::default();
         let step_s = r.f64_in("step_s", Some(50e-6), 1e-6, 1e-3)?;
         let control_period_s = r.f64_in("control_period_s", Some(100e-6), 1e-6, 0.1)?;
@@ -96,7 +96,26 @@ impl System {
             r.ensure(v.iter().all(|x| *x >= 0.0), key, format!("{v:?}"), "two gains >= 0 [kp, ki]")?;
             Ok([v[0], v[1]])
         };
+        let feeder = if name == "windfarm_25kv" {
+            Some(FeederParams {
+                v_rms_ll_v: f("feeder.v_rms_ll_v", 25e3, 1e3, 1e6)?,
+                length_km: f("feeder.length_km", 30.0, 0.01, 1e3)?,
+                line_r_ohm_per_km: f("feeder.r_ohm_per_km", 0.1153, 0.0, 10.0)?,
+                line_l_h_per_km: f("feeder.l_h_per_km", 1.05e-3, 1e-6, 1.0)?,
+                line_c_f_per_km: f("feeder.c_f_per_km", 0.0, 0.0, 1e-3)?,
+                load_p_w: f("feeder.load_p_w", 2.0e6, 0.0, 1e9)?,
+                load_q_var: f("feeder.load_q_var", 0.5e6, 0.0, 1e9)?,
+                hv_transformer_x_pu: f("feeder.grid_transformer_x_pu", 0.08, 1e-4, 1.0)?,
+                hv_transformer_r_pu: f("feeder.grid_transformer_r_pu", 0.008, 0.0, 1.0)?,
+            })
+        } else {
+            None
+        };
+        if let Some(fd) = &feeder {
+            r.ensure(fd.load_p_w > 0.0, "feeder.load_p_w", fd.load_p_w, "a positive load [W]")?;
+        }
         let plant = DfigPlantParams {
+            feeder,
             rating_va: f("rating_va", d.rating_va, 1e3, 1e9)?,
             v_rms_ll_v: f("v_rms_ll_v", d.v_rms_ll_v, 1.0, 1e6)?,
             frequency_hz: f("frequency_hz", d.frequency_hz, 1.0, 1000.0)?,

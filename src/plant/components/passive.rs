@@ -120,8 +120,14 @@ impl Capacitor {
     }
 
     /// Start charged to `v` volts (a to b), without current.
-    pub fn with_voltage(mut self, v: f64) -> Self {
+    pub fn with_voltage(self, v: f64) -> Self {
+        self.with_initial(v, 0.0)
+    }
+
+    /// Start at `v` volts carrying `i` amperes (a to b): a sinusoidal steady-state start.
+    pub fn with_initial(mut self, v: f64, i: f64) -> Self {
         self.voltage_v = v;
+        self.current_a = i;
         self
     }
 
