@@ -113,7 +113,7 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     let trace = run_one(&system, &scenario, &file)?;
     let wall = started.elapsed().as_secs_f64();
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.controller.name())));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write_trace(&trace, &out.join("trace.csv"))?;
     let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
     let m = RunMetrics::of(&trace, on, off);
@@ -178,7 +178,7 @@ pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
     let mut report = format!("# t2grid reproduce {}\n\nEvery scenario with PI, type-1 and type-2; ours | the thesis's (- where it gives no number).\n\n", a.chapter);
     for s in &scenarios {
         let table = compare(s, &out.join(s))?;
-        print!("{table}\n");
+        println!("{table}");
         report.push_str(&format!("```\n{table}```\n\nPlots: {s}/responses.png\n\n"));
     }
     std::fs::write(out.join("report.md"), &report)
@@ -190,7 +190,7 @@ pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
 /// Run the three controllers on a scenario, write the comparison files into `out`, return the table.
 fn compare(scenario_name: &str, out: &Path) -> Result<String> {
     let (scenario, system) = load(scenario_name)?;
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
     let mut rows = Vec::new();
     for kind in [Kind::Pi, Kind::T1, Kind::It2] {
