@@ -113,7 +113,7 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     let trace = run_one(&system, &scenario, &file)?;
     let wall = started.elapsed().as_secs_f64();
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.controller.name())));
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     write_trace(&trace, &out.join("trace.csv"))?;
     let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
     let m = RunMetrics::of(&trace, on, off);
