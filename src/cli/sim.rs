@@ -253,6 +253,32 @@ fn compare(scenario_name: &str, out: &Path) -> Result<String> {
         ));
         json.push(serde_json::json!({"controller": kind.name(), "metrics": m, "thesis": t}));
     }
+    // Ride-through against every grid-code curve (params/grid_codes/*.csv).
+    let mut curves: Vec<PathBuf> = std::fs::read_dir("params/grid_codes")
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "csv")).collect()
+        })
+        .unwrap_or_default();
+    curves.sort();
+    if on < off || scenario.name.contains("fault") || scenario.name.contains("sag") {
+        for path in &curves {
+            let curve = t2grid::metrics::RideThroughCurve::load(path).map_err(anyhow::Error::msg)?;
+            let verdicts: Vec<String> = rows
+                .iter()
+                .map(|(k, _, tr)| {
+                    let v = curve.check(tr, on);
+                    format!(
+                        "{} {} (worst margin {:+.3} pu at {:.3} s)",
+                        k.name(),
+                        if v.pass { "pass" } else { "FAIL" },
+                        v.worst_margin_pu,
+                        v.worst_at_s
+                    )
+                })
+                .collect();
+            table.push_str(&format!("ride-through {}: {}\n", curve.name, verdicts.join("; ")));
+        }
+    }
     std::fs::write(out.join("comparison.csv"), csv)?;
     std::fs::write(out.join("comparison.json"), serde_json::to_string_pretty(&json)?)?;
     let series = |f: fn(&t2grid::sim::TraceRow) -> f64| -> Vec<(&str, Vec<(f64, f64)>)> {

@@ -69,6 +69,102 @@ impl RunMetrics {
     }
 }
 
+/// A ride-through curve: the lowest voltage [pu] a unit must ride through against the time since
+/// the disturbance began, piecewise linear (a repeated time is a step), the last value holding
+/// (`params/grid_codes/*.csv`: a `t_s,v_min_pu` header, `#` comment lines).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RideThroughCurve {
+    /// Curve name (the file stem).
+    pub name: String,
+    points: Vec<(f64, f64)>,
+}
+
+/// The verdict of a ride-through check.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RideThrough {
+    /// True when the voltage stayed at or above the curve.
+    pub pass: bool,
+    /// Smallest margin voltage - curve [pu] (negative when it fails).
+    pub worst_margin_pu: f64,
+    /// Time of the smallest margin [s].
+    pub worst_at_s: f64,
+}
+
+impl RideThroughCurve {
+    /// Parse a curve file's text; `name` names it in errors.
+    pub fn parse(name: &str, text: &str) -> Result<Self, String> {
+        let mut points = Vec::new();
+        let mut header = false;
+        for (n, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            if !header {
+                if line != "t_s,v_min_pu" {
+                    return Err(format!("{name}: line {}: expected the header `t_s,v_min_pu`, found `{line}`", n + 1));
+                }
+                header = true;
+                continue;
+            }
+            let parsed: Vec<f64> = line
+                .split(',')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|e| format!("{name}: line {}: {e} in `{line}`", n + 1))?;
+            let [t, v] = parsed[..] else {
+                return Err(format!("{name}: line {}: expected two numbers `t_s,v_min_pu`, found `{line}`", n + 1));
+            };
+            if points.last().is_some_and(|&(t0, _)| t < t0) || !(0.0..=2.0).contains(&v) || t < 0.0 {
+                return Err(format!(
+                    "{name}: line {}: times must not decrease and voltages must lie in [0, 2] pu (`{line}`)",
+                    n + 1
+                ));
+            }
+            points.push((t, v));
+        }
+        if points.is_empty() {
+            return Err(format!("{name}: no curve points"));
+        }
+        Ok(Self { name: name.to_string(), points })
+    }
+
+    /// Load a curve file.
+    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+        let name = path.file_stem().map_or("curve".into(), |s| s.to_string_lossy().into_owned());
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Self::parse(&name, &text)
+    }
+
+    /// The required minimum voltage `t_s` after the disturbance began (the lower value at a step).
+    pub fn v_min_pu(&self, t_s: f64) -> f64 {
+        let p = &self.points;
+        if t_s <= p[0].0 {
+            return p[0].1;
+        }
+        for w in p.windows(2) {
+            let ((t0, v0), (t1, v1)) = (w[0], w[1]);
+            if t_s <= t1 {
+                return if t1 > t0 { v0 + (v1 - v0) * (t_s - t0) / (t1 - t0) } else { v0.min(v1) };
+            }
+        }
+        p[p.len() - 1].1
+    }
+
+    /// Check the stator voltage of `trace` from the disturbance at `on_s` to the end.
+    pub fn check(&self, trace: &Trace, on_s: f64) -> RideThrough {
+        let mut worst = RideThrough { pass: true, worst_margin_pu: f64::INFINITY, worst_at_s: on_s };
+        for r in trace.rows.iter().filter(|r| r.t_s >= on_s) {
+            let margin = r.stator_voltage_pu - self.v_min_pu(r.t_s - on_s);
+            if margin < worst.worst_margin_pu {
+                worst = RideThrough { pass: margin >= 0.0, worst_margin_pu: margin, worst_at_s: r.t_s };
+            }
+        }
+        worst.pass = worst.worst_margin_pu >= 0.0;
+        worst
+    }
+}
+
 /// What the thesis reports for a scenario and controller (`pi`, `t1`, `it2`), in the order of
 /// the comparison table: voltage during the fault, DC link peak, stator and rotor current
 /// settling times. Table 3.4 for the three-phase fault, §3.5.1 for the remote sag; `None` where
@@ -108,6 +204,27 @@ mod tests {
             command_q: 0.0,
             crowbar: false,
         }
+    }
+
+    #[test]
+    fn ride_through_curves_step_and_slope() {
+        let c = RideThroughCurve::parse("x", "# c\nt_s,v_min_pu\n0,0\n0.15,0\n0.15,0.7\n1.5,0.9\n").unwrap();
+        assert_eq!(c.v_min_pu(0.1), 0.0);
+        assert_eq!(c.v_min_pu(0.15), 0.0);
+        assert!((c.v_min_pu(0.825) - 0.8).abs() < 1e-12);
+        assert_eq!(c.v_min_pu(9.0), 0.9);
+        let rows: Vec<TraceRow> = (0..3000)
+            .map(|k| row(k as f64 * 1e-3, if (1.0..1.1).contains(&(k as f64 * 1e-3)) { 0.05 } else { 1.0 }))
+            .collect();
+        let trace = Trace { rows };
+        assert!(c.check(&trace, 1.0).pass, "0.05 pu for 0.1 s is inside a 150 ms zero-voltage ride-through");
+        let cat2 = RideThroughCurve::parse("cat2", "t_s,v_min_pu\n0,0.3\n").unwrap();
+        let v = cat2.check(&trace, 1.0);
+        assert!(!v.pass && (v.worst_margin_pu + 0.25).abs() < 1e-12);
+        assert!(RideThroughCurve::parse("bad", "t,v\n0,1\n").unwrap_err().contains("header"));
+        assert!(RideThroughCurve::parse("bad", "t_s,v_min_pu\n1,0.5\n0.5,0.5\n")
+            .unwrap_err()
+            .contains("must not decrease"));
     }
 
     #[test]
