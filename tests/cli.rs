@@ -128,7 +128,7 @@ fn unknown_scenarios_and_bad_scenario_files_are_named() {
     let o = t2grid(&["sim", "ch9_nothing"]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("ch9_nothing") && e.contains("known scenarios: ch3_slg_fault, ch3_three_phase_fault"), "{e}");
+    assert!(e.contains("ch9_nothing") && e.contains("known scenarios: ch3_load_loss, ch3_remote_sag, ch3_slg_fault, ch3_three_phase_fault"), "{e}");
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.yaml");
     std::fs::write(
@@ -147,4 +147,40 @@ fn unknown_scenarios_and_bad_scenario_files_are_named() {
     let o = t2grid(&["sim", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no fault named `fault_xyz`") && stderr(&o).contains("t = 0.5"), "{}", stderr(&o));
+}
+
+#[test]
+fn reproduce_ch3_writes_a_report_for_every_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = t2grid(&["reproduce", "ch3", "--out", dir.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    for s in ["ch3_three_phase_fault", "ch3_slg_fault", "ch3_wind_step", "ch3_remote_sag", "ch3_load_loss"] {
+        assert!(report.contains(s), "{s} missing from the report");
+        assert!(dir.path().join(s).join("responses.png").exists(), "{s} plots");
+    }
+}
+
+#[test]
+fn a_system_file_with_a_control_period_below_the_step_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("params/systems")).unwrap();
+    std::fs::create_dir_all(dir.path().join("params/scenarios")).unwrap();
+    let smib = std::fs::read_to_string("params/systems/smib.yaml")
+        .unwrap()
+        .replace("control_period_s: 100.0e-6", "control_period_s: 20.0e-6");
+    std::fs::write(dir.path().join("params/systems/smib.yaml"), smib).unwrap();
+    std::fs::copy(
+        "params/scenarios/ch3_three_phase_fault.yaml",
+        dir.path().join("params/scenarios/ch3_three_phase_fault.yaml"),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["sim", "ch3_three_phase_fault"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("control_period_s") && e.contains("whole multiple of step_s"), "{e}");
 }
