@@ -128,7 +128,11 @@ fn unknown_scenarios_and_bad_scenario_files_are_named() {
     let o = t2grid(&["sim", "ch9_nothing"]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("ch9_nothing") && e.contains("known scenarios: ch3_load_loss, ch3_remote_sag, ch3_slg_fault, ch3_three_phase_fault"), "{e}");
+    assert!(
+        e.contains("ch9_nothing")
+            && e.contains("known scenarios: ch3_load_loss, ch3_remote_sag, ch3_slg_fault, ch3_three_phase_fault"),
+        "{e}"
+    );
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.yaml");
     std::fs::write(

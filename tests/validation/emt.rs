@@ -162,3 +162,36 @@ fn bad_networks_name_the_problem() {
     let e = NetworkBuilder::new().build(-1.0).err().unwrap();
     assert!(e.to_string().contains("dt_s"), "{e}");
 }
+
+/// A component whose injection blows up at t = 1 ms: the run stops with the time and the node.
+struct Diverging {
+    node: t2grid::plant::network::NodeId,
+}
+
+impl t2grid::plant::network::Component for Diverging {
+    fn name(&self) -> &str {
+        "diverging"
+    }
+    fn stamp_rhs(&mut self, rhs: &mut t2grid::plant::network::Rhs<'_>, ctx: &t2grid::plant::network::StepContext) {
+        let i = if ctx.t_s > 1e-3 { f64::INFINITY } else { 1.0 };
+        rhs.current(GROUND, self.node, i);
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
+    }
+}
+
+#[test]
+fn a_diverging_run_stops_with_the_time_and_the_variable() {
+    let mut b = NetworkBuilder::new();
+    let n1 = b.node("bus7");
+    b.add(Resistor::new("r", n1, GROUND, 1.0).unwrap());
+    b.add(Diverging { node: n1 });
+    let mut net = b.build(50e-6).unwrap();
+    let err = (0..100).find_map(|_| net.step().err()).expect("the run must stop");
+    let text = err.to_string();
+    assert!(text.contains("voltage of node bus7") && text.contains("at t = 0.00100"), "{text}");
+}
