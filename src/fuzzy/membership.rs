@@ -66,51 +66,57 @@ fn gauss(x: f64, m: f64, k: f64) -> f64 {
     exp_nonpositive(k * d * d)
 }
 
-/// `e^a` for `a <= 0`, within 2 ulp of `f64::exp`, inlinable: the Gaussian grades are most of
-/// an FLC evaluation's cost and libm's `exp` is an out-of-line call. Table-driven (Tang 1989):
-/// `a = (64 k + j) ln2 / 64 + r`, `|r| <= ln2 / 128`, `e^a = 2^k 2^(j/64) e^r` with a degree-5
-/// Taylor polynomial for `e^r` (truncation below 4e-17). Returns 0 below -708, where `e^a`
-/// leaves the normal range (a grade under 1e-307 is zero here).
-#[inline]
+/// `e^a` for `a <= 0`, within 2 ulp of `f64::exp`, inlinable and branch-free so that a loop of
+/// them vectorizes: the Gaussian grades are most of an FLC evaluation's cost, and libm's `exp` is
+/// an out-of-line call. Cody-Waite reduction `a = n ln2 + r`, `|r| <= ln2 / 2` (`n` rounded by the
+/// 1.5 * 2^52 trick), the degree-13 Taylor polynomial of `e^r` in Estrin form (truncation below
+/// 5e-18), and `2^n` built in the exponent bits. Returns 0 below -708 (where `e^a` leaves the
+/// normal range: a grade under 1e-307 is zero here) and for NaN.
+#[inline(always)]
 pub(crate) fn exp_nonpositive(a: f64) -> f64 {
-    const N_INV_LN2: f64 = 64.0 * std::f64::consts::LOG2_E;
-    const LN2_N_HI: f64 = 6.931_471_803_691_238e-1 / 64.0;
-    const LN2_N_LO: f64 = 1.908_214_929_270_587_7e-10 / 64.0;
-    if a.is_nan() || a < -708.0 {
-        return 0.0;
-    }
-    // Round to nearest for t <= 0 by truncating t - 0.5 (one instruction, unlike f64::round).
-    let n = (a * N_INV_LN2 - 0.5) as i64;
-    let nf = n as f64;
-    let r = (a - nf * LN2_N_HI) - nf * LN2_N_LO;
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    const C: [f64; 14] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    let in_range = a >= -708.0;
+    let x = if in_range { a } else { -708.0 };
+    let shifted = x * std::f64::consts::LOG2_E + ROUND;
+    let n = shifted - ROUND;
+    let r = (x - n * LN2_HI) - n * LN2_LO;
     let r2 = r * r;
-    // e^r = 1 + r + r^2/2 + r^3/6 + r^4/24 + r^5/120, in two independent halves (Estrin).
-    let p = 1.0 + r + r2 * ((0.5 + r * (1.0 / 6.0)) + r2 * (1.0 / 24.0 + r * (1.0 / 120.0)));
-    let (k, j) = (n >> 6, (n & 63) as usize);
-    p * EXP2_TABLE[j] * f64::from_bits(((k + 1023) as u64) << 52)
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p01 = C[0] + C[1] * r;
+    let p23 = C[2] + C[3] * r;
+    let p45 = C[4] + C[5] * r;
+    let p67 = C[6] + C[7] * r;
+    let p89 = C[8] + C[9] * r;
+    let p1011 = C[10] + C[11] * r;
+    let p1213 = C[12] + C[13] * r;
+    let p = (p01 + r2 * p23) + r4 * (p45 + r2 * p67) + r8 * ((p89 + r2 * p1011) + r4 * p1213);
+    // The low 12 bits of `shifted` hold n (two's complement); n + 1023 is the biased exponent.
+    let scale = f64::from_bits(shifted.to_bits().wrapping_add(1023) << 52);
+    if in_range {
+        p * scale
+    } else {
+        0.0
+    }
 }
-
-/// `2^(j/64)`, j = 0..63 (Python `2 ** (j / 64)`, checked against `f64::exp2` in the tests).
-#[rustfmt::skip]
-#[allow(clippy::approx_constant)]
-const EXP2_TABLE: [f64; 64] = [
-    1.0, 1.0108892860517005, 1.0218971486541166, 1.0330248790212284,
-    1.0442737824274138, 1.0556451783605572, 1.0671404006768237, 1.0787607977571199,
-    1.0905077326652577, 1.102382583307841, 1.1143867425958924, 1.1265216186082418,
-    1.1387886347566916, 1.1511892299529827, 1.1637248587775775, 1.1763969916502812,
-    1.189207115002721, 1.202156731452703, 1.215247359980469, 1.22848053610687,
-    1.241857812073484, 1.255380757024691, 1.2690509571917332, 1.2828700160787783,
-    1.2968395546510096, 1.3109612115247644, 1.3252366431597413, 1.339667524053303,
-    1.3542555469368927, 1.3690024229745905, 1.383909881963832, 1.3989796725383112,
-    1.4142135623730951, 1.42961333839197, 1.4451808069770467, 1.460917794180647,
-    1.4768261459394993, 1.4929077282912648, 1.5091644275934228, 1.5255981507445384,
-    1.5422108254079407, 1.559004400237837, 1.5759808451078865, 1.593142151342267,
-    1.6104903319492543, 1.6280274218573478, 1.645755478153965, 1.6636765803267364,
-    1.681792830507429, 1.7001063537185235, 1.718619298122478, 1.7373338352737062,
-    1.7562521603732995, 1.7753764925265212, 1.7947090750031072, 1.8142521755003989,
-    1.8340080864093424, 1.8539791250833855, 1.8741676341103, 1.8945759815869656,
-    1.9152065613971474, 1.9360617934922943, 1.9571441241754002, 1.978456026387951
-];
 
 /// Trapezoid grade; vertical edges (`a = b` or `c = d`) are allowed.
 #[inline]
@@ -238,9 +244,6 @@ mod tests {
         assert_eq!(exp_nonpositive(0.0), 1.0);
         assert_eq!(exp_nonpositive(-800.0), 0.0);
         assert_eq!(exp_nonpositive(f64::NAN), 0.0);
-        for (j, &v) in EXP2_TABLE.iter().enumerate() {
-            assert!((v - (j as f64 / 64.0).exp2()).abs() <= f64::EPSILON * v, "table entry {j}");
-        }
     }
 
     #[test]

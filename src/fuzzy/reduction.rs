@@ -70,8 +70,6 @@ pub struct Points<'a> {
     pub lo: &'a [f64],
     /// Upper weights.
     pub hi: &'a [f64],
-    /// Positions of the first and last point with a positive upper weight.
-    span: [f64; 2],
 }
 
 impl<'a> Points<'a> {
@@ -82,10 +80,7 @@ impl<'a> Points<'a> {
     pub fn new(x: &'a [f64], lo: &'a [f64], hi: &'a [f64]) -> Self {
         assert!(x.len() == lo.len() && x.len() == hi.len(), "Points: slices of unequal length");
         debug_assert!(x.windows(2).all(|w| w[0] <= w[1]), "Points: positions not sorted");
-        let first = hi.iter().position(|&w| w > 0.0).unwrap_or(0);
-        let last = hi.iter().rposition(|&w| w > 0.0).unwrap_or(0);
-        let span = if x.is_empty() { [0.0, 0.0] } else { [x[first], x[last]] };
-        Self { x, lo, hi, span }
+        Self { x, lo, hi }
     }
 
     fn len(&self) -> usize {
@@ -96,13 +91,27 @@ impl<'a> Points<'a> {
     /// weight (left end: `x <= y` take upper weights; right end: `x < y` take lower weights), so an
     /// end point sitting on a position never switches that position's weight off.
     ///
-    /// `y` is first clamped to the span of the points with a positive upper weight, where every
-    /// end point lies; incremental sums can round an end point just outside it.
-    fn switch(&self, y: f64, end: End) -> usize {
-        let y = y.clamp(self.span[0], self.span[1]);
+    /// `y` is first clamped to `span`, the positions of the first and last point with a positive
+    /// upper weight, where every end point lies; incremental sums can round an end point just
+    /// outside it.
+    fn switch(&self, y: f64, end: End, span: [f64; 2]) -> usize {
+        let y = y.clamp(span[0], span[1]);
         match end {
             End::Left => self.x.partition_point(|&xi| xi <= y),
             End::Right => self.x.partition_point(|&xi| xi < y),
+        }
+    }
+}
+
+impl Points<'_> {
+    /// Positions of the first and last point with a positive upper weight.
+    fn span(&self) -> [f64; 2] {
+        let first = self.hi.iter().position(|&w| w > 0.0).unwrap_or(0);
+        let last = self.hi.iter().rposition(|&w| w > 0.0).unwrap_or(0);
+        if self.x.is_empty() {
+            [0.0, 0.0]
+        } else {
+            [self.x[first], self.x[last]]
         }
     }
 }
@@ -153,9 +162,10 @@ fn km(p: Points<'_>, end: End) -> usize {
         num += p.x[i] * w;
         den += w;
     }
-    let mut k = p.switch(num / den, end);
+    let span = p.span();
+    let mut k = p.switch(num / den, end, span);
     for _ in 0..=p.len() {
-        let next = p.switch(endpoint(p, k, end), end);
+        let next = p.switch(endpoint(p, k, end), end, span);
         if next == k {
             break;
         }
@@ -183,6 +193,7 @@ fn ekm(p: Points<'_>, end: End) -> usize {
         }
         (a, b)
     };
+    let span = p.span();
     let (mut a, mut b) = sums(k);
     if b <= 0.0 {
         // The start embedding carries no weight (all lower weights zero on one side): restart
@@ -194,7 +205,7 @@ fn ekm(p: Points<'_>, end: End) -> usize {
         (a, b) = sums(k);
     }
     for _ in 0..=n {
-        let next = p.switch(a / b, end);
+        let next = p.switch(a / b, end, span);
         if next == k {
             break;
         }

@@ -193,6 +193,73 @@ impl FlsBuilder {
     }
 }
 
+/// Every input term's Gaussian parameters as structure-of-arrays, when all input terms are
+/// Gaussian: the fuzzification then runs as straight loops that the compiler vectorizes.
+#[derive(Debug, Clone)]
+struct GaussianBank {
+    input: Vec<usize>,
+    m1: Vec<f64>,
+    m2: Vec<f64>,
+    mid: Vec<f64>,
+    k_lower: Vec<f64>,
+    k_upper: Vec<f64>,
+    lower_height: Vec<f64>,
+}
+
+impl GaussianBank {
+    fn of(inputs: &[Variable]) -> Option<Self> {
+        let mut b = Self {
+            input: vec![],
+            m1: vec![],
+            m2: vec![],
+            mid: vec![],
+            k_lower: vec![],
+            k_upper: vec![],
+            lower_height: vec![],
+        };
+        for (i, v) in inputs.iter().enumerate() {
+            for (_, mf) in &v.terms {
+                let Mf::Gaussian { mean, lower_height, exponent_scale, .. } = *mf else { return None };
+                b.input.push(i);
+                b.m1.push(mean[0]);
+                b.m2.push(mean[1]);
+                b.mid.push(0.5 * (mean[0] + mean[1]));
+                b.k_lower.push(exponent_scale[0]);
+                b.k_upper.push(exponent_scale[1]);
+                b.lower_height.push(lower_height);
+            }
+        }
+        Some(b)
+    }
+
+    /// The grades of every term at the inputs `x`, the same arithmetic as [`Mf::eval`].
+    fn fuzzify(&self, x: &[f64], ws: &mut Workspace) {
+        let n = self.m1.len();
+        let (a_lo, a_hi) = (&mut ws.arg_lower[..n], &mut ws.arg_upper[..n]);
+        for j in 0..n {
+            let xj = x[self.input[j]];
+            let du = xj - xj.clamp(self.m1[j], self.m2[j]);
+            a_hi[j] = self.k_upper[j] * du * du;
+            let far = if xj <= self.mid[j] { self.m2[j] } else { self.m1[j] };
+            let dl = xj - far;
+            a_lo[j] = self.k_lower[j] * dl * dl;
+        }
+        exp_in_place(a_lo, a_hi);
+        for (j, mu) in ws.memberships[..n].iter_mut().enumerate() {
+            *mu = Interval::new(self.lower_height[j] * a_lo[j], a_hi[j]);
+        }
+    }
+}
+
+/// `e^a` of every element of both slices (all `<= 0`): a branch-free loop the compiler
+/// vectorizes.
+fn exp_in_place(a: &mut [f64], b: &mut [f64]) {
+    for (x, y) in a.iter_mut().zip(b.iter_mut()) {
+        *x = super::membership::exp_nonpositive(*x);
+        *y = super::membership::exp_nonpositive(*y);
+    }
+}
+
 /// An evaluated-in-place fuzzy logic system (type-1 or interval type-2).
 #[derive(Debug, Clone)]
 pub struct Fls {
@@ -204,6 +271,8 @@ pub struct Fls {
     algorithm: Algorithm,
     /// Offset of each input's first term in the flat membership array.
     term_offset: Vec<usize>,
+    /// All input terms as Gaussian arrays, when they all are.
+    gaussians: Option<GaussianBank>,
     /// Flat membership indices of the antecedents, `n_inputs` per rule.
     antecedents: Vec<usize>,
     /// Rule indices grouped by consequent term (rule order within a group), and where each
@@ -237,6 +306,8 @@ pub struct Workspace {
     hi_l: Vec<f64>,
     lo_r: Vec<f64>,
     hi_r: Vec<f64>,
+    arg_lower: Vec<f64>,
+    arg_upper: Vec<f64>,
 }
 
 impl Workspace {
@@ -322,6 +393,7 @@ impl Fls {
         algorithm: Algorithm,
         domain_points: usize,
     ) -> Result<Self, BuildError> {
+        let gaussians = GaussianBank::of(&inputs);
         let mut term_offset = Vec::with_capacity(inputs.len());
         let mut n = 0;
         for v in &inputs {
@@ -368,6 +440,7 @@ impl Fls {
             t_norm,
             reduction,
             algorithm,
+            gaussians,
             term_offset,
             antecedents,
             by_consequent,
@@ -396,6 +469,8 @@ impl Fls {
             hi_l: vec![0.0; n_points],
             lo_r: vec![0.0; n_points],
             hi_r: vec![0.0; n_points],
+            arg_lower: vec![0.0; n_mu],
+            arg_upper: vec![0.0; n_mu],
         }
     }
 
@@ -415,9 +490,13 @@ impl Fls {
         }
         assert_eq!(ws.firing.len(), self.rules.len(), "workspace of another fuzzy system");
         // 1. Fuzzify.
-        for ((v, &off), &xi) in self.inputs.iter().zip(&self.term_offset).zip(x) {
-            for (t, (_, mf)) in v.terms.iter().enumerate() {
-                ws.memberships[off + t] = mf.eval(xi);
+        if let Some(g) = &self.gaussians {
+            g.fuzzify(x, ws);
+        } else {
+            for ((v, &off), &xi) in self.inputs.iter().zip(&self.term_offset).zip(x) {
+                for (t, (_, mf)) in v.terms.iter().enumerate() {
+                    ws.memberships[off + t] = mf.eval(xi);
+                }
             }
         }
         // 2. Fire: t-norm of the antecedents, times the rule weight; then aggregate per
@@ -448,15 +527,17 @@ impl Fls {
                     ws.lo_l[slot] = ws.consequents[c].lo;
                     ws.hi_l[slot] = ws.consequents[c].hi;
                 }
-                for (slot, &c) in self.right_order.iter().enumerate() {
-                    ws.lo_r[slot] = ws.consequents[c].lo;
-                    ws.hi_r[slot] = ws.consequents[c].hi;
+                let left = Points::new(&self.left_x, &ws.lo_l[..nc], &ws.hi_l[..nc]);
+                if self.left_order == self.right_order {
+                    // Same order (height; center of sets with monotone centroids): one gather.
+                    reduction::reduce(self.algorithm, left, Points::new(&self.right_x, left.lo, left.hi))
+                } else {
+                    for (slot, &c) in self.right_order.iter().enumerate() {
+                        ws.lo_r[slot] = ws.consequents[c].lo;
+                        ws.hi_r[slot] = ws.consequents[c].hi;
+                    }
+                    reduction::reduce(self.algorithm, left, Points::new(&self.right_x, &ws.lo_r[..nc], &ws.hi_r[..nc]))
                 }
-                reduction::reduce(
-                    self.algorithm,
-                    Points::new(&self.left_x, &ws.lo_l[..nc], &ws.hi_l[..nc]),
-                    Points::new(&self.right_x, &ws.lo_r[..nc], &ws.hi_r[..nc]),
-                )
             }
             TypeReduction::Centroid => {
                 let nc = ws.consequents.len();
