@@ -183,7 +183,7 @@ impl Mf {
         match *self {
             Self::Gaussian { mean: [m1, m2], lower_height, exponent_scale: [k1, k2], .. } => {
                 // UMF: the nearer mean's Gaussian, 1 between the means.
-                let near = x.clamp(m1, m2);
+                let near = x.max(m1).min(m2);
                 let upper = gauss(x, near, k2);
                 // LMF: min(N(m1), N(m2)) is the Gaussian of the mean farther from x.
                 let far = if x <= 0.5 * (m1 + m2) { m2 } else { m1 };

@@ -127,6 +127,7 @@ pub enum End {
 
 /// `sum x_i w_i / sum w_i` with the embedded weights of switch index `k` for the given end.
 /// NaN when that embedding has zero total weight.
+#[inline]
 pub fn endpoint(p: Points<'_>, k: usize, end: End) -> f64 {
     let (mut num, mut den) = (0.0, 0.0);
     for i in 0..p.len() {
@@ -229,6 +230,7 @@ fn ekm(p: Points<'_>, end: End) -> usize {
 /// EIASC (Wu and Nie 2011): from the all-lower embedding, move upper weights in from the outside
 /// one point at a time until the next point lies beyond the running end point (compared as
 /// `a <= x b`, without dividing).
+#[inline]
 fn eiasc(p: Points<'_>, end: End) -> usize {
     let n = p.len();
     let (mut a, mut b) = (0.0, 0.0);
@@ -270,6 +272,7 @@ fn eiasc(p: Points<'_>, end: End) -> usize {
 ///
 /// # Panics
 /// If `alg` is not exact (see [`Algorithm::is_exact`]).
+#[inline]
 pub fn exact_end(alg: Algorithm, p: Points<'_>, end: End) -> f64 {
     let k = match alg {
         Algorithm::Exhaustive => exhaustive(p, end),

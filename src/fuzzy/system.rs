@@ -238,7 +238,7 @@ impl GaussianBank {
         let (a_lo, a_hi) = (&mut ws.arg_lower[..n], &mut ws.arg_upper[..n]);
         for j in 0..n {
             let xj = x[self.input[j]];
-            let du = xj - xj.clamp(self.m1[j], self.m2[j]);
+            let du = xj - xj.max(self.m1[j]).min(self.m2[j]);
             a_hi[j] = self.k_upper[j] * du * du;
             let far = if xj <= self.mid[j] { self.m2[j] } else { self.m1[j] };
             let dl = xj - far;
@@ -292,6 +292,8 @@ pub struct Fls {
     /// Consequent term order for the left (right) end, and the positions in that order.
     left_order: Vec<usize>,
     left_x: Vec<f64>,
+    /// True when both ends use one order (height; center of sets with monotone centroids).
+    same_order: bool,
     right_order: Vec<usize>,
     right_x: Vec<f64>,
 }
@@ -450,6 +452,7 @@ impl Fls {
             grid,
             grid_grades,
             centroids,
+            same_order: left_order == right_order,
             left_order,
             left_x,
             right_order,
@@ -528,7 +531,7 @@ impl Fls {
                     ws.hi_l[slot] = ws.consequents[c].hi;
                 }
                 let left = Points::new(&self.left_x, &ws.lo_l[..nc], &ws.hi_l[..nc]);
-                if self.left_order == self.right_order {
+                if self.same_order {
                     // Same order (height; center of sets with monotone centroids): one gather.
                     reduction::reduce(self.algorithm, left, Points::new(&self.right_x, left.lo, left.hi))
                 } else {
