@@ -10,7 +10,7 @@
 //! control is the PLL's (stator-voltage oriented).
 
 use super::components::{
-    abc_to_dq, dq_to_abc, expj, AveragedConverter, Breaker, Capacitor, Cplx, Dfig, DfigParams, DfigPu, Fault,
+    abc_of, alpha_beta, dq_to_abc, expj, AveragedConverter, Breaker, Capacitor, Cplx, Dfig, DfigParams, DfigPu, Fault,
     FaultKind, SeriesRl, ThreePhaseSource,
 };
 use super::drive_train::{DriveTrain, DriveTrainParams};
@@ -234,6 +234,8 @@ pub struct DfigPlant {
     /// Reactive power reference, generated [pu].
     pub q_ref_pu: f64,
     rotor_reference: Cplx,
+    /// `e^{j w dt}`: advances the machine frame by one step.
+    frame_step: Cplx,
 }
 
 impl DfigPlant {
@@ -421,6 +423,7 @@ impl DfigPlant {
             wind_m_s: wind,
             q_ref_pu: q_ref,
             rotor_reference: i_r,
+            frame_step: expj(w * dt_s),
             p,
         })
         .map(|mut plant| {
@@ -506,13 +509,12 @@ impl DfigPlant {
     /// Rotor currents in the PLL frame [pu].
     fn rotor_current_pll(&self) -> Cplx {
         let m = self.net.get(self.dfig);
-        let theta_machine = self.bases.w * self.net.time_s();
-        m.rotor_current() / self.bases.i * expj(theta_machine - self.pll.angle_rad)
+        m.rotor_current() / self.bases.i * m.frame_rotation() * self.pll.rotation.conj()
     }
 
     fn stator_pll(&self) -> (Cplx, Cplx) {
         let m = self.net.get(self.dfig);
-        let rot = expj(self.bases.w * self.net.time_s() - self.pll.angle_rad);
+        let rot = m.frame_rotation() * self.pll.rotation.conj();
         (m.stator_voltage() / self.bases.v * rot, m.stator_current() / self.bases.i * rot)
     }
 
@@ -559,12 +561,10 @@ impl DfigPlant {
         // PLL on the stator bus.
         let v_abc = self.net.get(self.gsc).bus_voltages();
         let v_bus = self.pll.step(v_abc, dt) / self.bases.v;
-        let theta = self.pll.angle_rad;
-        let theta_machine = w * (self.net.time_s() + dt);
         // Grid-side converter: DC voltage and current PI loops, decoupled, in the PLL frame.
         let vdc_limit = self.p.max_modulation * self.dc_link_v / 2.0 / self.bases.v;
         let gsc = self.net.get(self.gsc);
-        let i_g = abc_to_dq(gsc.currents(), theta) / self.bases.i;
+        let i_g = alpha_beta(gsc.currents()) * self.pll.rotation.conj() / self.bases.i;
         let e_dc = self.dc_link_v / self.p.dc_link_v - 1.0;
         let [kp_dc, ki_dc] = self.p.gsc_dc_pi;
         self.gsc_dc_integral += ki_dc * e_dc * dt;
@@ -579,7 +579,8 @@ impl DfigPlant {
         if e_g.norm_sqr().sqrt() > vdc_limit {
             e_g *= vdc_limit / e_g.norm_sqr().sqrt();
         }
-        self.net.get_mut(self.gsc).set_emf(dq_to_abc(e_g * self.bases.v, theta));
+        let rot_pll = self.pll.rotation;
+        self.net.get_mut(self.gsc).set_emf(abc_of(e_g * self.bases.v * rot_pll));
         // Rotor-side converter: command + decoupling, limited by the DC link.
         let (v_s, i_s) = self.stator_pll();
         let i_r = self.rotor_current_pll();
@@ -590,7 +591,9 @@ impl DfigPlant {
         }
         let m = self.net.get_mut(self.dfig);
         m.rotor_speed_rad_s = speed_pu * w;
-        m.rotor_voltage = v_r * self.bases.v * expj(theta - theta_machine);
+        // To the machine frame of the next step: e^{j(theta_pll - w (t + dt))}.
+        let next_frame = m.frame_rotation() * self.frame_step;
+        m.rotor_voltage = v_r * self.bases.v * rot_pll * next_frame.conj();
         self.net.step()?;
         // DC link energy balance: what the rotor draws and the grid-side converter delivers.
         let p_rotor = self.net.get(self.dfig).rotor_power_w();

@@ -2,7 +2,7 @@
 //! voltage (in its own frame) to zero with a PI on the normalized `v_q / |v|`, so the frame's
 //! d axis follows the voltage (stator-voltage orientation, THESIS.md §3.3).
 
-use crate::plant::components::{abc_to_dq, Cplx};
+use crate::plant::components::{alpha_beta, expj, Cplx};
 use std::f64::consts::TAU;
 
 /// SRF-PLL state and gains.
@@ -18,6 +18,8 @@ pub struct Pll {
     pub angle_rad: f64,
     /// Estimated angular frequency [rad/s].
     pub frequency_rad_s: f64,
+    /// `e^{j angle}`: rotates PLL-frame vectors to the stationary frame.
+    pub rotation: Cplx,
 }
 
 impl Pll {
@@ -32,17 +34,19 @@ impl Pll {
             integral_rad_s: 0.0,
             angle_rad,
             frequency_rad_s: TAU * f_hz,
+            rotation: expj(angle_rad),
         }
     }
 
     /// Track the phase voltages `v_abc`; returns the voltage vector in the new frame.
     pub fn step(&mut self, v_abc: [f64; 3], dt_s: f64) -> Cplx {
-        let v = abc_to_dq(v_abc, self.angle_rad);
+        let v = alpha_beta(v_abc) * self.rotation.conj();
         let norm = v.norm();
         let err = if norm > 1e-9 { v.im / norm } else { 0.0 };
         self.integral_rad_s += self.ki * err * dt_s;
         self.frequency_rad_s = self.nominal_rad_s + self.kp * err + self.integral_rad_s;
         self.angle_rad = (self.angle_rad + self.frequency_rad_s * dt_s).rem_euclid(TAU);
+        self.rotation = expj(self.angle_rad);
         v
     }
 }

@@ -31,18 +31,25 @@ pub fn expj(phi: f64) -> Cplx {
 
 const J: Cplx = Cplx::new(0.0, 1.0);
 
-/// abc -> space vector in the frame at angle `theta` (amplitude invariant).
+/// abc -> stationary space vector `alpha + j beta` (amplitude invariant).
+pub fn alpha_beta(x: [f64; 3]) -> Cplx {
+    Cplx::new((2.0 * x[0] - x[1] - x[2]) / 3.0, (x[1] - x[2]) / 3.0f64.sqrt())
+}
+
+/// Stationary space vector -> abc.
+pub fn abc_of(s: Cplx) -> [f64; 3] {
+    let h = 0.5 * 3.0f64.sqrt();
+    [s.re, -0.5 * s.re + h * s.im, -0.5 * s.re - h * s.im]
+}
+
+/// abc -> space vector in the frame at angle `theta`.
 pub fn abc_to_dq(x: [f64; 3], theta: f64) -> Cplx {
-    let alpha = (2.0 * x[0] - x[1] - x[2]) / 3.0;
-    let beta = (x[1] - x[2]) / 3.0f64.sqrt();
-    Cplx::new(alpha, beta) * expj(-theta)
+    alpha_beta(x) * expj(-theta)
 }
 
 /// Space vector in the frame at angle `theta` -> abc.
 pub fn dq_to_abc(x: Cplx, theta: f64) -> [f64; 3] {
-    let s = x * expj(theta);
-    let h = 0.5 * 3.0f64.sqrt();
-    [s.re, -0.5 * s.re + h * s.im, -0.5 * s.re - h * s.im]
+    abc_of(x * expj(theta))
 }
 
 /// Machine parameters in SI, rotor referred to the stator.
@@ -150,6 +157,8 @@ pub struct Dfig {
     i_s: Cplx,
     v_s: Cplx,
     i_s_abc: [f64; 3],
+    /// `e^{j theta}` of the machine frame at the step being solved.
+    rotation: Cplx,
     /// Crowbar: its switch bit and resistance (referred) [ohm]; while closed the rotor is shorted
     /// through it and the converter's voltage is ignored.
     crowbar: Option<(SwitchId, f64)>,
@@ -188,6 +197,7 @@ impl Dfig {
             i_s: Cplx::default(),
             v_s: Cplx::default(),
             i_s_abc: [0.0; 3],
+            rotation: Cplx::new(1.0, 0.0),
             pending_history: None,
             crowbar: None,
             crowbar_on: false,
@@ -229,6 +239,12 @@ impl Dfig {
     /// Machine parameters.
     pub fn params(&self) -> &DfigParams {
         &self.p
+    }
+
+    /// `e^{j theta}` of the machine frame after the last step (rotates machine-frame vectors to
+    /// the stationary frame).
+    pub fn frame_rotation(&self) -> Cplx {
+        self.rotation
     }
 
     /// Frame angle at `t_s`.
@@ -360,7 +376,8 @@ impl Component for Dfig {
             let r = self.stator_r(crowbar);
             self.stator.iter_mut().for_each(|b| b.set_resistance(r));
         }
-        self.emf_v = dq_to_abc(self.emf(self.psi_r_predicted), self.theta(ctx.t_s));
+        self.rotation = expj(self.theta(ctx.t_s));
+        self.emf_v = abc_of(self.emf(self.psi_r_predicted) * self.rotation);
         for ((&n, branch), &e) in self.bus.iter().zip(&self.stator).zip(&self.emf_v) {
             // Current leaving the node into the machine: G (v - e) + h.
             rhs.current(GROUND, n, (branch.g_siemens + self.g_damping_siemens) * e - branch.history_a);
@@ -371,9 +388,9 @@ impl Component for Dfig {
         for ((i, branch), (v, e)) in self.i_s_abc.iter_mut().zip(&mut self.stator).zip(v_abc.iter().zip(&self.emf_v)) {
             *i = branch.step(v - e);
         }
-        let theta = self.theta(ctx.t_s);
-        self.i_s = abc_to_dq(self.i_s_abc, theta);
-        self.v_s = abc_to_dq(v_abc, theta);
+        let back = self.rotation.conj();
+        self.i_s = alpha_beta(self.i_s_abc) * back;
+        self.v_s = alpha_beta(v_abc) * back;
         // Trapezoidal corrector for the rotor flux given the new stator current (linear in
         // psi_r, solved exactly), then an Adams-Bashforth-2 predictor for the next step's EMF.
         let h = 0.5 * ctx.dt_s;

@@ -9,7 +9,7 @@ mod source;
 mod switch;
 
 pub use converter::AveragedConverter;
-pub use dfig::{abc_to_dq, dq_to_abc, expj, steady_state_currents, Cplx, Dfig, DfigParams, DfigPu};
+pub use dfig::{abc_of, abc_to_dq, alpha_beta, dq_to_abc, expj, steady_state_currents, Cplx, Dfig, DfigParams, DfigPu};
 pub use passive::{Capacitor, Resistor, SeriesRl};
 pub use source::{ThreePhaseSource, VoltageSource, Waveform};
 pub use switch::{Breaker, Fault, FaultKind};
