@@ -68,6 +68,69 @@ impl LinearSolver for DenseLu {
     }
 }
 
+/// The explicit inverse `G^-1` (from the LU factors), for small networks: a solve is one
+/// matrix-vector product without the permutation and the two triangular sweeps, which is faster
+/// below a few dozen nodes (benches/plant.rs). Accuracy: the conductance matrices here are
+/// diagonally dominant, so the inverse loses no more digits than the triangular solves.
+#[derive(Debug, Clone)]
+pub struct DenseInverse {
+    n: usize,
+    inv: Vec<f64>,
+}
+
+impl LinearSolver for DenseInverse {
+    fn factorize(n: usize, matrix: &[f64]) -> Result<Self, usize> {
+        let lu = DenseLu::factorize(n, matrix)?;
+        let mut inv = vec![0.0; n * n];
+        let (mut e, mut col) = (vec![0.0; n], vec![0.0; n]);
+        for j in 0..n {
+            e.fill(0.0);
+            e[j] = 1.0;
+            lu.solve(&e, &mut col);
+            for i in 0..n {
+                inv[i * n + j] = col[i];
+            }
+        }
+        Ok(Self { n, inv })
+    }
+
+    fn solve(&self, rhs: &[f64], x: &mut [f64]) {
+        debug_assert!(rhs.len() == self.n && x.len() == self.n);
+        for (xi, row) in x.iter_mut().zip(self.inv.chunks_exact(self.n)) {
+            *xi = row.iter().zip(rhs).map(|(a, b)| a * b).sum();
+        }
+    }
+}
+
+/// The factors of one switch state: the explicit inverse for small networks, LU above.
+#[derive(Debug, Clone)]
+pub enum Factors {
+    /// `n <= INVERSE_MAX_NODES`.
+    Inverse(DenseInverse),
+    /// Larger networks.
+    Lu(DenseLu),
+}
+
+/// Largest network solved through the explicit inverse.
+pub const INVERSE_MAX_NODES: usize = 48;
+
+impl LinearSolver for Factors {
+    fn factorize(n: usize, matrix: &[f64]) -> Result<Self, usize> {
+        if n <= INVERSE_MAX_NODES {
+            DenseInverse::factorize(n, matrix).map(Self::Inverse)
+        } else {
+            DenseLu::factorize(n, matrix).map(Self::Lu)
+        }
+    }
+
+    fn solve(&self, rhs: &[f64], x: &mut [f64]) {
+        match self {
+            Self::Inverse(f) => f.solve(rhs, x),
+            Self::Lu(f) => f.solve(rhs, x),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -83,6 +146,18 @@ mod tests {
         lu.solve(&b, &mut got);
         for (a, e) in got.iter().zip(x) {
             assert!((a - e).abs() < 1e-14, "{got:?}");
+        }
+    }
+
+    #[test]
+    fn inverse_and_lu_agree() {
+        let g = [4.0, -1.0, 0.0, -1.0, 4.0, -1.0, 0.0, -1.0, 4.0];
+        let b = [1.0, 2.0, 3.0];
+        let (mut x1, mut x2) = ([0.0; 3], [0.0; 3]);
+        DenseLu::factorize(3, &g).unwrap().solve(&b, &mut x1);
+        DenseInverse::factorize(3, &g).unwrap().solve(&b, &mut x2);
+        for (a, c) in x1.iter().zip(x2) {
+            assert!((a - c).abs() < 1e-15);
         }
     }
 

@@ -24,7 +24,7 @@
 
 mod lu;
 
-pub use lu::{DenseLu, LinearSolver};
+pub use lu::{DenseInverse, DenseLu, Factors, LinearSolver, INVERSE_MAX_NODES};
 
 use super::error::{PlantError, PlantErrorKind};
 use std::any::Any;
@@ -296,7 +296,7 @@ pub struct Network {
     dt_s: f64,
     t_s: f64,
     /// One factorization per switch state seen, and the one in use.
-    cache: Vec<(u64, DenseLu)>,
+    cache: Vec<(u64, Factors)>,
     current: usize,
     rhs: Vec<f64>,
     v: Vec<f64>,
@@ -320,7 +320,7 @@ impl Network {
         for c in &self.components {
             c.stamp_matrix(&mut st, self.state);
         }
-        let lu = DenseLu::factorize(n, &g)
+        let lu = Factors::factorize(n, &g)
             .map_err(|node| PlantError::new(PlantErrorKind::Singular { switch_state: key, node }).at(self.t_s))?;
         self.cache.push((key, lu));
         self.current = self.cache.len() - 1;
