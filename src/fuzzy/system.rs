@@ -235,7 +235,7 @@ impl GaussianBank {
     /// The grades of every term at the inputs `x`, the same arithmetic as [`Mf::eval`].
     fn fuzzify(&self, x: &[f64], ws: &mut Workspace) {
         let n = self.m1.len();
-        let (a_lo, a_hi) = (&mut ws.arg_lower[..n], &mut ws.arg_upper[..n]);
+        let (a_lo, a_hi) = (&mut ws.mu_lo[..n], &mut ws.mu_hi[..n]);
         for j in 0..n {
             let xj = x[self.input[j]];
             let du = xj - xj.max(self.m1[j]).min(self.m2[j]);
@@ -245,8 +245,8 @@ impl GaussianBank {
             a_lo[j] = self.k_lower[j] * dl * dl;
         }
         exp_in_place(a_lo, a_hi);
-        for (j, mu) in ws.memberships[..n].iter_mut().enumerate() {
-            *mu = Interval::new(self.lower_height[j] * a_lo[j], a_hi[j]);
+        for (lo, h) in a_lo.iter_mut().zip(&self.lower_height) {
+            *lo *= h;
         }
     }
 }
@@ -301,15 +301,14 @@ pub struct Fls {
 /// Scratch memory of one evaluation, made by [`Fls::workspace`].
 #[derive(Debug, Clone)]
 pub struct Workspace {
-    memberships: Vec<Interval>,
+    mu_lo: Vec<f64>,
+    mu_hi: Vec<f64>,
     firing: Vec<Interval>,
     consequents: Vec<Interval>,
     lo_l: Vec<f64>,
     hi_l: Vec<f64>,
     lo_r: Vec<f64>,
     hi_r: Vec<f64>,
-    arg_lower: Vec<f64>,
-    arg_upper: Vec<f64>,
 }
 
 impl Workspace {
@@ -319,8 +318,8 @@ impl Workspace {
     }
 
     /// Membership intervals of the last evaluation, input by input, term by term.
-    pub fn memberships(&self) -> &[Interval] {
-        &self.memberships
+    pub fn memberships(&self) -> impl Iterator<Item = Interval> + '_ {
+        self.mu_lo.iter().zip(&self.mu_hi).map(|(&lo, &hi)| Interval::new(lo, hi))
     }
 }
 
@@ -343,23 +342,27 @@ fn fire(
     ante: &[usize],
     n_in: usize,
     table: Option<usize>,
-    mu: &[Interval],
+    (lo, hi): (&[f64], &[f64]),
     meet: impl Fn(Interval, Interval) -> Interval,
 ) {
+    // Grades are kept as two arrays (written by 8-byte stores, read by 8-byte loads: an interval
+    // array written lane by lane and read 16 bytes at a time stalls store forwarding).
+    let mu = |k: usize| Interval::new(lo[k], hi[k]);
     if let Some(cols) = table {
-        let (first, second) = mu.split_at(mu.len() - cols);
-        for (row, &a) in firing.chunks_exact_mut(cols).zip(first) {
-            for (f, &b) in row.iter_mut().zip(second) {
-                *f = meet(a, b);
+        let rows = lo.len() - cols;
+        for (i, row) in firing.chunks_exact_mut(cols).enumerate().take(rows) {
+            let a = mu(i);
+            for (j, f) in row.iter_mut().enumerate() {
+                *f = meet(a, mu(rows + j));
             }
         }
     } else if n_in == 2 {
         for (f, a) in firing.iter_mut().zip(ante.chunks_exact(2)) {
-            *f = meet(mu[a[0]], mu[a[1]]);
+            *f = meet(mu(a[0]), mu(a[1]));
         }
     } else {
         for (f, a) in firing.iter_mut().zip(ante.chunks_exact(n_in)) {
-            *f = a[1..].iter().fold(mu[a[0]], |acc, &m| meet(acc, mu[m]));
+            *f = a[1..].iter().fold(mu(a[0]), |acc, &m| meet(acc, mu(m)));
         }
     }
 }
@@ -465,15 +468,14 @@ impl Fls {
         let n_mu = self.inputs.iter().map(|v| v.terms.len()).sum();
         let n_points = self.grid.len().max(self.output.terms.len());
         Workspace {
-            memberships: vec![Interval::ZERO; n_mu],
+            mu_lo: vec![0.0; n_mu],
+            mu_hi: vec![0.0; n_mu],
             firing: vec![Interval::ZERO; self.rules.len()],
             consequents: vec![Interval::ZERO; self.output.terms.len()],
             lo_l: vec![0.0; n_points],
             hi_l: vec![0.0; n_points],
             lo_r: vec![0.0; n_points],
             hi_r: vec![0.0; n_points],
-            arg_lower: vec![0.0; n_mu],
-            arg_upper: vec![0.0; n_mu],
         }
     }
 
@@ -498,7 +500,9 @@ impl Fls {
         } else {
             for ((v, &off), &xi) in self.inputs.iter().zip(&self.term_offset).zip(x) {
                 for (t, (_, mf)) in v.terms.iter().enumerate() {
-                    ws.memberships[off + t] = mf.eval(xi);
+                    let g = mf.eval(xi);
+                    ws.mu_lo[off + t] = g.lo;
+                    ws.mu_hi[off + t] = g.hi;
                 }
             }
         }
@@ -508,11 +512,16 @@ impl Fls {
         let n_in = self.inputs.len();
         match self.t_norm {
             TNorm::Min => {
-                fire(&mut ws.firing, &self.antecedents, n_in, self.table, &ws.memberships, Interval::meet_min)
+                fire(&mut ws.firing, &self.antecedents, n_in, self.table, (&ws.mu_lo, &ws.mu_hi), Interval::meet_min)
             }
-            TNorm::Product => {
-                fire(&mut ws.firing, &self.antecedents, n_in, self.table, &ws.memberships, Interval::meet_product)
-            }
+            TNorm::Product => fire(
+                &mut ws.firing,
+                &self.antecedents,
+                n_in,
+                self.table,
+                (&ws.mu_lo, &ws.mu_hi),
+                Interval::meet_product,
+            ),
         }
         if let Some(w) = &self.weights {
             ws.firing.iter_mut().zip(w).for_each(|(f, &w)| *f = f.scale(w));
