@@ -2,7 +2,7 @@
 //! 100 times faster than real time in process). Prints the real-time factor of a 10 s run per
 //! controller, then criterion figures for one step of each stage.
 //!
-//! Run: `cargo bench --bench plant`.
+//! Run: `cargo bench --bench plant`; add `--features profiling` for the per-stage breakdown.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use std::path::Path;
@@ -23,6 +23,7 @@ fn real_time_factors() {
     let scenario = Scenario::from_yaml_str(text, Path::new("bench")).unwrap();
     for file in ["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"] {
         let mut c = controller(file);
+        t2grid::profiling::take();
         let start = std::time::Instant::now();
         let trace = sim::run(&system, &scenario, &mut c, |_| {}).unwrap();
         let wall = start.elapsed().as_secs_f64();
@@ -32,6 +33,18 @@ fn real_time_factors() {
             10.0 / wall,
             wall / 200_000.0 * 1e6
         );
+        let t = t2grid::profiling::take();
+        if t.solve_s > 0.0 {
+            let us = |s: f64| s / 200_000.0 * 1e6;
+            println!(
+                "  per step [us]: stamp {:.3}, solve {:.3}, post-step (machine, branches) {:.3}, plant controls {:.3}, controller {:.3} (timer overhead included)",
+                us(t.stamp_s),
+                us(t.solve_s),
+                us(t.post_step_s),
+                us(t.plant_controls_s),
+                us(t.controller_s)
+            );
+        }
     }
 }
 

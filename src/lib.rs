@@ -18,5 +18,6 @@ pub mod metrics;
 pub mod params;
 pub mod plant;
 pub mod plot;
+pub mod profiling;
 pub mod scenario;
 pub mod sim;

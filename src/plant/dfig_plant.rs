@@ -550,6 +550,13 @@ impl DfigPlant {
     /// Advance one network step: mechanics, grid-side control, rotor-side voltage (command +
     /// decoupling, limited by the DC link), network, DC link.
     pub fn step(&mut self) -> Result<(), PlantError> {
+        crate::timed!(crate::profiling::Stage::PlantControls, self.controls_before_step());
+        self.net.step()?;
+        crate::timed!(crate::profiling::Stage::PlantControls, self.controls_after_step())
+    }
+
+    /// Mechanics, PLL, grid-side control and the rotor-side voltage for the next network step.
+    fn controls_before_step(&mut self) {
         let dt = self.net.dt_s();
         let w = self.bases.w;
         // Mechanics.
@@ -594,7 +601,12 @@ impl DfigPlant {
         // To the machine frame of the next step: e^{j(theta_pll - w (t + dt))}.
         let next_frame = m.frame_rotation() * self.frame_step;
         m.rotor_voltage = v_r * self.bases.v * rot_pll * next_frame.conj();
-        self.net.step()?;
+    }
+
+    /// DC link, protection and fault clearing after a network step.
+    fn controls_after_step(&mut self) -> Result<(), PlantError> {
+        let dt = self.net.dt_s();
+        let speed_pu = self.drive.generator_speed_pu;
         // DC link energy balance: what the rotor draws and the grid-side converter delivers.
         let p_rotor = self.net.get(self.dfig).rotor_power_w();
         let p_gsc = self.net.get(self.gsc).emf_power_w();

@@ -69,8 +69,7 @@ pub fn run(
         }
         if k % control_every == 0 {
             let error = plant.rotor_current_errors();
-            command = controller
-                .step(error, cfg.control_period_s)
+            command = crate::timed!(crate::profiling::Stage::Controller, controller.step(error, cfg.control_period_s))
                 .map_err(|source| SimError::Control { time_s: t, source })?;
             queue.push_back(command);
             if let Some(applied) = queue.pop_front() {

@@ -332,13 +332,15 @@ impl Network {
     /// the current switch state has been factorized.
     pub fn step(&mut self) -> Result<(), PlantError> {
         let ctx = StepContext { t_s: self.t_s + self.dt_s, dt_s: self.dt_s, switches: self.state };
-        self.rhs.fill(0.0);
-        let mut rhs = Rhs { i: &mut self.rhs };
-        for c in &mut self.components {
-            c.stamp_rhs(&mut rhs, &ctx);
-        }
+        crate::timed!(crate::profiling::Stage::Stamp, {
+            self.rhs.fill(0.0);
+            let mut rhs = Rhs { i: &mut self.rhs };
+            for c in &mut self.components {
+                c.stamp_rhs(&mut rhs, &ctx);
+            }
+        });
         self.factors()?;
-        self.cache[self.current].1.solve(&self.rhs, &mut self.v);
+        crate::timed!(crate::profiling::Stage::Solve, self.cache[self.current].1.solve(&self.rhs, &mut self.v));
         if let Some(i) = self.v.iter().position(|x| !x.is_finite()) {
             let kind = PlantErrorKind::Diverged {
                 variable: format!("voltage of node {}", self.node_names[i]),
@@ -347,9 +349,11 @@ impl Network {
             return Err(PlantError::new(kind).at(ctx.t_s));
         }
         let sol = Solution { v: &self.v };
-        for c in &mut self.components {
-            c.post_step(&sol, &ctx);
-        }
+        crate::timed!(crate::profiling::Stage::PostStep, {
+            for c in &mut self.components {
+                c.post_step(&sol, &ctx);
+            }
+        });
         self.t_s = ctx.t_s;
         Ok(())
     }
