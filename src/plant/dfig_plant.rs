@@ -625,7 +625,7 @@ impl DfigPlant {
     /// Crowbar and chopper trigger/release logic, applied from the next step.
     fn protection(&mut self) {
         let t = self.net.time_s();
-        let i_r = self.net.get(self.dfig).rotor_current().norm() / self.bases.i;
+        let i_r = self.net.get(self.dfig).rotor_current().norm_sqr().sqrt() / self.bases.i;
         let v_dc = self.dc_link_v / self.p.dc_link_v;
         let p = &self.p;
         match self.crowbar_since_s {

@@ -41,7 +41,7 @@ impl Pll {
     /// Track the phase voltages `v_abc`; returns the voltage vector in the new frame.
     pub fn step(&mut self, v_abc: [f64; 3], dt_s: f64) -> Cplx {
         let v = alpha_beta(v_abc) * self.rotation.conj();
-        let norm = v.norm();
+        let norm = v.norm_sqr().sqrt();
         let err = if norm > 1e-9 { v.im / norm } else { 0.0 };
         self.integral_rad_s += self.ki * err * dt_s;
         self.frequency_rad_s = self.nominal_rad_s + self.kp * err + self.integral_rad_s;
