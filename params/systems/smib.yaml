@@ -18,6 +18,12 @@ plant:
     control_period_s: 100.0e-6
     command_delay_periods: 1
     record_period_s: 0.5e-3
+    # The thesis's analog link (16-bit GTAO / GTAI, +-10 V): errors and commands quantized on the
+    # way; off by default. full_scale_pu: the signal at 10 V (errors reach 5 pu in a fault).
+    hil:
+      enabled: false
+      full_scale_pu: 10.0
+      bits: 16
     rating_va: 2.0e6
     v_rms_ll_v: 690.0
     frequency_hz: 60.0

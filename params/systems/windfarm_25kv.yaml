@@ -20,6 +20,10 @@ plant:
     control_period_s: 100.0e-6
     command_delay_periods: 1
     record_period_s: 0.5e-3
+    hil:
+      enabled: false
+      full_scale_pu: 10.0
+      bits: 16
     rating_va: 10.0e6
     v_rms_ll_v: 575.0
     frequency_hz: 60.0

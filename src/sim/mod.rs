@@ -2,14 +2,15 @@
 //! without DDS (batch work, tests, tuning). Each network step, in order:
 //! 1. apply the scenario events due at this time;
 //! 2. at a control sample: read the control errors, step the controller, queue its command
-//!    (applied `command_delay_periods` samples later, as a sampled controller board does);
+//!    (applied `command_delay_periods` samples later, as a sampled controller board does); with
+//!    `hil.enabled` both pass through the emulated 16-bit +-10 V analog link;
 //! 3. step the plant;
 //! 4. record a trace row at the recording period.
 
 mod system;
 mod trace;
 
-pub use system::{SimConfig, System};
+pub use system::{AnalogChannel, SimConfig, System};
 pub use trace::{Trace, TraceRow};
 
 use crate::control::{ControlError, Controller, Dq};
@@ -68,10 +69,16 @@ pub fn run(
             }
         }
         if k % control_every == 0 {
-            let error = plant.rotor_current_errors();
+            let mut error = plant.rotor_current_errors();
+            if let Some(ch) = cfg.hil {
+                error = Dq { d: ch.pass(error.d), q: ch.pass(error.q) };
+            }
             command = crate::timed!(crate::profiling::Stage::Controller, controller.step(error, cfg.control_period_s))
                 .map_err(|source| SimError::Control { time_s: t, source })?;
-            queue.push_back(command);
+            queue.push_back(match cfg.hil {
+                Some(ch) => Dq { d: ch.pass(command.d), q: ch.pass(command.q) },
+                None => command,
+            });
             if let Some(applied) = queue.pop_front() {
                 plant.set_rotor_command(applied);
             }

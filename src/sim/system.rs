@@ -16,6 +16,28 @@ pub struct SimConfig {
     pub command_delay_periods: usize,
     /// Trace recording period [s] (0.5 ms), a whole number of steps.
     pub record_period_s: f64,
+    /// The thesis's analog link (GTAO / GTAI cards), when emulated: errors and commands pass
+    /// through it both ways.
+    pub hil: Option<AnalogChannel>,
+}
+
+/// An analog channel of the HIL rig: +-10 V through a `bits`-bit converter, `full_scale_pu` of
+/// the signal mapped to 10 V (THESIS.md §3.7.3: 16-bit GTAO out, GTAI in, +-10 V).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnalogChannel {
+    /// Signal value at +10 V [pu].
+    pub full_scale_pu: f64,
+    /// Converter resolution [bits].
+    pub bits: u32,
+}
+
+impl AnalogChannel {
+    /// The signal as the other side reads it: clipped to the full scale and rounded to the
+    /// converter's step `2 full_scale / 2^bits`.
+    pub fn pass(&self, x: f64) -> f64 {
+        let step = 2.0 * self.full_scale_pu / (1u64 << self.bits) as f64;
+        (x.clamp(-self.full_scale_pu, self.full_scale_pu) / step).round() * step
+    }
 }
 
 impl SimConfig {
@@ -73,6 +95,21 @@ impl System {
         let record_period_s = r.f64_in("record_period_s", Some(5e-4), 1e-6, 1.0)?;
         multiple(&r, "record_period_s", record_period_s, step_s)?;
         let command_delay_periods = r.usize_in("command_delay_periods", 1, 0, 100)?;
+        let hil_on = match r.value("hil.enabled") {
+            None => false,
+            Some(crate::params::ParamValue::Bool(b)) => *b,
+            Some(v) => {
+                return Err(r.error(
+                    "hil.enabled",
+                    ParamErrorKind::WrongType { expected: "bool".into(), found: format!("{} {v}", v.type_name()) },
+                ))
+            }
+        };
+        let hil_channel = AnalogChannel {
+            full_scale_pu: r.f64_in("hil.full_scale_pu", Some(10.0), 1e-3, 1e6)?,
+            bits: r.usize_in("hil.bits", 16, 2, 32)? as u32,
+        };
+        let hil = hil_on.then_some(hil_channel);
         let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(key, Some(default), min, max);
         let m = d.machine_pu;
         let machine_pu = DfigPu {
@@ -151,6 +188,10 @@ impl System {
             return Err(r.error("chopper.off_pu", ParamErrorKind::Invalid("must be below chopper.on_pu".into())));
         }
         r.finish()?;
-        Ok(Self { name, config: SimConfig { step_s, control_period_s, command_delay_periods, record_period_s }, plant })
+        Ok(Self {
+            name,
+            config: SimConfig { step_s, control_period_s, command_delay_periods, record_period_s, hil },
+            plant,
+        })
     }
 }
