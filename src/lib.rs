@@ -9,6 +9,7 @@
 //! - [`plant`]: the EMT engine and its component models;
 //! - [`scenario`]: scenario files -> timed events;
 //! - [`sim`]: the in-process simulator (plant + controller + events, no DDS);
+//! - [`ros`]: ROS 2 message types and the DDS participant (ros2-client);
 //! - [`plot`]: PNG figures (membership functions, control surfaces).
 #![warn(missing_docs)]
 
@@ -19,5 +20,6 @@ pub mod params;
 pub mod plant;
 pub mod plot;
 pub mod profiling;
+pub mod ros;
 pub mod scenario;
 pub mod sim;
