@@ -2,6 +2,7 @@
 //! participant that honours `ROS_DOMAIN_ID` and `ROS_AUTOMATIC_DISCOVERY_RANGE`.
 //! The nodes themselves come with the ROS 2 node-set issue.
 
+pub mod lockstep;
 pub mod msgs;
 
 use ros2_client::dds::rustdds::{DomainParticipant, DomainParticipantBuilder};

@@ -27,6 +27,14 @@ pub enum SimError {
     /// The plant failed (diverged, singular network ...).
     #[error("plant: {0}")]
     Plant(#[from] PlantError),
+    /// The link to the controller failed (timeout, transport).
+    #[error("controller link at t = {time_s} s: {message}")]
+    Link {
+        /// Simulation time [s].
+        time_s: f64,
+        /// What failed.
+        message: String,
+    },
     /// The controller failed.
     #[error("controller at t = {time_s} s: {source}")]
     Control {
@@ -37,17 +45,51 @@ pub enum SimError {
     },
 }
 
-/// Run `scenario` on `system` with `controller`. `progress(t)` is called every simulated 0.1 s.
+/// How the plant reaches its controller: called directly (in process) or over a transport
+/// (ROS 2 lockstep, `crate::ros`). The same run gives the same trace through any link.
+pub trait ControlLink {
+    /// Before the first sample: the command that holds the plant's initial steady state (the
+    /// controller presets its integrators to it: a bumpless start).
+    fn initialize(&mut self, steady_command: Dq) -> Result<(), SimError>;
+    /// Sample `seq` (1, 2, ...) taken at `t_s`: the errors in, the controller's command out.
+    fn exchange(&mut self, seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Dq, SimError>;
+}
+
+/// The in-process link: the controller called directly.
+pub struct InProcess<'a>(pub &'a mut dyn Controller);
+
+impl ControlLink for InProcess<'_> {
+    fn initialize(&mut self, steady_command: Dq) -> Result<(), SimError> {
+        self.0.initialize(steady_command);
+        Ok(())
+    }
+    fn exchange(&mut self, _seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Dq, SimError> {
+        self.0.step(error, dt_s).map_err(|source| SimError::Control { time_s: t_s, source })
+    }
+}
+
+/// Run `scenario` on `system` with `controller` in process. `progress(t)` is called every
+/// simulated 0.1 s.
 pub fn run(
     system: &System,
     scenario: &Scenario,
     controller: &mut dyn Controller,
+    progress: impl FnMut(f64),
+) -> Result<Trace, SimError> {
+    run_with(system, scenario, &mut InProcess(controller), progress)
+}
+
+/// Run `scenario` on `system` with the controller behind `link`.
+pub fn run_with(
+    system: &System,
+    scenario: &Scenario,
+    link: &mut dyn ControlLink,
     mut progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
     let cfg = &system.config;
     let dt = cfg.step_s;
     let mut plant = DfigPlant::new(system.plant.clone(), dt)?;
-    controller.initialize(plant.steady_rotor_command());
+    link.initialize(plant.steady_rotor_command())?;
     let steps = (scenario.duration_s / dt).round() as usize;
     let control_every = cfg.control_steps();
     let record_every = cfg.record_steps();
@@ -73,8 +115,11 @@ pub fn run(
             if let Some(ch) = cfg.hil {
                 error = Dq { d: ch.pass(error.d), q: ch.pass(error.q) };
             }
-            command = crate::timed!(crate::profiling::Stage::Controller, controller.step(error, cfg.control_period_s))
-                .map_err(|source| SimError::Control { time_s: t, source })?;
+            let seq = (k / control_every) as u64 + 1;
+            command = crate::timed!(
+                crate::profiling::Stage::Controller,
+                link.exchange(seq, plant.time_s(), error, cfg.control_period_s)
+            )?;
             queue.push_back(match cfg.hil {
                 Some(ch) => Dq { d: ch.pass(command.d), q: ch.pass(command.q) },
                 None => command,

@@ -1,0 +1,76 @@
+//! A lockstep run over DDS (two ros2-client participants on loopback, domain 92: the plant here,
+//! the controller node on its own thread) gives the same trace, bit for bit, as the in-process
+//! run of the same scenario.
+
+use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
+use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use t2grid::control::DqController;
+use t2grid::params::ParamFile;
+use t2grid::ros::lockstep::{serve, LockstepLink};
+use t2grid::ros::msgs::{type_names, ErrorSignals, VoltageCommand};
+use t2grid::scenario::Scenario;
+use t2grid::sim::{self, System};
+
+const DOMAIN: u16 = 92;
+
+fn controller() -> DqController {
+    let (_, map) = ParamFile::load(Path::new("params/controllers/ch3_rt_it2flc.yaml")).unwrap().only_node().unwrap();
+    DqController::from_params(map).unwrap()
+}
+
+fn qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
+#[test]
+fn lockstep_over_dds_equals_the_in_process_run() {
+    let system = System::load_named("smib", Path::new(".")).unwrap();
+    let text = "name: t\nsystem: smib\nduration_s: 0.3\nevents:\n  - {at_s: 0.1, fault: fault_3ph, on: true}\n  - {at_s: 0.18, fault: fault_3ph, on: false}\n";
+    let scenario = Scenario::from_yaml_str(text, Path::new("t.yaml")).unwrap();
+    let error_topic = Name::new("/dfig/rsc", "error").unwrap();
+    let command_topic = Name::new("/dfig/rsc", "command").unwrap();
+    let (ep, et) = type_names::ERROR_SIGNALS;
+    let (cp, ct) = type_names::VOLTAGE_COMMAND;
+
+    // The controller node.
+    let stop = Arc::new(AtomicBool::new(false));
+    let stop_c = stop.clone();
+    let dt = system.config.control_period_s;
+    let (et2, ct2, error_topic2, command_topic2) = (et, ct, error_topic.clone(), command_topic.clone());
+    let node_thread = std::thread::spawn(move || {
+        let ctx = t2grid::ros::context(DOMAIN, true).unwrap();
+        let mut node = ctx.new_node(NodeName::new("/", "dfig_rsc_controller").unwrap(), NodeOptions::new()).unwrap();
+        let t_err = node.create_topic(&error_topic2, MessageTypeName::new(ep, et2), &qos()).unwrap();
+        let t_cmd = node.create_topic(&command_topic2, MessageTypeName::new(cp, ct2), &qos()).unwrap();
+        let errors = node.create_subscription::<ErrorSignals>(&t_err, None).unwrap();
+        let commands = node.create_publisher::<VoltageCommand>(&t_cmd, None).unwrap();
+        let mut c = controller();
+        serve(&mut c, &errors, &commands, dt, &stop_c)
+    });
+
+    // The plant.
+    let ctx = t2grid::ros::context(DOMAIN, true).unwrap();
+    let mut node = ctx.new_node(NodeName::new("/", "plant").unwrap(), NodeOptions::new()).unwrap();
+    let t_err = node.create_topic(&error_topic, MessageTypeName::new(ep, et), &qos()).unwrap();
+    let t_cmd = node.create_topic(&command_topic, MessageTypeName::new(cp, ct), &qos()).unwrap();
+    let errors = node.create_publisher::<ErrorSignals>(&t_err, None).unwrap();
+    let commands = node.create_subscription::<VoltageCommand>(&t_cmd, None).unwrap();
+    let mut link = LockstepLink::new(errors, commands);
+    let started = std::time::Instant::now();
+    let over_dds = sim::run_with(&system, &scenario, &mut link, |_| {}).unwrap();
+    let wall = started.elapsed().as_secs_f64();
+    stop.store(true, Ordering::Relaxed);
+    node_thread.join().unwrap().unwrap();
+
+    let mut c = controller();
+    let in_process = sim::run(&system, &scenario, &mut c, |_| {}).unwrap();
+    assert_eq!(over_dds.rows.len(), in_process.rows.len());
+    assert!(over_dds == in_process, "the DDS lockstep trace differs from the in-process one");
+    eprintln!("lockstep over DDS: {} samples in {wall:.2} s ({:.1} us per round trip)", 3000, wall / 3000.0 * 1e6);
+}
