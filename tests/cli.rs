@@ -188,3 +188,21 @@ fn a_system_file_with_a_control_period_below_the_step_is_refused() {
     let e = stderr(&o);
     assert!(e.contains("control_period_s") && e.contains("whole multiple of step_s"), "{e}");
 }
+
+#[test]
+fn run_over_ros2_writes_the_same_trace_as_sim() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ros_out, sim_out) = (dir.path().join("ros"), dir.path().join("sim"));
+    let o = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["run", "ch3_three_phase_fault", "--controller", "pi", "--out", ros_out.to_str().unwrap()])
+        .env("ROS_DOMAIN_ID", "93")
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("over ROS 2 lockstep"));
+    let o = t2grid(&["sim", "ch3_three_phase_fault", "--controller", "pi", "--out", sim_out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (a, b) = (std::fs::read(ros_out.join("trace.csv")).unwrap(), std::fs::read(sim_out.join("trace.csv")).unwrap());
+    assert!(a == b, "the ROS 2 lockstep trace differs from the in-process one");
+}

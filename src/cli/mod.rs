@@ -2,6 +2,7 @@
 //! docs, in its own module.
 
 mod flc;
+mod ros;
 mod sim;
 
 use clap::{Parser, Subcommand};
@@ -26,6 +27,8 @@ enum Command {
     Compare(sim::CompareArgs),
     /// Reproduce a chapter: every scenario x every controller, one report directory.
     Reproduce(sim::ReproduceArgs),
+    /// Run a scenario with every node in this process, talking over ROS 2 (DDS) in lockstep.
+    Run(ros::RunArgs),
 }
 
 /// Run the parsed command.
@@ -35,5 +38,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(a) => sim::run_sim(a),
         Command::Compare(a) => sim::run_compare(a),
         Command::Reproduce(a) => sim::run_reproduce(a),
+        Command::Run(a) => ros::run_run(a),
     }
 }

@@ -23,7 +23,7 @@ pub enum Kind {
 }
 
 impl Kind {
-    fn name(self) -> &'static str {
+    pub(super) fn name(self) -> &'static str {
         match self {
             Self::Pi => "pi",
             Self::T1 => "t1",
@@ -56,7 +56,7 @@ pub struct CompareArgs {
     out: Option<PathBuf>,
 }
 
-fn controller_file(scenario: &Scenario, kind: Kind) -> PathBuf {
+pub(super) fn controller_file(scenario: &Scenario, kind: Kind) -> PathBuf {
     let c = &scenario.controllers;
     let chosen = match kind {
         Kind::Pi => c.pi.clone(),
@@ -89,7 +89,7 @@ fn run_one(system: &System, scenario: &Scenario, file: &Path) -> Result<Trace> {
     Ok(trace)
 }
 
-fn load(scenario: &str) -> Result<(Scenario, System)> {
+pub(super) fn load(scenario: &str) -> Result<(Scenario, System)> {
     let root = Path::new(".");
     let (s, path) = Scenario::load(scenario, root)?;
     let system =
@@ -111,18 +111,22 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     let file = a.controller_file.clone().unwrap_or_else(|| controller_file(&scenario, a.controller));
     let started = std::time::Instant::now();
     let trace = run_one(&system, &scenario, &file)?;
-    let wall = started.elapsed().as_secs_f64();
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.controller.name())));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    write_trace(&trace, &out.join("trace.csv"))?;
+    report(&scenario, &file.display().to_string(), &trace, started.elapsed().as_secs_f64(), &out)
+}
+
+/// Write a run's trace and metrics into `out` and print its summary.
+pub(super) fn report(scenario: &Scenario, controller: &str, trace: &Trace, wall: f64, out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    write_trace(trace, &out.join("trace.csv"))?;
     let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
-    let m = RunMetrics::of(&trace, on, off);
+    let m = RunMetrics::of(trace, on, off);
     std::fs::write(out.join("metrics.json"), serde_json::to_string_pretty(&m)?)?;
     println!(
         "{}: {} with {} ({} s simulated in {:.2} s wall, {:.0}x real time)",
         scenario.name,
         scenario.description,
-        file.display(),
+        controller,
         scenario.duration_s,
         wall,
         scenario.duration_s / wall

@@ -18,6 +18,8 @@ pub struct LockstepLink {
     commands: Subscription<VoltageCommand>,
     /// Give up on a sample after this long [the run stops with a link error].
     pub timeout: Duration,
+    /// Give up on the start-up handshake (sample 0: discovery included) after this long.
+    pub startup_timeout: Duration,
     /// Re-publish an unanswered sample after this long.
     pub resend: Duration,
 }
@@ -25,7 +27,13 @@ pub struct LockstepLink {
 impl LockstepLink {
     /// A link over a publisher of errors and a subscription to commands.
     pub fn new(errors: Publisher<ErrorSignals>, commands: Subscription<VoltageCommand>) -> Self {
-        Self { errors, commands, timeout: Duration::from_secs(10), resend: Duration::from_millis(200) }
+        Self {
+            errors,
+            commands,
+            timeout: Duration::from_secs(10),
+            startup_timeout: Duration::from_secs(60),
+            resend: Duration::from_millis(200),
+        }
     }
 
     fn round_trip(&mut self, seq: u64, t_s: f64, d: f64, q: f64) -> Result<Dq, SimError> {
@@ -40,8 +48,9 @@ impl LockstepLink {
                 Some(_) => continue, // an answer to an earlier, re-sent sample
                 None => {}
             }
-            if start.elapsed() > self.timeout {
-                return Err(err(format!("no VoltageCommand for sample {seq} within {:?}", self.timeout)));
+            let limit = if seq == 0 { self.startup_timeout } else { self.timeout };
+            if start.elapsed() > limit {
+                return Err(err(format!("no VoltageCommand for sample {seq} within {limit:?}")));
             }
             if sent.elapsed() > self.resend {
                 self.errors.publish(msg.clone()).map_err(|e| err(format!("publish: {e:?}")))?;

@@ -4,6 +4,7 @@
 
 pub mod lockstep;
 pub mod msgs;
+pub mod topics;
 
 use ros2_client::dds::rustdds::{DomainParticipant, DomainParticipantBuilder};
 use ros2_client::dds::Context;
