@@ -206,3 +206,28 @@ fn run_over_ros2_writes_the_same_trace_as_sim() {
     let (a, b) = (std::fs::read(ros_out.join("trace.csv")).unwrap(), std::fs::read(sim_out.join("trace.csv")).unwrap());
     assert!(a == b, "the ROS 2 lockstep trace differs from the in-process one");
 }
+
+#[test]
+fn plant_and_controller_nodes_in_two_processes_write_the_same_trace_as_sim() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ros_out, sim_out) = (dir.path().join("ros"), dir.path().join("sim"));
+    let env = [("ROS_DOMAIN_ID", "94"), ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")];
+    let mut controller = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["node", "controller", "ch3_three_phase_fault", "--controller", "it2"])
+        .envs(env)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let plant = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["node", "plant", "ch3_three_phase_fault", "--out", ros_out.to_str().unwrap()])
+        .envs(env)
+        .output()
+        .unwrap();
+    controller.kill().unwrap();
+    controller.wait().unwrap();
+    assert!(plant.status.success(), "{}", stderr(&plant));
+    let o = t2grid(&["sim", "ch3_three_phase_fault", "--controller", "it2", "--out", sim_out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (a, b) = (std::fs::read(ros_out.join("trace.csv")).unwrap(), std::fs::read(sim_out.join("trace.csv")).unwrap());
+    assert!(a == b, "the two-process ROS 2 trace differs from the in-process one");
+}

@@ -29,6 +29,9 @@ enum Command {
     Reproduce(sim::ReproduceArgs),
     /// Run a scenario with every node in this process, talking over ROS 2 (DDS) in lockstep.
     Run(ros::RunArgs),
+    /// Run one node of a ROS 2 run (the others in other processes).
+    #[command(subcommand)]
+    Node(ros::NodeCommand),
 }
 
 /// Run the parsed command.
@@ -39,5 +42,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Compare(a) => sim::run_compare(a),
         Command::Reproduce(a) => sim::run_reproduce(a),
         Command::Run(a) => ros::run_run(a),
+        Command::Node(c) => ros::run_node(c),
     }
 }

@@ -1,10 +1,10 @@
-//! `t2grid run`: every node of a run in one process, each its own DDS participant, talking over
-//! ROS 2 in lockstep. ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE are honoured. (`t2grid node`,
-//! one node per process, waits on cross-process loopback discovery: see the README.)
+//! `t2grid run` (every node of a run in one process, each its own DDS participant) and
+//! `t2grid node` (one node, for runs spread over processes), talking over ROS 2 in lockstep.
+//! ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE are honoured.
 
 use super::sim::{controller_file, load, report, Kind};
 use anyhow::{anyhow, Context, Result};
-use clap::Args;
+use clap::{Args, Subcommand};
 use ros2_client::{NodeName, NodeOptions};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -27,6 +27,35 @@ pub struct RunArgs {
     #[arg(long)]
     controller_file: Option<PathBuf>,
     /// Output directory (default out/SCENARIO-CONTROLLER-ros).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum NodeCommand {
+    /// The controller node `/dfig_rsc_controller`: answers the plant's samples until stopped.
+    Controller(ControllerNodeArgs),
+    /// The plant node `/plant`: runs a scenario in lockstep with a controller node on the domain.
+    Plant(PlantNodeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ControllerNodeArgs {
+    /// Scenario whose controller files and control period to use.
+    scenario: String,
+    /// Controller kind.
+    #[arg(long, value_enum, default_value = "it2")]
+    controller: Kind,
+    /// A controller parameter file instead of the scenario's default for the kind.
+    #[arg(long)]
+    controller_file: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct PlantNodeArgs {
+    /// Scenario name or path.
+    scenario: String,
+    /// Output directory (default out/SCENARIO-ros).
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -77,4 +106,26 @@ pub fn run_run(a: RunArgs) -> Result<()> {
     let trace = trace?;
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}-ros", scenario.name, a.controller.name())));
     report(&scenario, &format!("{} over ROS 2 lockstep", file.display()), &trace, wall, &out)
+}
+
+pub fn run_node(c: NodeCommand) -> Result<()> {
+    match c {
+        NodeCommand::Controller(a) => {
+            let (scenario, system) = load(&a.scenario)?;
+            let (controller, file) = load_controller(&scenario, a.controller, a.controller_file)?;
+            eprintln!(
+                "/dfig_rsc_controller serving {} on domain {}",
+                file.display(),
+                t2grid::ros::domain_id_from_env()
+            );
+            controller_node(controller, system.config.control_period_s, &AtomicBool::new(false))
+        }
+        NodeCommand::Plant(a) => {
+            let (scenario, system) = load(&a.scenario)?;
+            let started = std::time::Instant::now();
+            let trace = plant_node(&system, &scenario)?;
+            let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-ros", scenario.name)));
+            report(&scenario, "a controller node over ROS 2 lockstep", &trace, started.elapsed().as_secs_f64(), &out)
+        }
+    }
 }
