@@ -2,7 +2,7 @@
 //! `t2grid node` (one node, for runs spread over processes), talking over ROS 2 in lockstep.
 //! ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE are honoured.
 
-use super::sim::{controller_file, load, report, Kind};
+use super::sim::{load, report, ControllerChoice};
 use anyhow::{anyhow, Context, Result};
 use clap::{Args, Subcommand};
 use ros2_client::{NodeName, NodeOptions};
@@ -16,20 +16,8 @@ use t2grid::ros::topics::ControlLoop;
 use t2grid::scenario::Scenario;
 use t2grid::sim::{self, System};
 
-#[derive(Debug, Args)]
-pub struct RunArgs {
-    /// Scenario name (params/scenarios/NAME.yaml) or path.
-    scenario: String,
-    /// Controller of the rotor-side current loops.
-    #[arg(long, value_enum, default_value = "it2")]
-    controller: Kind,
-    /// A controller parameter file instead of the scenario's default for the kind.
-    #[arg(long)]
-    controller_file: Option<PathBuf>,
-    /// Output directory (default out/SCENARIO-CONTROLLER-ros).
-    #[arg(long)]
-    out: Option<PathBuf>,
-}
+/// `t2grid run` takes the flags of `t2grid sim`.
+pub type RunArgs = super::sim::SimArgs;
 
 #[derive(Debug, Subcommand)]
 pub enum NodeCommand {
@@ -43,12 +31,8 @@ pub enum NodeCommand {
 pub struct ControllerNodeArgs {
     /// Scenario whose controller files and control period to use.
     scenario: String,
-    /// Controller kind.
-    #[arg(long, value_enum, default_value = "it2")]
-    controller: Kind,
-    /// A controller parameter file instead of the scenario's default for the kind.
-    #[arg(long)]
-    controller_file: Option<PathBuf>,
+    #[command(flatten)]
+    choice: ControllerChoice,
 }
 
 #[derive(Debug, Args)]
@@ -60,8 +44,8 @@ pub struct PlantNodeArgs {
     out: Option<PathBuf>,
 }
 
-fn load_controller(scenario: &Scenario, kind: Kind, file: Option<PathBuf>) -> Result<(DqController, PathBuf)> {
-    let file = file.unwrap_or_else(|| controller_file(scenario, kind));
+fn load_controller(scenario: &Scenario, choice: &ControllerChoice) -> Result<(DqController, PathBuf)> {
+    let file = choice.file(scenario);
     let (_, map) = ParamFile::load(&file)?.only_node()?;
     Ok((DqController::from_params(map)?, file))
 }
@@ -93,7 +77,7 @@ fn plant_node(system: &System, scenario: &Scenario) -> Result<sim::Trace> {
 
 pub fn run_run(a: RunArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
-    let (controller, file) = load_controller(&scenario, a.controller, a.controller_file.clone())?;
+    let (controller, file) = load_controller(&scenario, &a.choice)?;
     let stop = Arc::new(AtomicBool::new(false));
     let stop_c = stop.clone();
     let dt = system.config.control_period_s;
@@ -104,7 +88,8 @@ pub fn run_run(a: RunArgs) -> Result<()> {
     stop.store(true, Ordering::Relaxed);
     node.join().map_err(|_| anyhow!("the controller node panicked"))??;
     let trace = trace?;
-    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}-ros", scenario.name, a.controller.name())));
+    let out =
+        a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}-ros", scenario.name, a.choice.controller.name())));
     report(&scenario, &format!("{} over ROS 2 lockstep", file.display()), &trace, wall, &out)
 }
 
@@ -112,7 +97,7 @@ pub fn run_node(c: NodeCommand) -> Result<()> {
     match c {
         NodeCommand::Controller(a) => {
             let (scenario, system) = load(&a.scenario)?;
-            let (controller, file) = load_controller(&scenario, a.controller, a.controller_file)?;
+            let (controller, file) = load_controller(&scenario, &a.choice)?;
             eprintln!(
                 "/dfig_rsc_controller serving {} on domain {}",
                 file.display(),

@@ -35,16 +35,31 @@ impl Kind {
 #[derive(Debug, Args)]
 pub struct SimArgs {
     /// Scenario name (params/scenarios/NAME.yaml) or path.
-    scenario: String,
+    pub(super) scenario: String,
+    #[command(flatten)]
+    pub(super) choice: ControllerChoice,
+    /// Output directory (default out/SCENARIO-CONTROLLER; `run` adds -ros).
+    #[arg(long)]
+    pub(super) out: Option<PathBuf>,
+}
+
+/// Which controller closes the loop: a kind (its file from the scenario or the chapter-3
+/// defaults), or a file of one's own.
+#[derive(Debug, Args)]
+pub struct ControllerChoice {
     /// Controller of the rotor-side current loops.
     #[arg(long, value_enum, default_value = "it2")]
-    controller: Kind,
+    pub(super) controller: Kind,
     /// A controller parameter file instead of the scenario's default for the kind.
     #[arg(long)]
-    controller_file: Option<PathBuf>,
-    /// Output directory (default out/SCENARIO-CONTROLLER).
-    #[arg(long)]
-    out: Option<PathBuf>,
+    pub(super) controller_file: Option<PathBuf>,
+}
+
+impl ControllerChoice {
+    /// The parameter file this choice names for `scenario`.
+    pub(super) fn file(&self, scenario: &Scenario) -> PathBuf {
+        self.controller_file.clone().unwrap_or_else(|| controller_file(scenario, self.controller))
+    }
 }
 
 #[derive(Debug, Args)]
@@ -56,7 +71,7 @@ pub struct CompareArgs {
     out: Option<PathBuf>,
 }
 
-pub(super) fn controller_file(scenario: &Scenario, kind: Kind) -> PathBuf {
+fn controller_file(scenario: &Scenario, kind: Kind) -> PathBuf {
     let c = &scenario.controllers;
     let chosen = match kind {
         Kind::Pi => c.pi.clone(),
@@ -108,10 +123,10 @@ fn fmt(v: Option<f64>) -> String {
 
 pub fn run_sim(a: SimArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
-    let file = a.controller_file.clone().unwrap_or_else(|| controller_file(&scenario, a.controller));
+    let file = a.choice.file(&scenario);
     let started = std::time::Instant::now();
     let trace = run_one(&system, &scenario, &file)?;
-    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.controller.name())));
+    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.choice.controller.name())));
     report(&scenario, &file.display().to_string(), &trace, started.elapsed().as_secs_f64(), &out)
 }
 

@@ -2,6 +2,7 @@
 //! that none of them can be chosen apart from the others.
 
 use super::msgs::{type_names, ErrorSignals, VoltageCommand};
+use ros2_client::dds::rustdds::Topic;
 use ros2_client::dds::{Node, Publisher, Subscription};
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{MessageTypeName, Name};
@@ -27,10 +28,17 @@ impl ControlLoop {
         Self { namespace: "/dfig/rsc".into() }
     }
 
-    fn names(&self) -> (Name, Name) {
-        // The namespace is a fixed, valid ROS name.
-        let n = |base: &str| Name::new(&self.namespace, base).unwrap_or_else(|_| unreachable!("valid topic name"));
-        (n("error"), n("command"))
+    /// The error and command topics on `node`.
+    fn topics(&self, node: &mut Node) -> Result<(Topic, Topic), String> {
+        let name = |base: &str| Name::new(&self.namespace, base).map_err(|e| format!("{e:?}"));
+        let (ep, et) = type_names::ERROR_SIGNALS;
+        let (cp, ct) = type_names::VOLTAGE_COMMAND;
+        let create = |node: &mut Node, n: Name, t: MessageTypeName| {
+            node.create_topic(&n, t, &control_qos()).map_err(|x| format!("{x:?}"))
+        };
+        let e = create(node, name("error")?, MessageTypeName::new(ep, et))?;
+        let c = create(node, name("command")?, MessageTypeName::new(cp, ct))?;
+        Ok((e, c))
     }
 
     /// The plant's end: publisher of errors, subscription to commands.
@@ -38,11 +46,7 @@ impl ControlLoop {
         &self,
         node: &mut Node,
     ) -> Result<(Publisher<ErrorSignals>, Subscription<VoltageCommand>), String> {
-        let (e, c) = self.names();
-        let (ep, et) = type_names::ERROR_SIGNALS;
-        let (cp, ct) = type_names::VOLTAGE_COMMAND;
-        let te = node.create_topic(&e, MessageTypeName::new(ep, et), &control_qos()).map_err(|x| format!("{x:?}"))?;
-        let tc = node.create_topic(&c, MessageTypeName::new(cp, ct), &control_qos()).map_err(|x| format!("{x:?}"))?;
+        let (te, tc) = self.topics(node)?;
         Ok((
             node.create_publisher(&te, None).map_err(|x| format!("{x:?}"))?,
             node.create_subscription(&tc, None).map_err(|x| format!("{x:?}"))?,
@@ -54,11 +58,7 @@ impl ControlLoop {
         &self,
         node: &mut Node,
     ) -> Result<(Subscription<ErrorSignals>, Publisher<VoltageCommand>), String> {
-        let (e, c) = self.names();
-        let (ep, et) = type_names::ERROR_SIGNALS;
-        let (cp, ct) = type_names::VOLTAGE_COMMAND;
-        let te = node.create_topic(&e, MessageTypeName::new(ep, et), &control_qos()).map_err(|x| format!("{x:?}"))?;
-        let tc = node.create_topic(&c, MessageTypeName::new(cp, ct), &control_qos()).map_err(|x| format!("{x:?}"))?;
+        let (te, tc) = self.topics(node)?;
         Ok((
             node.create_subscription(&te, None).map_err(|x| format!("{x:?}"))?,
             node.create_publisher(&tc, None).map_err(|x| format!("{x:?}"))?,
