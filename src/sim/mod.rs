@@ -1,11 +1,8 @@
 //! The in-process simulator: the plant, a controller and a scenario's events stepped together
-//! without DDS (batch work, tests, tuning). Each network step, in order:
-//! 1. apply the scenario events due at this time;
-//! 2. at a control sample: read the control errors, step the controller, queue its command
-//!    (applied `command_delay_periods` samples later, as a sampled controller board does); with
-//!    `hil.enabled` both pass through the emulated 16-bit +-10 V analog link;
-//! 3. step the plant;
-//! 4. record a trace row at the recording period.
+//! without DDS (batch work, tests, tuning), or with the controller behind a [`ControlLink`].
+//! A controller's command is applied `command_delay_periods` samples after it was computed, as
+//! a sampled controller board does; with `hil.enabled` errors and commands pass through the
+//! emulated 16-bit +-10 V analog link. [`Simulation`] gives the order of a step.
 
 mod system;
 mod trace;
@@ -16,7 +13,7 @@ pub use trace::{Trace, TraceRow};
 use crate::control::{ControlError, Controller, Dq};
 use crate::plant::dfig_plant::DfigPlant;
 use crate::plant::PlantError;
-use crate::scenario::{Action, Scenario};
+use crate::scenario::{Action, Event, Scenario};
 use std::collections::VecDeque;
 use thiserror::Error;
 
@@ -86,55 +83,159 @@ pub fn run_with(
     link: &mut dyn ControlLink,
     mut progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
-    let cfg = &system.config;
-    let dt = cfg.step_s;
-    let mut plant = DfigPlant::new(system.plant.clone(), dt)?;
-    link.initialize(plant.steady_rotor_command())?;
-    let steps = (scenario.duration_s / dt).round() as usize;
-    let control_every = cfg.control_steps();
-    let record_every = cfg.record_steps();
-    let progress_every = (0.1 / dt).round().max(1.0) as usize;
-    let mut queue: VecDeque<Dq> =
-        std::iter::repeat_n(plant.steady_rotor_command(), cfg.command_delay_periods).collect();
-    let mut events = scenario.events.iter().peekable();
-    let mut trace = Trace::with_capacity(steps / record_every + 1);
-    let mut command = plant.steady_rotor_command();
-    for k in 0..steps {
-        let t = k as f64 * dt;
-        while let Some(e) = events.next_if(|e| e.at_s <= t + 0.5 * dt) {
-            match &e.action {
-                Action::Fault { fault, on } => plant.set_fault(fault, *on).map_err(|e| e.at(t))?,
-                Action::Breaker { breaker, closed } => plant.set_breaker(breaker, *closed).map_err(|e| e.at(t))?,
-                Action::Wind { wind_m_s } => plant.wind_m_s = *wind_m_s,
-                Action::GridVoltage { grid_voltage_pu } => plant.set_grid_voltage_scale(*grid_voltage_pu),
-                Action::ReactivePower { q_ref_pu } => plant.q_ref_pu = *q_ref_pu,
-            }
+    let mut sim = Simulation::new(system, scenario, link)?;
+    let progress_every = (0.1 / system.config.step_s).round().max(1.0) as u64;
+    while !sim.done() {
+        if sim.step_index() % progress_every == 0 {
+            progress(sim.time_s());
         }
-        if k % control_every == 0 {
-            let mut error = plant.rotor_current_errors();
+        sim.step(link)?;
+    }
+    Ok(sim.into_trace())
+}
+
+/// A run in progress, one network step at a time, so that a caller (the ROS 2 plant node) can
+/// interleave its own work - inputs from outside, telemetry, pacing - between steps. Each step:
+/// 1. apply the scenario events due at this time;
+/// 2. at a control sample: exchange with the controller over the link and queue its command;
+/// 3. step the plant;
+/// 4. record a trace row at the recording period.
+pub struct Simulation {
+    config: SimConfig,
+    plant: DfigPlant,
+    events: Vec<Event>,
+    next_event: usize,
+    steps: u64,
+    k: u64,
+    queue: VecDeque<Dq>,
+    command: Dq,
+    trace: Trace,
+}
+
+impl Simulation {
+    /// The plant of `system` in its initial steady state, the controller behind `link`
+    /// initialized for a bumpless start.
+    pub fn new(system: &System, scenario: &Scenario, link: &mut dyn ControlLink) -> Result<Self, SimError> {
+        let cfg = system.config;
+        let plant = DfigPlant::new(system.plant.clone(), cfg.step_s)?;
+        let steady = plant.steady_rotor_command();
+        link.initialize(steady)?;
+        let steps = (scenario.duration_s / cfg.step_s).round() as u64;
+        Ok(Self {
+            config: cfg,
+            plant,
+            events: scenario.events.clone(),
+            next_event: 0,
+            steps,
+            k: 0,
+            queue: std::iter::repeat_n(steady, cfg.command_delay_periods).collect(),
+            command: steady,
+            trace: Trace::with_capacity((steps / cfg.record_steps() as u64) as usize + 1),
+        })
+    }
+
+    /// True when the scenario's duration has been simulated.
+    pub fn done(&self) -> bool {
+        self.k >= self.steps
+    }
+
+    /// Steps taken.
+    pub fn step_index(&self) -> u64 {
+        self.k
+    }
+
+    /// Simulation time [s].
+    pub fn time_s(&self) -> f64 {
+        self.plant.time_s()
+    }
+
+    /// The plant, for inputs from outside the scenario (a breaker, the wind).
+    pub fn plant_mut(&mut self) -> &mut DfigPlant {
+        &mut self.plant
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &DfigPlant {
+        &self.plant
+    }
+
+    /// The stepping settings.
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    /// The last command received from the controller.
+    pub fn last_command(&self) -> Dq {
+        self.command
+    }
+
+    /// True when the next step takes a control sample.
+    pub fn at_control_sample(&self) -> bool {
+        self.k % self.config.control_steps() as u64 == 0
+    }
+
+    /// The trace so far.
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+
+    /// The trace, ending the run.
+    pub fn into_trace(self) -> Trace {
+        self.trace
+    }
+
+    /// Apply one action to the plant.
+    pub fn apply(&mut self, action: &Action) -> Result<(), PlantError> {
+        let plant = &mut self.plant;
+        match action {
+            Action::Fault { fault, on } => plant.set_fault(fault, *on)?,
+            Action::Breaker { breaker, closed } => plant.set_breaker(breaker, *closed)?,
+            Action::Wind { wind_m_s } => plant.wind_m_s = *wind_m_s,
+            Action::GridVoltage { grid_voltage_pu } => plant.set_grid_voltage_scale(*grid_voltage_pu),
+            Action::ReactivePower { q_ref_pu } => plant.q_ref_pu = *q_ref_pu,
+        }
+        Ok(())
+    }
+
+    /// One network step.
+    pub fn step(&mut self, link: &mut dyn ControlLink) -> Result<(), SimError> {
+        let cfg = self.config;
+        let dt = cfg.step_s;
+        let t = self.k as f64 * dt;
+        while self.next_event < self.events.len() && self.events[self.next_event].at_s <= t + 0.5 * dt {
+            let action = self.events[self.next_event].action.clone();
+            self.next_event += 1;
+            self.apply(&action).map_err(|e| e.at(t))?;
+        }
+        if self.at_control_sample() {
+            let mut error = self.plant.rotor_current_errors();
             if let Some(ch) = cfg.hil {
                 error = Dq { d: ch.pass(error.d), q: ch.pass(error.q) };
             }
-            let seq = (k / control_every) as u64 + 1;
-            command = crate::timed!(
+            let seq = self.k / cfg.control_steps() as u64 + 1;
+            self.command = crate::timed!(
                 crate::profiling::Stage::Controller,
-                link.exchange(seq, plant.time_s(), error, cfg.control_period_s)
+                link.exchange(seq, self.plant.time_s(), error, cfg.control_period_s)
             )?;
-            queue.push_back(match cfg.hil {
+            let command = self.command;
+            self.queue.push_back(match cfg.hil {
                 Some(ch) => Dq { d: ch.pass(command.d), q: ch.pass(command.q) },
                 None => command,
             });
-            if let Some(applied) = queue.pop_front() {
-                plant.set_rotor_command(applied);
+            if let Some(applied) = self.queue.pop_front() {
+                self.plant.set_rotor_command(applied);
             }
         }
-        plant.step()?;
-        if k % record_every == 0 {
-            trace.push(TraceRow::new(plant.time_s(), &plant.measurements(), plant.wind_m_s, command));
+        self.plant.step()?;
+        if self.k % cfg.record_steps() as u64 == 0 {
+            self.trace.push(TraceRow::new(
+                self.plant.time_s(),
+                &self.plant.measurements(),
+                self.plant.wind_m_s,
+                self.command,
+            ));
         }
-        if k % progress_every == 0 {
-            progress(t);
-        }
+        self.k += 1;
+        Ok(())
     }
-    Ok(trace)
 }
