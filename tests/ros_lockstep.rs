@@ -50,8 +50,8 @@ fn lockstep_over_dds_equals_the_in_process_run() {
         let t_cmd = node.create_topic(&command_topic2, MessageTypeName::new(cp, ct2), &qos()).unwrap();
         let errors = node.create_subscription::<ErrorSignals>(&t_err, None).unwrap();
         let commands = node.create_publisher::<VoltageCommand>(&t_cmd, None).unwrap();
-        let mut c = controller();
-        serve(&mut c, &errors, &commands, dt, &stop_c)
+        let c = std::sync::Mutex::new(controller());
+        serve(&c, &errors, &commands, dt, &stop_c)
     });
 
     // The plant.

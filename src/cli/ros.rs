@@ -1,29 +1,72 @@
 //! `t2grid run` (every node of a run in one process, each its own DDS participant) and
-//! `t2grid node` (one node, for runs spread over processes), talking over ROS 2 in lockstep.
-//! ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE are honoured.
+//! `t2grid node` (one node, for runs spread over processes), talking over ROS 2. ROS_DOMAIN_ID
+//! and ROS_AUTOMATIC_DISCOVERY_RANGE are honoured; Ctrl-C (or SIGTERM) ends a run cleanly with
+//! what was simulated so far written out.
 
 use super::sim::{load, report, ControllerChoice};
 use anyhow::{anyhow, Context, Result};
 use clap::{Args, Subcommand};
-use ros2_client::{NodeName, NodeOptions};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::Duration;
 use t2grid::control::DqController;
-use t2grid::params::ParamFile;
-use t2grid::ros::lockstep::{serve, LockstepLink};
+use t2grid::params::{ParamFile, ParamValue};
+use t2grid::ros::controller_node::ControllerNode;
+use t2grid::ros::lockstep::LockstepLink;
+use t2grid::ros::plant_node::{Pacing, PlantNode, RunEnd};
 use t2grid::ros::topics::ControlLoop;
 use t2grid::scenario::Scenario;
-use t2grid::sim::{self, System};
+use t2grid::sim::{Simulation, System};
 
-/// `t2grid run` takes the flags of `t2grid sim`.
-pub type RunArgs = super::sim::SimArgs;
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Scenario name (params/scenarios/NAME.yaml) or path.
+    scenario: String,
+    #[command(flatten)]
+    choice: ControllerChoice,
+    #[command(flatten)]
+    plant: PlantFlags,
+}
+
+/// Flags of the plant's side of a run.
+#[derive(Debug, Args)]
+pub struct PlantFlags {
+    /// Pace the run by the wall clock, FACTOR simulated seconds per second (default 1): the
+    /// plant applies the newest command received (zero-order hold) and measures the loop delay.
+    #[arg(long, value_name = "FACTOR", num_args = 0..=1, default_missing_value = "1.0")]
+    realtime: Option<f64>,
+    /// Set a `/plant` parameter for this run, as `--ros-args -p` does (repeatable), e.g.
+    /// `-p lockstep.fallback:=zero -p telemetry_rate_hz:=500`.
+    #[arg(short = 'p', long = "param", value_name = "NAME:=VALUE")]
+    params: Vec<String>,
+    /// Output directory (default out/SCENARIO-CONTROLLER-ros).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+impl PlantFlags {
+    /// `system` with the `-p` overrides applied (and validated).
+    fn system(&self, system: System) -> Result<System> {
+        if self.params.is_empty() {
+            return Ok(system);
+        }
+        let mut map = system.params.clone();
+        for p in &self.params {
+            let (name, value) = p
+                .split_once(":=")
+                .ok_or_else(|| anyhow!("-p {p}: expected NAME:=VALUE, e.g. lockstep.fallback:=zero"))?;
+            map.set(name.trim(), ParamValue::parse(value.trim()).map_err(|e| anyhow!("-p {p}: {e}"))?);
+        }
+        System::from_params(&map).context("a -p parameter of /plant")
+    }
+}
 
 #[derive(Debug, Subcommand)]
 pub enum NodeCommand {
     /// The controller node `/dfig_rsc_controller`: answers the plant's samples until stopped.
     Controller(ControllerNodeArgs),
-    /// The plant node `/plant`: runs a scenario in lockstep with a controller node on the domain.
+    /// The plant node `/plant`: runs a scenario with a controller node on the domain.
     Plant(PlantNodeArgs),
 }
 
@@ -39,9 +82,8 @@ pub struct ControllerNodeArgs {
 pub struct PlantNodeArgs {
     /// Scenario name or path.
     scenario: String,
-    /// Output directory (default out/SCENARIO-ros).
-    #[arg(long)]
-    out: Option<PathBuf>,
+    #[command(flatten)]
+    plant: PlantFlags,
 }
 
 fn load_controller(scenario: &Scenario, choice: &ControllerChoice) -> Result<(DqController, PathBuf)> {
@@ -55,24 +97,72 @@ fn context() -> Result<ros2_client::dds::Context> {
     Ok(t2grid::ros::context(domain, local)?)
 }
 
-/// Serve `controller` as `/dfig_rsc_controller` until `stop`.
-fn controller_node(mut controller: DqController, control_period_s: f64, stop: &AtomicBool) -> Result<()> {
-    let ctx = context()?;
-    let name = NodeName::new("/", "dfig_rsc_controller").map_err(|e| anyhow!("{e:?}"))?;
-    let mut node =
-        ctx.new_node(name, NodeOptions::new()).map_err(|e| anyhow!("creating the controller node: {e:?}"))?;
-    let (errors, commands) = ControlLoop::dfig_rsc().controller_end(&mut node).map_err(|e| anyhow!(e))?;
-    serve(&mut controller, &errors, &commands, control_period_s, stop).map_err(|e| anyhow!("controller node: {e}"))
+/// A flag set by Ctrl-C / SIGTERM.
+fn stop_on_signal() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed)).context("installing the Ctrl-C handler")?;
+    Ok(stop)
 }
 
-/// Run the plant as `/plant` against whichever controller node answers on the domain.
-fn plant_node(system: &System, scenario: &Scenario) -> Result<sim::Trace> {
+/// Serve `controller` as `/dfig_rsc_controller` until `stop`.
+fn controller_node(controller: DqController, control_period_s: f64, stop: &AtomicBool) -> Result<()> {
+    let node = ControllerNode::new(&context()?, "dfig_rsc_controller", &ControlLoop::dfig_rsc(), controller)?;
+    node.serve(control_period_s, stop).map_err(|e| anyhow!("/dfig_rsc_controller: {e}"))
+}
+
+/// Run the plant as `/plant` against whichever controller node answers on the domain; write the
+/// trace, events and metrics (also when the run failed or was stopped) and print the summary.
+fn plant_node(system: System, scenario: &Scenario, flags: &PlantFlags, label: &str, out: PathBuf) -> Result<()> {
+    let system = &flags.system(system)?;
     let ctx = context()?;
-    let name = NodeName::new("/", "plant").map_err(|e| anyhow!("{e:?}"))?;
-    let mut node = ctx.new_node(name, NodeOptions::new()).map_err(|e| anyhow!("creating the plant node: {e:?}"))?;
-    let (errors, commands) = ControlLoop::dfig_rsc().plant_end(&mut node).map_err(|e| anyhow!(e))?;
-    let mut link = LockstepLink::new(errors, commands);
-    sim::run_with(system, scenario, &mut link, |_| {}).with_context(|| format!("running {} over ROS 2", scenario.name))
+    let mut node = PlantNode::new(&ctx, system)?;
+    let control_loop = ControlLoop::dfig_rsc();
+    let (errors, commands) = control_loop.plant_end(node.node_mut()).map_err(|e| anyhow!(e))?;
+    let mut link = LockstepLink::new(errors, commands)
+        .with_fallback(Duration::from_secs_f64(system.node.timeout_s), system.node.fallback);
+    let pacing = match flags.realtime {
+        Some(factor) if !(factor.is_finite() && factor > 0.0) => {
+            anyhow::bail!("--realtime {factor}: expected a positive factor (1 = real time)")
+        }
+        Some(factor) => {
+            link = link.realtime(control_loop.loop_delay_publisher(node.node_mut()).map_err(|e| anyhow!(e))?);
+            Pacing::WallClock { factor }
+        }
+        None => Pacing::Free,
+    };
+    let stop = stop_on_signal()?;
+    let started = std::time::Instant::now();
+    let mut sim = Simulation::new(system, scenario, &mut link)
+        .with_context(|| format!("starting {} over ROS 2 (is a controller node running?)", scenario.name))?;
+    let end = node.run(&mut sim, &mut link, pacing, &stop);
+    let wall = started.elapsed().as_secs_f64();
+    let mode = match pacing {
+        Pacing::Free => "lockstep".to_string(),
+        Pacing::WallClock { factor } => format!("realtime x{factor}"),
+    };
+    match &end {
+        Ok(RunEnd::Stopped(t)) => sim.record_event(format!("run stopped by a signal at {t:.6} s")),
+        Err(e) => sim.record_event(format!("run ended: {e}")),
+        Ok(RunEnd::Completed) => {}
+    }
+    let trace = sim.into_trace();
+    report(scenario, &format!("{label} over ROS 2 {mode}"), &trace, wall, &out)?;
+    if let Pacing::WallClock { .. } = pacing {
+        let s = link.stats();
+        println!(
+            "  loop delay p50 {:.1} us, p99 {:.1} us over {} samples; {} missed deadlines (command held)",
+            s.quantile_s(0.5) * 1e6,
+            s.quantile_s(0.99) * 1e6,
+            s.samples,
+            s.missed
+        );
+    }
+    end.map(|_| ()).with_context(|| format!("running {} over ROS 2", scenario.name))
+}
+
+fn out_dir(flags: &PlantFlags, scenario: &Scenario, label: &str) -> PathBuf {
+    flags.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}-{label}-ros", scenario.name)))
 }
 
 pub fn run_run(a: RunArgs) -> Result<()> {
@@ -82,15 +172,11 @@ pub fn run_run(a: RunArgs) -> Result<()> {
     let stop_c = stop.clone();
     let dt = system.config.control_period_s;
     let node = std::thread::spawn(move || controller_node(controller, dt, &stop_c));
-    let started = std::time::Instant::now();
-    let trace = plant_node(&system, &scenario);
-    let wall = started.elapsed().as_secs_f64();
+    let out = out_dir(&a.plant, &scenario, a.choice.controller.name());
+    let result = plant_node(system, &scenario, &a.plant, &file.display().to_string(), out);
     stop.store(true, Ordering::Relaxed);
     node.join().map_err(|_| anyhow!("the controller node panicked"))??;
-    let trace = trace?;
-    let out =
-        a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}-ros", scenario.name, a.choice.controller.name())));
-    report(&scenario, &format!("{} over ROS 2 lockstep", file.display()), &trace, wall, &out)
+    result
 }
 
 pub fn run_node(c: NodeCommand) -> Result<()> {
@@ -103,14 +189,13 @@ pub fn run_node(c: NodeCommand) -> Result<()> {
                 file.display(),
                 t2grid::ros::domain_id_from_env()
             );
-            controller_node(controller, system.config.control_period_s, &AtomicBool::new(false))
+            let stop = stop_on_signal()?;
+            controller_node(controller, system.config.control_period_s, &stop)
         }
         NodeCommand::Plant(a) => {
             let (scenario, system) = load(&a.scenario)?;
-            let started = std::time::Instant::now();
-            let trace = plant_node(&system, &scenario)?;
-            let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-ros", scenario.name)));
-            report(&scenario, "a controller node over ROS 2 lockstep", &trace, started.elapsed().as_secs_f64(), &out)
+            let out = out_dir(&a.plant, &scenario, "node");
+            plant_node(system, &scenario, &a.plant, "a controller node", out)
         }
     }
 }

@@ -134,6 +134,9 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
 pub(super) fn report(scenario: &Scenario, controller: &str, trace: &Trace, wall: f64, out: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write_trace(trace, &out.join("trace.csv"))?;
+    let events = out.join("events.csv");
+    let f = std::fs::File::create(&events).with_context(|| format!("creating {}", events.display()))?;
+    trace.write_events_csv(std::io::BufWriter::new(f)).with_context(|| format!("writing {}", events.display()))?;
     let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
     let m = RunMetrics::of(trace, on, off);
     std::fs::write(out.join("metrics.json"), serde_json::to_string_pretty(&m)?)?;
@@ -159,7 +162,10 @@ pub(super) fn report(scenario: &Scenario, controller: &str, trace: &Trace, wall:
         fmt(m.power_settling_s),
         m.ise
     );
-    println!("wrote {} and {}", out.join("trace.csv").display(), out.join("metrics.json").display());
+    for e in trace.events.iter().filter(|e| !e.what.starts_with("scenario:")) {
+        println!("  event at {:.4} s: {}", e.t_s, e.what);
+    }
+    println!("wrote {}, events.csv and metrics.json", out.join("trace.csv").display());
     Ok(())
 }
 

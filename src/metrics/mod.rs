@@ -216,7 +216,7 @@ mod tests {
         let rows: Vec<TraceRow> = (0..3000)
             .map(|k| row(k as f64 * 1e-3, if (1.0..1.1).contains(&(k as f64 * 1e-3)) { 0.05 } else { 1.0 }))
             .collect();
-        let trace = Trace { rows };
+        let trace = Trace { rows, events: Vec::new() };
         assert!(c.check(&trace, 1.0).pass, "0.05 pu for 0.1 s is inside a 150 ms zero-voltage ride-through");
         let cat2 = RideThroughCurve::parse("cat2", "t_s,v_min_pu\n0,0.3\n").unwrap();
         let v = cat2.check(&trace, 1.0);
@@ -240,7 +240,7 @@ mod tests {
             .collect();
         let s = settling_time(&rows, 1.0, |r| r.stator_voltage_pu).unwrap();
         assert!(s > 0.15 && s <= 0.231, "{s}");
-        let m = RunMetrics::of(&Trace { rows }, 1.0, 1.0);
+        let m = RunMetrics::of(&Trace { rows, events: Vec::new() }, 1.0, 1.0);
         assert!(m.voltage_during_fault_pu.is_none());
     }
 }

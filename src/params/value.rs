@@ -56,6 +56,13 @@ impl ParamValue {
         }
     }
 
+    /// Parse a value as written on a command line (`-p ku:=51.0`, `-p fallback:=zero`,
+    /// `-p gains:=[1, 2]`): YAML, as ROS 2's `--ros-args -p` reads it.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let y: serde_yaml::Value = serde_yaml::from_str(text).map_err(|e| format!("`{text}` is not a value: {e}"))?;
+        Self::from_yaml(&y)
+    }
+
     /// Parse a YAML scalar or sequence into a parameter value.
     pub(super) fn from_yaml(v: &serde_yaml::Value) -> Result<Self, String> {
         use serde_yaml::Value as Y;

@@ -487,6 +487,26 @@ impl DfigPlant {
         }
     }
 
+    /// Operate a breaker or fault by name: faults (`fault_*`) as [`DfigPlant::set_fault`]
+    /// (`closed` = applied), breakers as [`DfigPlant::set_breaker`].
+    pub fn operate(&mut self, name: &str, closed: bool) -> Result<(), PlantError> {
+        if name.starts_with("fault_") {
+            self.set_fault(name, closed)
+        } else {
+            self.set_breaker(name, closed)
+        }
+    }
+
+    /// Every breaker and fault of the system with its state (a fault is closed while any phase
+    /// of it conducts).
+    pub fn breaker_states(&self) -> impl Iterator<Item = (&'static str, bool)> + '_ {
+        let state = self.net.switches();
+        let fault = move |h: Handle<Fault>| self.net.get(h).switches().iter().any(|s| state.closed(*s));
+        [("fault_3ph", fault(self.fault_3ph)), ("fault_slg", fault(self.fault_slg))]
+            .into_iter()
+            .chain(self.load_breaker.map(|s| ("load_breaker", state.closed(s))))
+    }
+
     /// Open the phases of clearing faults that passed a current zero.
     fn clear_at_current_zeros(&mut self) {
         for k in 0..self.clearing.len() {

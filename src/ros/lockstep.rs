@@ -3,26 +3,69 @@
 //! its answer arrives, and a controller answers a repeated `seq` with its cached command without
 //! stepping again, so no sample is lost or applied twice. `seq` 0 is the start-up handshake: its
 //! `d`, `q` carry the command that holds the plant's initial steady state; the controller presets
-//! its integrators to it and echoes it.
+//! its integrators to it and echoes it. A controller that stops answering gets `timeout`, then
+//! the configured [`Fallback`] applies for the rest of the run, and the run's record says so.
 
-use super::msgs::{ErrorSignals, Header, Time, VoltageCommand};
+use super::msgs::{ErrorSignals, Float64, Header, Time, VoltageCommand};
 use crate::control::{Controller, Dq};
-use crate::sim::{ControlLink, SimError};
+use crate::sim::{ControlLink, Fallback, SimError};
 use ros2_client::dds::{Publisher, Subscription};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
+
+/// Loop-delay statistics of a realtime run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LoopStats {
+    /// Measured delays from publishing a sample to receiving its command [s].
+    pub delays_s: Vec<f64>,
+    /// Samples whose command had not arrived when the next sample was taken (the plant held
+    /// the older command).
+    pub missed: u64,
+    /// Samples taken.
+    pub samples: u64,
+}
+
+impl LoopStats {
+    /// The `q` quantile of the delays [s] (NaN when none was measured).
+    pub fn quantile_s(&self, q: f64) -> f64 {
+        if self.delays_s.is_empty() {
+            return f64::NAN;
+        }
+        let mut d = self.delays_s.clone();
+        d.sort_by(f64::total_cmp);
+        d[((d.len() - 1) as f64 * q).round() as usize]
+    }
+}
 
 /// The plant's end of the lockstep link.
 pub struct LockstepLink {
     errors: Publisher<ErrorSignals>,
     commands: Subscription<VoltageCommand>,
-    /// Give up on a sample after this long [the run stops with a link error].
+    /// Wait this long for a sample's answer, then fall back.
     pub timeout: Duration,
+    /// What to do when the controller stops answering.
+    pub fallback: Fallback,
     /// Give up on the start-up handshake (sample 0: discovery included) after this long.
     pub startup_timeout: Duration,
     /// Re-publish an unanswered sample after this long.
     pub resend: Duration,
+    /// The command in force: the last one received, or the fallback's.
+    last: Dq,
+    /// Set once the fallback applies: samples are still published, answers no longer awaited.
+    fallen_back: bool,
+    event: Option<String>,
+    /// Realtime mode: never wait; apply the newest command received (zero-order hold).
+    realtime: bool,
+    /// Sample number of `last`.
+    last_seq: u64,
+    /// Send instants of the recent samples, by `seq % SENT`.
+    sent: [(u64, Instant); SENT],
+    stats: LoopStats,
+    loop_delay: Option<Publisher<Float64>>,
 }
+
+const SENT: usize = 256;
 
 impl LockstepLink {
     /// A link over a publisher of errors and a subscription to commands.
@@ -30,27 +73,115 @@ impl LockstepLink {
         Self {
             errors,
             commands,
-            timeout: Duration::from_secs(10),
+            timeout: Duration::from_secs(1),
+            fallback: Fallback::Hold,
             startup_timeout: Duration::from_secs(60),
             resend: Duration::from_millis(200),
+            last: Dq::default(),
+            fallen_back: false,
+            event: None,
+            realtime: false,
+            last_seq: 0,
+            sent: [(u64::MAX, Instant::now()); SENT],
+            stats: LoopStats::default(),
+            loop_delay: None,
         }
+    }
+
+    /// Realtime mode: samples are published without waiting, the newest command received is
+    /// applied (zero-order hold), and each measured loop delay is published on `loop_delay` [s].
+    pub fn realtime(mut self, loop_delay: Publisher<Float64>) -> Self {
+        self.realtime = true;
+        self.loop_delay = Some(loop_delay);
+        self
+    }
+
+    /// The loop-delay statistics (realtime mode).
+    pub fn stats(&self) -> &LoopStats {
+        &self.stats
+    }
+
+    /// Realtime: publish sample `seq`, take what has arrived, hold the newest command.
+    fn publish_and_hold(&mut self, msg: ErrorSignals) -> Result<Dq, SimError> {
+        let (seq, t_s) = (msg.seq, msg.header.stamp);
+        let err = |message: String| SimError::Link { time_s: t_s.sec as f64 + t_s.nanosec as f64 * 1e-9, message };
+        if self.last_seq + 1 < seq && seq > 1 {
+            self.stats.missed += 1;
+        }
+        self.stats.samples += 1;
+        self.sent[seq as usize % SENT] = (seq, Instant::now());
+        // A slow controller must not stop a realtime plant: a full queue only loses this sample.
+        if self.errors.publish(msg).is_err() {
+            self.stats.missed += 1;
+        }
+        while let Some((c, _)) = self.commands.take().map_err(|e| err(format!("take: {e:?}")))? {
+            let (sent_seq, at) = self.sent[c.seq as usize % SENT];
+            if sent_seq == c.seq {
+                let delay = at.elapsed().as_secs_f64();
+                self.stats.delays_s.push(delay);
+                if let Some(p) = &self.loop_delay {
+                    let _ = p.publish(Float64 { data: delay });
+                }
+            }
+            if c.seq > self.last_seq {
+                self.last_seq = c.seq;
+                self.last = Dq { d: c.d, q: c.q };
+            }
+        }
+        Ok(self.last)
+    }
+
+    /// With this timeout and fallback.
+    pub fn with_fallback(mut self, timeout: Duration, fallback: Fallback) -> Self {
+        self.timeout = timeout;
+        self.fallback = fallback;
+        self
+    }
+
+    fn fall_back(&mut self, seq: u64, t_s: f64) -> Result<Dq, SimError> {
+        let why = format!("no VoltageCommand for sample {seq} within {:?}", self.timeout);
+        self.fallen_back = true;
+        let (command, what) = match self.fallback {
+            Fallback::Hold => (self.last, "holding the last command"),
+            Fallback::Zero => (Dq::default(), "applying a zero command"),
+            Fallback::Trip => return Err(SimError::Tripped { time_s: t_s, reason: format!("{why}: fallback trip") }),
+        };
+        self.event = Some(format!("controller lost ({why}): fallback {}, {what} from now on", self.fallback.name()));
+        self.last = command;
+        Ok(command)
     }
 
     fn round_trip(&mut self, seq: u64, t_s: f64, d: f64, q: f64) -> Result<Dq, SimError> {
         let msg = ErrorSignals { header: Header { stamp: Time::from_secs(t_s), frame_id: String::new() }, seq, d, q };
         let err = |message: String| SimError::Link { time_s: t_s, message };
+        if self.realtime && seq > 0 {
+            return self.publish_and_hold(msg);
+        }
         let start = Instant::now();
         let mut sent = Instant::now();
+        if self.fallen_back {
+            // Nobody answers: a reliable writer may report its queue full, which no longer matters.
+            let _ = self.errors.publish(msg);
+            return Ok(self.last);
+        }
         self.errors.publish(msg.clone()).map_err(|e| err(format!("publish: {e:?}")))?;
         loop {
             match self.commands.take().map_err(|e| err(format!("take: {e:?}")))? {
-                Some((c, _)) if c.seq == seq => return Ok(Dq { d: c.d, q: c.q }),
+                Some((c, _)) if c.seq == seq => {
+                    self.last = Dq { d: c.d, q: c.q };
+                    return Ok(self.last);
+                }
                 Some(_) => continue, // an answer to an earlier, re-sent sample
                 None => {}
             }
-            let limit = if seq == 0 { self.startup_timeout } else { self.timeout };
-            if start.elapsed() > limit {
-                return Err(err(format!("no VoltageCommand for sample {seq} within {limit:?}")));
+            if seq == 0 && start.elapsed() > self.startup_timeout {
+                return Err(err(format!(
+                    "no controller answered the start-up handshake within {:?}: is a controller node running on this domain?",
+                    self.startup_timeout
+                )));
+            }
+            if seq > 0 && start.elapsed() > self.timeout {
+                return self.fall_back(seq, t_s);
             }
             if sent.elapsed() > self.resend {
                 self.errors.publish(msg.clone()).map_err(|e| err(format!("publish: {e:?}")))?;
@@ -69,12 +200,17 @@ impl ControlLink for LockstepLink {
     fn exchange(&mut self, seq: u64, t_s: f64, error: Dq, _dt_s: f64) -> Result<Dq, SimError> {
         self.round_trip(seq, t_s, error.d, error.q)
     }
+
+    fn take_event(&mut self) -> Option<String> {
+        self.event.take()
+    }
 }
 
 /// Serve a controller on the controller's end of the link until `stop`: answer each sample once,
-/// and repeated samples from the cache.
+/// and repeated samples from the cache. The controller is locked for each sample only, so its
+/// parameters can change between samples (`ros2 param set`): the next sample uses them.
 pub fn serve(
-    controller: &mut dyn Controller,
+    controller: &Mutex<dyn Controller>,
     errors: &Subscription<ErrorSignals>,
     commands: &Publisher<VoltageCommand>,
     dt_s: f64,
@@ -90,6 +226,7 @@ pub fn serve(
             Some(c) if c.seq == e.seq => c.clone(),
             Some(c) if c.seq > e.seq && e.seq != 0 => continue, // stale duplicate
             _ => {
+                let mut controller = controller.lock().map_err(|_| "the controller lock is poisoned".to_string())?;
                 let out = if e.seq == 0 {
                     controller.initialize(Dq { d: e.d, q: e.q });
                     Dq { d: e.d, q: e.q }

@@ -1,10 +1,32 @@
 //! ROS 2 side of t2grid (ros2-client over RustDDS): the message types of `msg/` and the DDS
 //! participant that honours `ROS_DOMAIN_ID` and `ROS_AUTOMATIC_DISCOVERY_RANGE`.
-//! The nodes themselves come with the ROS 2 node-set issue.
+//! The nodes are plain Rust values ([`controller_node::ControllerNode`], [`plant_node::PlantNode`]);
+//! the CLI starts them, in one process or one per process.
 
+pub mod controller_node;
 pub mod lockstep;
 pub mod msgs;
+pub mod params;
+pub mod plant_node;
 pub mod topics;
+
+/// A node's background tasks.
+pub mod spin {
+    use ros2_client::dds::Node;
+
+    /// Run `node`'s spinner (parameter services, /clock for sim time, graph bookkeeping) on a
+    /// thread of its own. The spinner ends when the node is dropped.
+    pub fn start(node: &mut Node) -> Result<(), String> {
+        let spinner = node.spinner().map_err(|e| format!("starting the spinner: {e:?}"))?;
+        std::thread::Builder::new()
+            .name(format!("spin {}", node.fully_qualified_name()))
+            .spawn(move || {
+                let _ = futures::executor::block_on(spinner.spin());
+            })
+            .map_err(|e| format!("starting the spinner thread: {e}"))?;
+        Ok(())
+    }
+}
 
 use ros2_client::dds::rustdds::{DomainParticipant, DomainParticipantBuilder};
 use ros2_client::dds::Context;

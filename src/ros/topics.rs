@@ -1,7 +1,7 @@
-//! Every topic of the control loop in one place: its name, ROS type and QoS (DESIGN.md §3), so
-//! that none of them can be chosen apart from the others.
+//! Every topic in one place: its name, ROS type and QoS (DESIGN.md §3), so that none of them
+//! can be chosen apart from the others.
 
-use super::msgs::{type_names, ErrorSignals, VoltageCommand};
+use super::msgs::{type_names, BreakerState, Clock, DfigState, ErrorSignals, Float64, VoltageCommand};
 use ros2_client::dds::rustdds::Topic;
 use ros2_client::dds::{Node, Publisher, Subscription};
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
@@ -13,6 +13,72 @@ pub fn control_qos() -> QosProfile {
         .reliability_reliable(WhenFull::DEFAULT)
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 })
+}
+
+/// Telemetry QoS: reliable, volatile, keep-last 100 (a recorder keeps up with 1 kHz bursts).
+pub fn telemetry_qos() -> QosProfile {
+    control_qos().history(History::KeepLast { depth: 100 })
+}
+
+/// Breaker-state QoS: reliable, transient-local, keep-last 1 (a late joiner gets the state).
+pub fn latched_qos() -> QosProfile {
+    control_qos().durability(Durability::TransientLocal).history(History::KeepLast { depth: 1 })
+}
+
+/// Service QoS (rmw's services default): reliable, volatile, keep-last 10.
+pub fn service_qos() -> QosProfile {
+    control_qos()
+}
+
+/// A topic `namespace/base` of type `(package, type)` on `node`.
+pub fn topic(
+    node: &mut Node,
+    namespace: &str,
+    base: &str,
+    ty: (&str, &str),
+    qos: &QosProfile,
+) -> Result<Topic, String> {
+    let name = Name::new(namespace, base).map_err(|e| format!("topic {namespace}/{base}: {e:?}"))?;
+    node.create_topic(&name, MessageTypeName::new(ty.0, ty.1), qos)
+        .map_err(|e| format!("topic {namespace}/{base}: {e:?}"))
+}
+
+fn publisher<M: serde::Serialize>(
+    node: &mut Node,
+    namespace: &str,
+    base: &str,
+    ty: (&str, &str),
+    qos: QosProfile,
+) -> Result<Publisher<M>, String> {
+    let t = topic(node, namespace, base, ty, &qos)?;
+    node.create_publisher(&t, Some(qos)).map_err(|e| format!("publisher {namespace}/{base}: {e:?}"))
+}
+
+/// The plant's outputs besides the control loops.
+pub struct PlantTopics {
+    /// `/clock` (rosgraph_msgs/Clock).
+    pub clock: Publisher<Clock>,
+    /// `/dfig/state`.
+    pub dfig_state: Publisher<DfigState>,
+    /// `/plant/breakers` (transient-local).
+    pub breakers: Publisher<BreakerState>,
+    /// `/dfig/wind_speed` (std_msgs/Float64, m/s), an input a user may publish by hand.
+    pub wind_speed: Subscription<Float64>,
+}
+
+impl PlantTopics {
+    /// Create them on the plant's node.
+    pub fn new(node: &mut Node) -> Result<Self, String> {
+        let wind = topic(node, "/dfig", "wind_speed", type_names::FLOAT64, &control_qos())?;
+        Ok(Self {
+            clock: publisher(node, "/", "clock", type_names::CLOCK, control_qos())?,
+            dfig_state: publisher(node, "/dfig", "state", type_names::DFIG_STATE, telemetry_qos())?,
+            breakers: publisher(node, "/plant", "breakers", type_names::BREAKER_STATE, latched_qos())?,
+            wind_speed: node
+                .create_subscription(&wind, None)
+                .map_err(|e| format!("subscription /dfig/wind_speed: {e:?}"))?,
+        })
+    }
 }
 
 /// A control loop's pair of topics, e.g. loop `dfig/rsc`: `/dfig/rsc/error` (ErrorSignals, plant
@@ -39,6 +105,11 @@ impl ControlLoop {
         let e = create(node, name("error")?, MessageTypeName::new(ep, et))?;
         let c = create(node, name("command")?, MessageTypeName::new(cp, ct))?;
         Ok((e, c))
+    }
+
+    /// `LOOP/loop_delay` (std_msgs/Float64): each measured loop delay of a realtime run [s].
+    pub fn loop_delay_publisher(&self, node: &mut Node) -> Result<Publisher<Float64>, String> {
+        publisher(node, &self.namespace, "loop_delay", type_names::FLOAT64, telemetry_qos())
     }
 
     /// The plant's end: publisher of errors, subscription to commands.

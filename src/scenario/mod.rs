@@ -63,6 +63,18 @@ pub enum Action {
     },
 }
 
+impl std::fmt::Display for Action {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Fault { fault, on } => write!(f, "{fault} {}", if *on { "applied" } else { "cleared" }),
+            Self::Breaker { breaker, closed } => write!(f, "{breaker} {}", if *closed { "closed" } else { "opened" }),
+            Self::Wind { wind_m_s } => write!(f, "wind speed {wind_m_s} m/s"),
+            Self::GridVoltage { grid_voltage_pu } => write!(f, "grid EMF {grid_voltage_pu} pu"),
+            Self::ReactivePower { q_ref_pu } => write!(f, "reactive power reference {q_ref_pu} pu"),
+        }
+    }
+}
+
 /// An event: when and what.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct Event {

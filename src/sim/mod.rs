@@ -7,8 +7,8 @@
 mod system;
 mod trace;
 
-pub use system::{AnalogChannel, SimConfig, System};
-pub use trace::{Trace, TraceRow};
+pub use system::{AnalogChannel, Fallback, NodeSettings, SimConfig, System};
+pub use trace::{RunEvent, Trace, TraceRow};
 
 use crate::control::{ControlError, Controller, Dq};
 use crate::plant::dfig_plant::DfigPlant;
@@ -25,15 +25,23 @@ pub enum SimError {
     #[error("plant: {0}")]
     Plant(#[from] PlantError),
     /// The link to the controller failed (timeout, transport).
-    #[error("controller link at t = {time_s} s: {message}")]
+    #[error("controller link at t = {time_s:.6} s: {message}")]
     Link {
         /// Simulation time [s].
         time_s: f64,
         /// What failed.
         message: String,
     },
+    /// The controller stopped answering and the fallback is `trip`: the run stopped.
+    #[error("tripped at t = {time_s:.6} s: {reason}")]
+    Tripped {
+        /// Simulation time [s].
+        time_s: f64,
+        /// Why.
+        reason: String,
+    },
     /// The controller failed.
-    #[error("controller at t = {time_s} s: {source}")]
+    #[error("controller at t = {time_s:.6} s: {source}")]
     Control {
         /// Simulation time [s].
         time_s: f64,
@@ -50,6 +58,10 @@ pub trait ControlLink {
     fn initialize(&mut self, steady_command: Dq) -> Result<(), SimError>;
     /// Sample `seq` (1, 2, ...) taken at `t_s`: the errors in, the controller's command out.
     fn exchange(&mut self, seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Dq, SimError>;
+    /// Something the link did that belongs in the run's record (a fallback), once.
+    fn take_event(&mut self) -> Option<String> {
+        None
+    }
 }
 
 /// The in-process link: the controller called directly.
@@ -86,7 +98,7 @@ pub fn run_with(
     let mut sim = Simulation::new(system, scenario, link)?;
     let progress_every = (0.1 / system.config.step_s).round().max(1.0) as u64;
     while !sim.done() {
-        if sim.step_index() % progress_every == 0 {
+        if sim.step_index().is_multiple_of(progress_every) {
             progress(sim.time_s());
         }
         sim.step(link)?;
@@ -171,7 +183,7 @@ impl Simulation {
 
     /// True when the next step takes a control sample.
     pub fn at_control_sample(&self) -> bool {
-        self.k % self.config.control_steps() as u64 == 0
+        self.k.is_multiple_of(self.config.control_steps() as u64)
     }
 
     /// The trace so far.
@@ -182,6 +194,11 @@ impl Simulation {
     /// The trace, ending the run.
     pub fn into_trace(self) -> Trace {
         self.trace
+    }
+
+    /// Record an event from outside the scenario (a breaker operated by hand ...).
+    pub fn record_event(&mut self, what: String) {
+        self.trace.events.push(RunEvent { t_s: self.time_s(), what });
     }
 
     /// Apply one action to the plant.
@@ -206,6 +223,7 @@ impl Simulation {
             let action = self.events[self.next_event].action.clone();
             self.next_event += 1;
             self.apply(&action).map_err(|e| e.at(t))?;
+            self.trace.events.push(RunEvent { t_s: t, what: format!("scenario: {action}") });
         }
         if self.at_control_sample() {
             let mut error = self.plant.rotor_current_errors();
@@ -217,6 +235,9 @@ impl Simulation {
                 crate::profiling::Stage::Controller,
                 link.exchange(seq, self.plant.time_s(), error, cfg.control_period_s)
             )?;
+            while let Some(what) = link.take_event() {
+                self.trace.events.push(RunEvent { t_s: t, what });
+            }
             let command = self.command;
             self.queue.push_back(match cfg.hil {
                 Some(ch) => Dq { d: ch.pass(command.d), q: ch.pass(command.q) },
@@ -227,7 +248,7 @@ impl Simulation {
             }
         }
         self.plant.step()?;
-        if self.k % cfg.record_steps() as u64 == 0 {
+        if self.k.is_multiple_of(cfg.record_steps() as u64) {
             self.trace.push(TraceRow::new(
                 self.plant.time_s(),
                 &self.plant.measurements(),

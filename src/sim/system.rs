@@ -1,6 +1,6 @@
 //! System files: the `/plant` node's ROS 2 parameters (`params/systems/NAME.yaml`).
 
-use crate::params::{ParamError, ParamErrorKind, ParamMap, ParamReader};
+use crate::params::{ParamError, ParamErrorKind, ParamMap, ParamReader, ParamValue};
 use crate::plant::components::DfigPu;
 use crate::plant::dfig_plant::{DfigPlantParams, FeederParams};
 use std::path::Path;
@@ -52,6 +52,43 @@ impl SimConfig {
     }
 }
 
+/// What the plant does when its controller stops answering in lockstep (DESIGN.md §10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fallback {
+    /// Keep applying the last command received.
+    Hold,
+    /// Apply a zero command (before decoupling) from then on.
+    Zero,
+    /// Stop the run (the turbine trips); what was recorded is kept.
+    Trip,
+}
+
+impl Fallback {
+    /// Every fallback, by parameter name.
+    pub const ALL: [(&'static str, Fallback); 3] = [("hold", Self::Hold), ("zero", Self::Zero), ("trip", Self::Trip)];
+
+    /// Parse a parameter value.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.iter().find(|(n, _)| *n == s).map(|(_, f)| *f)
+    }
+
+    /// The parameter value.
+    pub fn name(self) -> &'static str {
+        Self::ALL.iter().find(|(_, f)| *f == self).map(|(n, _)| *n).unwrap_or("hold")
+    }
+}
+
+/// Settings of the `/plant` node that only matter over ROS 2 (DESIGN.md §3-4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodeSettings {
+    /// Rate of `/clock` and the telemetry topics, in simulated time [Hz] (1000).
+    pub telemetry_rate_hz: f64,
+    /// Lockstep: how long to wait for a command before the fallback [s] (1).
+    pub timeout_s: f64,
+    /// Lockstep: what to do then (hold).
+    pub fallback: Fallback,
+}
+
 /// A system: which plant, its parameters and the stepping settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct System {
@@ -59,8 +96,12 @@ pub struct System {
     pub name: String,
     /// Stepping.
     pub config: SimConfig,
+    /// ROS 2 node settings.
+    pub node: NodeSettings,
     /// Plant parameters.
     pub plant: DfigPlantParams,
+    /// Every parameter of the `/plant` node, defaults filled in (what the node declares).
+    pub params: ParamMap,
 }
 
 fn multiple(r: &ParamReader<'_>, key: &str, period: f64, step: f64) -> Result<(), ParamError> {
@@ -97,7 +138,7 @@ impl System {
         let command_delay_periods = r.usize_in("command_delay_periods", 1, 0, 100)?;
         let hil_on = match r.value("hil.enabled") {
             None => false,
-            Some(crate::params::ParamValue::Bool(b)) => *b,
+            Some(ParamValue::Bool(b)) => *b,
             Some(v) => {
                 return Err(r.error(
                     "hil.enabled",
@@ -110,6 +151,12 @@ impl System {
             bits: r.usize_in("hil.bits", 16, 2, 32)? as u32,
         };
         let hil = hil_on.then_some(hil_channel);
+        let node = NodeSettings {
+            telemetry_rate_hz: r.f64_in("telemetry_rate_hz", Some(1000.0), 1.0, 1e6)?,
+            timeout_s: r.f64_in("lockstep.timeout_s", Some(1.0), 1e-3, 3600.0)?,
+            fallback: Fallback::from_name(r.choice("lockstep.fallback", Some("hold"), &["hold", "zero", "trip"])?)
+                .unwrap_or(Fallback::Hold),
+        };
         let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(key, Some(default), min, max);
         let m = d.machine_pu;
         let machine_pu = DfigPu {
@@ -187,11 +234,15 @@ impl System {
         if plant.chopper_off_pu >= plant.chopper_on_pu {
             return Err(r.error("chopper.off_pu", ParamErrorKind::Invalid("must be below chopper.on_pu".into())));
         }
+        r.defaulted("hil.enabled", ParamValue::Bool(hil_on));
+        let params = r.with_defaults();
         r.finish()?;
         Ok(Self {
             name,
             config: SimConfig { step_s, control_period_s, command_delay_periods, record_period_s, hil },
+            node,
             plant,
+            params,
         })
     }
 }

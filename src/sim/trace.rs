@@ -62,17 +62,37 @@ impl TraceRow {
     }
 }
 
-/// A run's rows in time order.
+/// Something that happened during a run: a scenario event, a fallback, a hand input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunEvent {
+    /// Simulation time [s].
+    pub t_s: f64,
+    /// What happened.
+    pub what: String,
+}
+
+/// A run's rows in time order, and its events.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Trace {
     /// The rows.
     pub rows: Vec<TraceRow>,
+    /// The events, in time order.
+    pub events: Vec<RunEvent>,
 }
 
 impl Trace {
     /// An empty trace with room for `n` rows.
     pub fn with_capacity(n: usize) -> Self {
-        Self { rows: Vec::with_capacity(n) }
+        Self { rows: Vec::with_capacity(n), events: Vec::new() }
+    }
+
+    /// Write the events as CSV (`t_s,event`).
+    pub fn write_events_csv(&self, mut w: impl Write) -> std::io::Result<()> {
+        writeln!(w, "t_s,event")?;
+        for e in &self.events {
+            writeln!(w, "{},\"{}\"", (e.t_s * 1e9).round() / 1e9, e.what.replace('"', "\"\""))?;
+        }
+        Ok(())
     }
 
     /// Append a row.

@@ -1,0 +1,239 @@
+//! The `/plant` node: steps a [`Simulation`] and is its face on ROS 2 - `/clock`, `/dfig/state`
+//! and `/plant/breakers` out; `/dfig/wind_speed` and the `/plant/set_breaker` service in; every
+//! system parameter a ROS 2 parameter (the live ones: `q_ref_pu`, `wind_m_s`,
+//! `telemetry_rate_hz`; the rest are fixed for the run and say so when set).
+
+use super::msgs::{type_names, BreakerState, Clock, DfigState, Header, SetBreakerRequest, SetBreakerResponse, Time};
+use super::params::{declare, Apply};
+use super::topics::{service_qos, PlantTopics};
+use super::{spin, RosError};
+use crate::params::{ParamMap, ParamValue};
+use crate::sim::{ControlLink, SimError, Simulation, System};
+use ros2_client::dds::{Context, Node, NodeLoggingHandle, Server, ServiceMapping};
+use ros2_client::log::LogLevel;
+use ros2_client::{rosout, Name, NodeName, ServiceTypeName};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{channel, Receiver};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// Parameters that change the running plant; every other one is fixed for a run.
+const LIVE: [&str; 3] = ["q_ref_pu", "wind_m_s", "telemetry_rate_hz"];
+
+/// How a run is paced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pacing {
+    /// As fast as the controller answers (lockstep).
+    Free,
+    /// Simulated time follows the wall clock times `factor` (1 = real time).
+    WallClock {
+        /// Simulated seconds per wall-clock second.
+        factor: f64,
+    },
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunEnd {
+    /// The scenario's duration was simulated.
+    Completed,
+    /// Stopped from outside (Ctrl-C) at this simulated time [s].
+    Stopped(f64),
+}
+
+/// The `/plant` node.
+pub struct PlantNode {
+    topics: PlantTopics,
+    set_breaker: Server<SetBreakerRequest, SetBreakerResponse>,
+    changes: Receiver<(String, ParamValue)>,
+    telemetry_rate_hz: f64,
+    logger: NodeLoggingHandle,
+    node: Node,
+}
+
+/// Validate a set against the whole system (ranges, consistency), then pass live changes on.
+fn applier(params: ParamMap, sink: std::sync::mpsc::Sender<(String, ParamValue)>) -> Apply {
+    let current = Mutex::new(params);
+    Box::new(move |name, value| {
+        let mut current = current.lock().map_err(|_| "the parameter lock is poisoned".to_string())?;
+        if current.get(name) == Some(&value) {
+            return Ok(());
+        }
+        if !LIVE.contains(&name) {
+            return Err(format!(
+                "{name} is fixed for the run (set it in the system file); live parameters: {}",
+                LIVE.join(", ")
+            ));
+        }
+        let mut next = current.clone();
+        next.origin = crate::params::Origin::Runtime;
+        next.set(name, value.clone());
+        System::from_params(&next).map_err(|e| e.to_string())?;
+        current.set(name, value.clone());
+        sink.send((name.to_string(), value)).map_err(|_| "the plant has stopped".to_string())
+    })
+}
+
+impl PlantNode {
+    /// `/plant` on `ctx` for `system`.
+    pub fn new(ctx: &Context, system: &System) -> Result<Self, RosError> {
+        let err = |message: String| RosError { domain_id: ctx.domain_id(), message };
+        let (sink, changes) = channel();
+        let options = declare(&system.params, applier(system.params.clone(), sink));
+        let name = NodeName::new("/", "plant").map_err(|e| err(format!("{e:?}")))?;
+        let mut node = ctx.new_node(name, options).map_err(|e| err(format!("creating /plant: {e:?}")))?;
+        let topics = PlantTopics::new(&mut node).map_err(err)?;
+        let (pkg, ty) = type_names::SET_BREAKER;
+        let service = Name::new("/plant", "set_breaker").map_err(|e| err(format!("{e:?}")))?;
+        let set_breaker = node
+            .create_server(
+                ServiceMapping::Enhanced,
+                &service,
+                &ServiceTypeName::new(pkg, ty),
+                service_qos(),
+                service_qos(),
+            )
+            .map_err(|e| err(format!("service /plant/set_breaker: {e:?}")))?;
+        let logger = node.logging_handle();
+        spin::start(&mut node).map_err(err)?;
+        Ok(Self { topics, set_breaker, changes, telemetry_rate_hz: system.node.telemetry_rate_hz, logger, node })
+    }
+
+    /// The node, to create the control-loop topics on.
+    pub fn node_mut(&mut self) -> &mut Node {
+        &mut self.node
+    }
+
+    /// Log to /rosout.
+    pub fn log(&self, level: LogLevel, text: &str) {
+        rosout!(self.logger, level, "{text}");
+    }
+
+    fn publish_breakers(&self, sim: &Simulation) {
+        let (names, closed) = sim.plant().breaker_states().map(|(n, c)| (n.to_string(), c)).unzip();
+        let msg = BreakerState { header: header(sim.time_s()), names, closed };
+        if let Err(e) = self.topics.breakers.publish(msg) {
+            self.log(LogLevel::Warn, &format!("publishing /plant/breakers: {e:?}"));
+        }
+    }
+
+    fn publish_telemetry(&self, sim: &Simulation) {
+        let t = sim.time_s();
+        let m = sim.plant().measurements();
+        let state = DfigState {
+            header: header(t),
+            stator_voltage_pu: m.stator_voltage_pu,
+            stator_p_pu: m.stator_p_pu,
+            stator_q_pu: m.stator_q_pu,
+            total_p_pu: m.total_p_pu,
+            dc_link_pu: m.dc_link_pu,
+            rotor_current_d_pu: m.rotor_current.re,
+            rotor_current_q_pu: m.rotor_current.im,
+            stator_current_pu: m.stator_current_pu,
+            speed_pu: m.speed_pu,
+            torque_pu: m.torque_pu,
+            mechanical_p_pu: m.mechanical_p_pu,
+            pitch_deg: m.pitch_deg,
+            wind_m_s: sim.plant().wind_m_s,
+            crowbar_on: m.crowbar_on,
+            chopper_on: m.chopper_on,
+        };
+        // Telemetry is best effort in spirit: a full queue must not stop the plant.
+        let _ = self.topics.clock.publish(Clock { clock: Time::from_secs(t) });
+        let _ = self.topics.dfig_state.publish(state);
+    }
+
+    /// Inputs from outside: parameter changes, the wind topic, breaker service calls.
+    fn poll_inputs(&mut self, sim: &mut Simulation) {
+        while let Ok((name, value)) = self.changes.try_recv() {
+            let v = value.as_f64().unwrap_or(f64::NAN);
+            match name.as_str() {
+                "q_ref_pu" => sim.plant_mut().q_ref_pu = v,
+                "wind_m_s" => sim.plant_mut().wind_m_s = v,
+                "telemetry_rate_hz" => self.telemetry_rate_hz = v,
+                _ => continue,
+            }
+            sim.record_event(format!("parameter {name} = {value}"));
+        }
+        while let Ok(Some((m, _))) = self.topics.wind_speed.take() {
+            if m.data.is_finite() && (0.0..=40.0).contains(&m.data) {
+                sim.plant_mut().wind_m_s = m.data;
+                sim.record_event(format!("/dfig/wind_speed: {} m/s", m.data));
+            } else {
+                self.log(LogLevel::Warn, &format!("/dfig/wind_speed {} ignored: expected 0..40 m/s", m.data));
+            }
+        }
+        while let Ok(Some((id, req))) = self.set_breaker.receive_request() {
+            let response = match sim.plant_mut().operate(&req.name, req.closed) {
+                Ok(()) => {
+                    let what =
+                        format!("/plant/set_breaker: {} {}", req.name, if req.closed { "closed" } else { "opened" });
+                    sim.record_event(what.clone());
+                    self.log(LogLevel::Info, &what);
+                    SetBreakerResponse { accepted: true, message: String::new() }
+                }
+                Err(e) => SetBreakerResponse { accepted: false, message: e.to_string() },
+            };
+            if let Err(e) = self.set_breaker.send_response(id, response) {
+                self.log(LogLevel::Warn, &format!("/plant/set_breaker response: {e:?}"));
+            }
+        }
+    }
+
+    /// Step `sim` to its end (or until `stop`), with the controller behind `link`, publishing
+    /// /clock and telemetry at the telemetry rate and the breakers on every change.
+    pub fn run(
+        &mut self,
+        sim: &mut Simulation,
+        link: &mut dyn ControlLink,
+        pacing: Pacing,
+        stop: &AtomicBool,
+    ) -> Result<RunEnd, SimError> {
+        let step_s = sim.config().step_s;
+        let started = Instant::now();
+        let mut breakers: Option<u32> = None;
+        let mut next_telemetry_s = 0.0;
+        while !sim.done() {
+            if stop.load(Ordering::Relaxed) {
+                return Ok(RunEnd::Stopped(sim.time_s()));
+            }
+            let t = sim.time_s();
+            if t + 0.5 * step_s >= next_telemetry_s {
+                self.poll_inputs(sim);
+                let mask = sim.plant().breaker_states().enumerate().fold(0u32, |m, (i, (_, c))| m | (c as u32) << i);
+                if breakers != Some(mask) {
+                    self.publish_breakers(sim);
+                    breakers = Some(mask);
+                }
+                self.publish_telemetry(sim);
+                next_telemetry_s += 1.0 / self.telemetry_rate_hz;
+            }
+            if let (Pacing::WallClock { factor }, true) = (pacing, sim.at_control_sample()) {
+                wait_until(started + Duration::from_secs_f64(t / factor));
+            }
+            sim.step(link)?;
+        }
+        self.publish_telemetry(sim);
+        Ok(RunEnd::Completed)
+    }
+}
+
+fn header(t_s: f64) -> Header {
+    Header { stamp: Time::from_secs(t_s), frame_id: String::new() }
+}
+
+/// Sleep most of the way, then spin: the OS sleep alone overshoots by 50-100 us.
+fn wait_until(deadline: Instant) {
+    loop {
+        let now = Instant::now();
+        if now >= deadline {
+            return;
+        }
+        let left = deadline - now;
+        if left > Duration::from_micros(300) {
+            std::thread::sleep(left - Duration::from_micros(200));
+        } else {
+            std::thread::yield_now();
+        }
+    }
+}
