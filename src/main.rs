@@ -1,7 +1,9 @@
 //! `t2grid`: the command line. A thin layer over the library: parse flags, call the library,
 //! report errors with their chain of causes.
 //!
-//! Exit codes: 0 success, 2 error (bad input, failed run); the message names what was wrong.
+//! Exit codes: 0 success, 1 a run that started and then failed (diverged, tripped, lost its
+//! link; what was recorded is written), 2 any other error (bad input ...); the message names
+//! what was wrong.
 
 mod cli;
 
@@ -19,7 +21,9 @@ fn main() -> ExitCode {
                 }
             }
             eprintln!("t2grid: error: {e:#}");
-            ExitCode::from(2)
+            let run_failed =
+                e.chain().any(|c| c.downcast_ref::<t2grid::sim::SimError>().is_some_and(|s| !s.is_bad_input()));
+            ExitCode::from(if run_failed { 1 } else { 2 })
         }
     }
 }

@@ -231,3 +231,96 @@ fn plant_and_controller_nodes_in_two_processes_write_the_same_trace_as_sim() {
     let (a, b) = (std::fs::read(ros_out.join("trace.csv")).unwrap(), std::fs::read(sim_out.join("trace.csv")).unwrap());
     assert!(a == b, "the two-process ROS 2 trace differs from the in-process one");
 }
+
+/// Start `t2grid node controller` on `domain`, to be killed by the test.
+fn controller_process(domain: &str) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["node", "controller", "ch3_three_phase_fault", "--controller", "it2"])
+        .env("ROS_DOMAIN_ID", domain)
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+/// The plant node on `domain` with `-p` settings, its controller SIGKILLed after `kill_after`.
+fn plant_losing_its_controller(domain: &str, params: &[&str], out: &std::path::Path) -> Output {
+    let mut controller = controller_process(domain);
+    let mut args = vec!["node", "plant", "ch3_three_phase_fault", "--out", out.to_str().unwrap()];
+    for p in params {
+        args.extend(["-p", p]);
+    }
+    let plant = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(&args)
+        .env("ROS_DOMAIN_ID", domain)
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Kill once the run is under way: the trace shows samples past the start-up.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    controller.kill().unwrap();
+    controller.wait().unwrap();
+    plant.wait_with_output().unwrap()
+}
+
+fn events(out: &std::path::Path) -> String {
+    std::fs::read_to_string(out.join("events.csv")).unwrap()
+}
+
+#[test]
+fn a_killed_controller_triggers_the_configured_fallback_and_the_record_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("zero");
+    let o = plant_losing_its_controller("97", &["lockstep.fallback:=zero", "lockstep.timeout_s:=0.3"], &out);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ev = events(&out);
+    let line = ev.lines().find(|l| l.contains("controller lost")).unwrap_or_else(|| panic!("no fallback event: {ev}"));
+    assert!(line.contains("fallback zero") && line.contains("within 300ms"), "{line}");
+    let t_lost: f64 = line.split(',').next().unwrap().parse().unwrap();
+    assert!(t_lost > 0.1 && t_lost < 3.0, "{line}");
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let after: Vec<&str> = trace
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').next().unwrap().parse::<f64>().unwrap() > t_lost + 1e-3)
+        .collect();
+    assert!(
+        after.len() > 10
+            && after.iter().all(|l| l.split(',').nth(12) == Some("0") && l.split(',').nth(13) == Some("0"))
+    );
+
+    let out = dir.path().join("trip");
+    let o = plant_losing_its_controller("98", &["lockstep.fallback:=trip", "lockstep.timeout_s:=0.3"], &out);
+    assert_eq!(o.status.code(), Some(1), "a trip ends the run with an error");
+    assert!(stderr(&o).contains("tripped at t ="), "{}", stderr(&o));
+    let ev = events(&out);
+    assert!(ev.contains("run ended: tripped at t ="), "{ev}");
+    let rows = std::fs::read_to_string(out.join("trace.csv")).unwrap().lines().count();
+    assert!(rows > 100 && rows < 6001, "what was recorded before the trip is kept: {rows} rows");
+}
+
+#[test]
+fn ctrl_c_stops_a_run_cleanly_with_its_record_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let run = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["run", "ch3_three_phase_fault", "--realtime", "0.5", "--out", out.to_str().unwrap()])
+        .env("ROS_DOMAIN_ID", "99")
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let kill = Command::new("kill").args(["-INT", &run.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let o = run.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ev = events(&out);
+    assert!(ev.contains("run stopped by a signal at"), "{ev}");
+    let rows = std::fs::read_to_string(out.join("trace.csv")).unwrap().lines().count();
+    assert!(rows > 10 && rows < 6001, "{rows} rows");
+    assert!(stdout(&o).contains("loop delay p50"), "{}", stdout(&o));
+}

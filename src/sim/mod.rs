@@ -12,7 +12,7 @@ pub use trace::{RunEvent, Trace, TraceRow};
 
 use crate::control::{ControlError, Controller, Dq};
 use crate::plant::dfig_plant::DfigPlant;
-use crate::plant::PlantError;
+use crate::plant::{PlantError, PlantErrorKind};
 use crate::scenario::{Action, Event, Scenario};
 use std::collections::VecDeque;
 use thiserror::Error;
@@ -32,6 +32,14 @@ pub enum SimError {
         /// What failed.
         message: String,
     },
+    /// The scenario does not fit the system (an event names a breaker it does not have).
+    #[error("scenario event at t = {time_s} s: {source}")]
+    BadScenario {
+        /// When the event is due [s].
+        time_s: f64,
+        /// What the plant said.
+        source: PlantError,
+    },
     /// The controller stopped answering and the fallback is `trip`: the run stopped.
     #[error("tripped at t = {time_s:.6} s: {reason}")]
     Tripped {
@@ -48,6 +56,13 @@ pub enum SimError {
         /// The controller's error.
         source: ControlError,
     },
+}
+
+impl SimError {
+    /// True when the run never started because its input was wrong (not a failure of a run).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, Self::BadScenario { .. })
+    }
 }
 
 /// How the plant reaches its controller: called directly (in process) or over a transport
@@ -130,6 +145,18 @@ impl Simulation {
     pub fn new(system: &System, scenario: &Scenario, link: &mut dyn ControlLink) -> Result<Self, SimError> {
         let cfg = system.config;
         let plant = DfigPlant::new(system.plant.clone(), cfg.step_s)?;
+        for e in &scenario.events {
+            let (what, name) = match &e.action {
+                Action::Fault { fault, .. } => ("fault", fault),
+                Action::Breaker { breaker, .. } => ("breaker", breaker),
+                _ => continue,
+            };
+            let is_fault = |n: &str| n.starts_with("fault_");
+            if !plant.breaker_states().any(|(n, _)| n == name && is_fault(n) == (what == "fault")) {
+                let source = PlantError::new(PlantErrorKind::UnknownName { what, name: name.clone() });
+                return Err(SimError::BadScenario { time_s: e.at_s, source });
+            }
+        }
         let steady = plant.steady_rotor_command();
         link.initialize(steady)?;
         let steps = (scenario.duration_s / cfg.step_s).round() as u64;
