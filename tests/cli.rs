@@ -208,28 +208,33 @@ fn run_over_ros2_writes_the_same_trace_as_sim() {
 }
 
 #[test]
-fn plant_and_controller_nodes_in_two_processes_write_the_same_trace_as_sim() {
+fn scenario_plant_and_controller_nodes_in_three_processes_write_the_same_trace_as_sim() {
     let dir = tempfile::tempdir().unwrap();
     let (ros_out, sim_out) = (dir.path().join("ros"), dir.path().join("sim"));
     let env = [("ROS_DOMAIN_ID", "94"), ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")];
-    let mut controller = Command::new(env!("CARGO_BIN_EXE_t2grid"))
-        .args(["node", "controller", "ch3_three_phase_fault", "--controller", "it2"])
-        .envs(env)
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let plant = Command::new(env!("CARGO_BIN_EXE_t2grid"))
-        .args(["node", "plant", "ch3_three_phase_fault", "--out", ros_out.to_str().unwrap()])
-        .envs(env)
-        .output()
-        .unwrap();
+    let node = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_t2grid"))
+            .arg("node")
+            .args(args)
+            .envs(env)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let mut controller = node(&["controller", "ch3_three_phase_fault", "--controller", "it2"]);
+    // The plant is told nothing: it gets its scenario from /scenario over DDS.
+    let plant = node(&["plant", "--out", ros_out.to_str().unwrap()]);
+    let scenario = node(&["scenario", "ch3_three_phase_fault"]);
+    let (plant, scenario) = (plant.wait_with_output().unwrap(), scenario.wait_with_output().unwrap());
     controller.kill().unwrap();
     controller.wait().unwrap();
     assert!(plant.status.success(), "{}", stderr(&plant));
+    assert!(scenario.status.success(), "/scenario ends with the run: {}", stderr(&scenario));
     let o = t2grid(&["sim", "ch3_three_phase_fault", "--controller", "it2", "--out", sim_out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (a, b) = (std::fs::read(ros_out.join("trace.csv")).unwrap(), std::fs::read(sim_out.join("trace.csv")).unwrap());
-    assert!(a == b, "the two-process ROS 2 trace differs from the in-process one");
+    assert!(a == b, "the three-process ROS 2 trace differs from the in-process one");
 }
 
 /// Start `t2grid node controller` on `domain`, to be killed by the test.

@@ -6,6 +6,7 @@
 use super::sim::{load, report, ControllerChoice};
 use anyhow::{anyhow, Context, Result};
 use clap::{Args, Subcommand};
+use ros2_client::NodeName;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -15,6 +16,7 @@ use t2grid::params::{ParamFile, ParamValue};
 use t2grid::ros::controller_node::ControllerNode;
 use t2grid::ros::lockstep::LockstepLink;
 use t2grid::ros::plant_node::{Pacing, PlantNode, RunEnd};
+use t2grid::ros::scenario_node::{receive_timeline, ScenarioNode};
 use t2grid::ros::topics::ControlLoop;
 use t2grid::scenario::Scenario;
 use t2grid::sim::{Simulation, System};
@@ -66,8 +68,17 @@ impl PlantFlags {
 pub enum NodeCommand {
     /// The controller node `/dfig_rsc_controller`: answers the plant's samples until stopped.
     Controller(ControllerNodeArgs),
-    /// The plant node `/plant`: runs a scenario with a controller node on the domain.
+    /// The plant node `/plant`: runs the scenario of a `/scenario` node (or the one named here)
+    /// with a controller node on the domain.
     Plant(PlantNodeArgs),
+    /// The scenario node `/scenario`: publishes a scenario to the plant and follows the run.
+    Scenario(ScenarioNodeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ScenarioNodeArgs {
+    /// Scenario name (params/scenarios/NAME.yaml) or path.
+    scenario: String,
 }
 
 #[derive(Debug, Args)]
@@ -76,12 +87,16 @@ pub struct ControllerNodeArgs {
     scenario: String,
     #[command(flatten)]
     choice: ControllerChoice,
+    /// The sample time the controller integrates with [s], when the plant runs with another
+    /// `control_period_s` than its system file's.
+    #[arg(long)]
+    control_period_s: Option<f64>,
 }
 
 #[derive(Debug, Args)]
 pub struct PlantNodeArgs {
-    /// Scenario name or path.
-    scenario: String,
+    /// Scenario name or path; without it the plant waits for a `/scenario` node's timeline.
+    scenario: Option<String>,
     #[command(flatten)]
     plant: PlantFlags,
 }
@@ -113,9 +128,32 @@ fn controller_node(controller: DqController, control_period_s: f64, stop: &Atomi
 
 /// Run the plant as `/plant` against whichever controller node answers on the domain; write the
 /// trace, events and metrics (also when the run failed or was stopped) and print the summary.
-fn plant_node(system: System, scenario: &Scenario, flags: &PlantFlags, label: &str, out: PathBuf) -> Result<()> {
-    let system = &flags.system(system)?;
+fn plant_node(
+    scenario: Option<&str>,
+    flags: &PlantFlags,
+    label: &str,
+    out: impl Fn(&Scenario) -> PathBuf,
+) -> Result<()> {
     let ctx = context()?;
+    let (scenario, system) = match scenario {
+        Some(s) => load(s)?,
+        None => {
+            // A plain node to receive the timeline on; /plant itself needs the system first.
+            let mut listener = ctx
+                .new_node(
+                    NodeName::new("/", "plant_waiting_for_scenario").map_err(|e| anyhow!("{e:?}"))?,
+                    Default::default(),
+                )
+                .map_err(|e| anyhow!("{e:?}"))?;
+            eprintln!("/plant waiting for /scenario/timeline on domain {}", t2grid::ros::domain_id_from_env());
+            let s = receive_timeline(&mut listener, Duration::from_secs(60)).map_err(|e| anyhow!(e))?;
+            let system = System::load_named(&s.system, std::path::Path::new("."))
+                .with_context(|| format!("system `{}` of scenario {} (from /scenario)", s.system, s.name))?;
+            (s, system)
+        }
+    };
+    let (scenario, out) = (&scenario, out(&scenario));
+    let system = &flags.system(system)?;
     let mut node = PlantNode::new(&ctx, system)?;
     let control_loop = ControlLoop::dfig_rsc();
     let (errors, commands) = control_loop.plant_end(node.node_mut()).map_err(|e| anyhow!(e))?;
@@ -165,17 +203,30 @@ fn out_dir(flags: &PlantFlags, scenario: &Scenario, label: &str) -> PathBuf {
     flags.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}-{label}-ros", scenario.name)))
 }
 
+/// `/scenario` for the scenario file at `path`, conducting until `stop`.
+fn scenario_node(scenario: Scenario, path: &std::path::Path, stop: &AtomicBool) -> Result<()> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let node = ScenarioNode::new(&context()?, scenario, text)?;
+    node.conduct(stop).map_err(|e| anyhow!("/scenario: {e}"))
+}
+
+/// Every node of a run in this process, each its own participant: `/scenario` hands the plant
+/// its scenario over DDS, `/plant` runs it, `/dfig_rsc_controller` closes the loop.
 pub fn run_run(a: RunArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
+    let (_, path) = Scenario::load(&a.scenario, std::path::Path::new("."))?;
     let (controller, file) = load_controller(&scenario, &a.choice)?;
     let stop = Arc::new(AtomicBool::new(false));
+    let dt = a.plant.system(system)?.config.control_period_s;
     let stop_c = stop.clone();
-    let dt = system.config.control_period_s;
-    let node = std::thread::spawn(move || controller_node(controller, dt, &stop_c));
-    let out = out_dir(&a.plant, &scenario, a.choice.controller.name());
-    let result = plant_node(system, &scenario, &a.plant, &file.display().to_string(), out);
+    let controller = std::thread::spawn(move || controller_node(controller, dt, &stop_c));
+    let stop_s = stop.clone();
+    let conductor = std::thread::spawn(move || scenario_node(scenario, &path, &stop_s));
+    let label = a.choice.controller.name();
+    let result = plant_node(None, &a.plant, &file.display().to_string(), |s| out_dir(&a.plant, s, label));
     stop.store(true, Ordering::Relaxed);
-    node.join().map_err(|_| anyhow!("the controller node panicked"))??;
+    controller.join().map_err(|_| anyhow!("the controller node panicked"))??;
+    conductor.join().map_err(|_| anyhow!("the scenario node panicked"))??;
     result
 }
 
@@ -190,12 +241,17 @@ pub fn run_node(c: NodeCommand) -> Result<()> {
                 t2grid::ros::domain_id_from_env()
             );
             let stop = stop_on_signal()?;
-            controller_node(controller, system.config.control_period_s, &stop)
+            let dt = a.control_period_s.unwrap_or(system.config.control_period_s);
+            anyhow::ensure!(dt.is_finite() && dt > 0.0, "--control-period-s {dt}: expected a positive time [s]");
+            controller_node(controller, dt, &stop)
         }
         NodeCommand::Plant(a) => {
-            let (scenario, system) = load(&a.scenario)?;
-            let out = out_dir(&a.plant, &scenario, "node");
-            plant_node(system, &scenario, &a.plant, "a controller node", out)
+            plant_node(a.scenario.as_deref(), &a.plant, "a controller node", |s| out_dir(&a.plant, s, "node"))
+        }
+        NodeCommand::Scenario(a) => {
+            let (scenario, path) = Scenario::load(&a.scenario, std::path::Path::new("."))?;
+            eprintln!("/scenario conducting {} on domain {}", scenario.name, t2grid::ros::domain_id_from_env());
+            scenario_node(scenario, &path, &*stop_on_signal()?)
         }
     }
 }

@@ -138,8 +138,11 @@ impl LockstepLink {
         self
     }
 
-    fn fall_back(&mut self, seq: u64, t_s: f64) -> Result<Dq, SimError> {
-        let why = format!("no VoltageCommand for sample {seq} within {:?}", self.timeout);
+    fn fall_back(&mut self, seq: u64, t_s: f64, publish_error: Option<String>) -> Result<Dq, SimError> {
+        let mut why = format!("no VoltageCommand for sample {seq} within {:?}", self.timeout);
+        if let Some(e) = publish_error {
+            why += &format!("; the sample could not be published: {e}");
+        }
         self.fallen_back = true;
         let (command, what) = match self.fallback {
             Fallback::Hold => (self.last, "holding the last command"),
@@ -164,7 +167,9 @@ impl LockstepLink {
             let _ = self.errors.publish(msg);
             return Ok(self.last);
         }
-        self.errors.publish(msg.clone()).map_err(|e| err(format!("publish: {e:?}")))?;
+        // A publish that fails (a slow reliable reader filled the writer's queue) is retried at
+        // the resend interval like a lost sample; the fallback's record names a persistent failure.
+        let mut publish_error = self.errors.publish(msg.clone()).err().map(|e| format!("{e:?}"));
         loop {
             match self.commands.take().map_err(|e| err(format!("take: {e:?}")))? {
                 Some((c, _)) if c.seq == seq => {
@@ -181,10 +186,10 @@ impl LockstepLink {
                 )));
             }
             if seq > 0 && start.elapsed() > self.timeout {
-                return self.fall_back(seq, t_s);
+                return self.fall_back(seq, t_s, publish_error);
             }
-            if sent.elapsed() > self.resend {
-                self.errors.publish(msg.clone()).map_err(|e| err(format!("publish: {e:?}")))?;
+            if sent.elapsed() > self.resend || (publish_error.is_some() && sent.elapsed() > self.resend / 20) {
+                publish_error = self.errors.publish(msg.clone()).err().map(|e| format!("{e:?}"));
                 sent = Instant::now();
             }
             std::thread::yield_now();

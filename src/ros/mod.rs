@@ -1,6 +1,7 @@
 //! ROS 2 side of t2grid (ros2-client over RustDDS): the message types of `msg/` and the DDS
 //! participant that honours `ROS_DOMAIN_ID` and `ROS_AUTOMATIC_DISCOVERY_RANGE`.
-//! The nodes are plain Rust values ([`controller_node::ControllerNode`], [`plant_node::PlantNode`]);
+//! The nodes are plain Rust values ([`controller_node::ControllerNode`], [`plant_node::PlantNode`],
+//! [`scenario_node::ScenarioNode`]);
 //! the CLI starts them, in one process or one per process.
 
 pub mod controller_node;
@@ -8,6 +9,7 @@ pub mod lockstep;
 pub mod msgs;
 pub mod params;
 pub mod plant_node;
+pub mod scenario_node;
 pub mod topics;
 
 /// A node's background tasks.

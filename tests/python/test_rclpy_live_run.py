@@ -52,7 +52,7 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
         names = {n for n, _ in node.get_node_names_and_namespaces()}
         topics = dict(node.get_topic_names_and_types())
         services = dict(node.get_service_names_and_types())
-        return {"plant", "dfig_rsc_controller"} <= names and "/dfig/state" in topics and (
+        return {"plant", "dfig_rsc_controller", "scenario"} <= names and "/dfig/state" in topics and (
             "/plant/set_breaker" in services and "/dfig_rsc_controller/set_parameters" in services
         )
 
