@@ -59,8 +59,8 @@ pub struct LockstepLink {
     realtime: bool,
     /// Sample number of `last`.
     last_seq: u64,
-    /// Send instants of the recent samples, by `seq % SENT`.
-    sent: [(u64, Instant); SENT],
+    /// Send times of the recent samples [ns of the system clock, as DDS stamps], by `seq % SENT`.
+    sent: [(u64, i64); SENT],
     stats: LoopStats,
     loop_delay: Option<Publisher<Float64>>,
 }
@@ -82,7 +82,7 @@ impl LockstepLink {
             event: None,
             realtime: false,
             last_seq: 0,
-            sent: [(u64::MAX, Instant::now()); SENT],
+            sent: [(u64::MAX, 0); SENT],
             stats: LoopStats::default(),
             loop_delay: None,
         }
@@ -101,23 +101,28 @@ impl LockstepLink {
         &self.stats
     }
 
-    /// Realtime: publish sample `seq`, take what has arrived, hold the newest command.
+    /// Realtime: take what has arrived, publish sample `seq`, hold the newest command.
     fn publish_and_hold(&mut self, msg: ErrorSignals) -> Result<Dq, SimError> {
-        let (seq, t_s) = (msg.seq, msg.header.stamp);
-        let err = |message: String| SimError::Link { time_s: t_s.sec as f64 + t_s.nanosec as f64 * 1e-9, message };
+        let seq = msg.seq;
+        self.take_commands().map_err(|message| SimError::Link { time_s: stamp_s(&msg), message })?;
         if self.last_seq + 1 < seq && seq > 1 {
             self.stats.missed += 1;
         }
         self.stats.samples += 1;
-        self.sent[seq as usize % SENT] = (seq, Instant::now());
+        self.sent[seq as usize % SENT] = (seq, system_ns());
         // A slow controller must not stop a realtime plant: a full queue only loses this sample.
-        if self.errors.publish(msg).is_err() {
-            self.stats.missed += 1;
-        }
-        while let Some((c, _)) = self.commands.take().map_err(|e| err(format!("take: {e:?}")))? {
-            let (sent_seq, at) = self.sent[c.seq as usize % SENT];
+        let _ = self.errors.publish(msg);
+        Ok(self.last)
+    }
+
+    /// Realtime: take every command that has arrived, timing each against its sample.
+    fn take_commands(&mut self) -> Result<(), String> {
+        while let Some((c, info)) = self.commands.take().map_err(|e| format!("take: {e:?}"))? {
+            let (sent_seq, at_ns) = self.sent[c.seq as usize % SENT];
             if sent_seq == c.seq {
-                let delay = at.elapsed().as_secs_f64();
+                // RustDDS stamps each sample on reception: the delay does not include our polling.
+                let received_ns = info.received_timestamp().map_or_else(system_ns, |t| t.to_nanos());
+                let delay = (received_ns - at_ns) as f64 * 1e-9;
                 self.stats.delays_s.push(delay);
                 if let Some(p) = &self.loop_delay {
                     let _ = p.publish(Float64 { data: delay });
@@ -128,7 +133,7 @@ impl LockstepLink {
                 self.last = Dq { d: c.d, q: c.q };
             }
         }
-        Ok(self.last)
+        Ok(())
     }
 
     /// With this timeout and fallback.
@@ -206,9 +211,24 @@ impl ControlLink for LockstepLink {
         self.round_trip(seq, t_s, error.d, error.q)
     }
 
+    fn idle(&mut self) {
+        if self.realtime {
+            let _ = self.take_commands();
+        }
+    }
+
     fn take_event(&mut self) -> Option<String> {
         self.event.take()
     }
+}
+
+/// The system clock [ns since the Unix epoch]: the clock RustDDS stamps receptions with.
+fn system_ns() -> i64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as i64)
+}
+
+fn stamp_s(m: &ErrorSignals) -> f64 {
+    m.header.stamp.sec as f64 + m.header.stamp.nanosec as f64 * 1e-9
 }
 
 /// Serve a controller on the controller's end of the link until `stop`: answer each sample once,

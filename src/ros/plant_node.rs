@@ -209,7 +209,7 @@ impl PlantNode {
                 next_telemetry_s += 1.0 / self.telemetry_rate_hz;
             }
             if let (Pacing::WallClock { factor }, true) = (pacing, sim.at_control_sample()) {
-                wait_until(started + Duration::from_secs_f64(t / factor));
+                wait_until(started + Duration::from_secs_f64(t / factor), || link.idle());
             }
             sim.step(link)?;
         }
@@ -222,16 +222,18 @@ fn header(t_s: f64) -> Header {
     Header { stamp: Time::from_secs(t_s), frame_id: String::new() }
 }
 
-/// Sleep most of the way, then spin: the OS sleep alone overshoots by 50-100 us.
-fn wait_until(deadline: Instant) {
+/// Wait for `deadline`, calling `idle` every 50 us or so (so that arriving commands are timed
+/// when they arrive); sleeping, not spinning, leaves the cores to the DDS threads.
+fn wait_until(deadline: Instant, mut idle: impl FnMut()) {
     loop {
+        idle();
         let now = Instant::now();
         if now >= deadline {
             return;
         }
         let left = deadline - now;
-        if left > Duration::from_micros(300) {
-            std::thread::sleep(left - Duration::from_micros(200));
+        if left > Duration::from_micros(120) {
+            std::thread::sleep(Duration::from_micros(50));
         } else {
             std::thread::yield_now();
         }

@@ -73,6 +73,8 @@ pub trait ControlLink {
     fn initialize(&mut self, steady_command: Dq) -> Result<(), SimError>;
     /// Sample `seq` (1, 2, ...) taken at `t_s`: the errors in, the controller's command out.
     fn exchange(&mut self, seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Dq, SimError>;
+    /// Called while the plant waits for the wall clock (realtime runs): take what has arrived.
+    fn idle(&mut self) {}
     /// Something the link did that belongs in the run's record (a fallback), once.
     fn take_event(&mut self) -> Option<String> {
         None
