@@ -5,7 +5,7 @@ parameters, call /plant/set_breaker, publish a wind step. The recorded trace mus
 import time
 
 from conftest import eth_tx_bytes, read_csv, wait_for, wait_future
-from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.msg import Log, ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -67,6 +67,7 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     assert topics["/plant/breakers"] == ["t2grid_msgs/msg/BreakerState"]
     assert dict(node.get_service_names_and_types())["/plant/set_breaker"] == ["t2grid_msgs/srv/SetBreaker"]
 
+    rosout = Latest(node, Log, "/rosout", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     clock = Latest(node, Clock, "/clock")
     state = Latest(node, DfigState, "/dfig/state")
     errors = Latest(node, ErrorSignals, "/dfig/rsc/error")
@@ -141,6 +142,11 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     after = clock.last.clock
     t_set = (before.sec + before.nanosec * 1e-9, after.sec + after.nanosec * 1e-9)
     assert wait_future(params.get_parameters(["ku"]), 10, "get ku").values[0].double_value == 0.0
+    logged = wait_for(
+        lambda: [m for m in rosout.msgs if m.name == "dfig_rsc_controller" and m.msg.startswith("ku = 0")], 5, "/rosout"
+    )
+    assert "was 51" in logged[0].msg, logged[0].msg
+    assert any(m.name == "plant" and "set_breaker: fault_3ph closed" in m.msg for m in rosout.msgs)
 
     assert run.wait(timeout=60) == 0, (tmp_path / "run.log").read_text()
     rows = read_csv(out / "trace.csv")
