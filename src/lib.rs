@@ -9,10 +9,12 @@
 //! - [`plant`]: the EMT engine and its component models;
 //! - [`scenario`]: scenario files -> timed events;
 //! - [`sim`]: the in-process simulator (plant + controller + events, no DDS);
-//! - [`ros`]: ROS 2 message types and the DDS participant (ros2-client);
+//! - [`bag`]: rosbag2 MCAP bags - the writer, reading, recovery (no DDS);
+//! - [`ros`]: ROS 2 messages, the nodes and their DDS links (ros2-client);
 //! - [`plot`]: PNG figures (membership functions, control surfaces).
 #![warn(missing_docs)]
 
+pub mod bag;
 pub mod control;
 pub mod fuzzy;
 pub mod metrics;

@@ -101,9 +101,23 @@ fn bad_input_exits_2_and_names_the_problem() {
 #[test]
 fn sim_writes_a_trace_and_metrics_and_compare_the_table() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run");
-    let o = t2grid(&["sim", "ch3_three_phase_fault", "--controller", "pi", "--out", out.to_str().unwrap()]);
+    let (out, bag) = (dir.path().join("run"), dir.path().join("bag"));
+    let args = [
+        "sim",
+        "ch3_three_phase_fault",
+        "--controller",
+        "pi",
+        "--out",
+        out.to_str().unwrap(),
+        "--bag",
+        bag.to_str().unwrap(),
+    ];
+    let o = t2grid(&args);
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(bag.join("metadata.yaml").exists() && bag.join("bag_0.mcap").exists());
+    let again = t2grid(&args);
+    assert_eq!(again.status.code(), Some(2), "an existing bag is never overwritten");
+    assert!(stderr(&again).contains("exists already"), "{}", stderr(&again));
     let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     assert!(csv.starts_with("t_s,stator_voltage_pu"));
     assert!(csv.lines().count() > 5000, "3 s at 0.5 ms");
@@ -113,7 +127,7 @@ fn sim_writes_a_trace_and_metrics_and_compare_the_table() {
     assert!(v < 0.2, "a terminal fault collapses the voltage: {v}");
 
     let cmp = dir.path().join("cmp");
-    let o = t2grid(&["compare", "ch3_three_phase_fault", "--out", cmp.to_str().unwrap()]);
+    let o = t2grid(&["compare", "ch3_three_phase_fault", "--no-bag", "--out", cmp.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let table = stdout(&o);
     for row in ["pi ", "t1 ", "it2 "] {
@@ -156,7 +170,7 @@ fn unknown_scenarios_and_bad_scenario_files_are_named() {
 #[test]
 fn reproduce_ch3_writes_a_report_for_every_scenario() {
     let dir = tempfile::tempdir().unwrap();
-    let o = t2grid(&["reproduce", "ch3", "--out", dir.path().to_str().unwrap()]);
+    let o = t2grid(&["reproduce", "ch3", "--no-bag", "--out", dir.path().to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     for s in ["ch3_three_phase_fault", "ch3_slg_fault", "ch3_wind_step", "ch3_remote_sag", "ch3_load_loss"] {
@@ -194,14 +208,15 @@ fn run_over_ros2_writes_the_same_trace_as_sim() {
     let dir = tempfile::tempdir().unwrap();
     let (ros_out, sim_out) = (dir.path().join("ros"), dir.path().join("sim"));
     let o = Command::new(env!("CARGO_BIN_EXE_t2grid"))
-        .args(["run", "ch3_three_phase_fault", "--controller", "pi", "--out", ros_out.to_str().unwrap()])
+        .args(["run", "ch3_three_phase_fault", "--controller", "pi", "--no-bag", "--out", ros_out.to_str().unwrap()])
         .env("ROS_DOMAIN_ID", "93")
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("over ROS 2 lockstep"));
-    let o = t2grid(&["sim", "ch3_three_phase_fault", "--controller", "pi", "--out", sim_out.to_str().unwrap()]);
+    let o =
+        t2grid(&["sim", "ch3_three_phase_fault", "--controller", "pi", "--no-bag", "--out", sim_out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (a, b) = (std::fs::read(ros_out.join("trace.csv")).unwrap(), std::fs::read(sim_out.join("trace.csv")).unwrap());
     assert!(a == b, "the ROS 2 lockstep trace differs from the in-process one");
@@ -231,7 +246,15 @@ fn scenario_plant_and_controller_nodes_in_three_processes_write_the_same_trace_a
     controller.wait().unwrap();
     assert!(plant.status.success(), "{}", stderr(&plant));
     assert!(scenario.status.success(), "/scenario ends with the run: {}", stderr(&scenario));
-    let o = t2grid(&["sim", "ch3_three_phase_fault", "--controller", "it2", "--out", sim_out.to_str().unwrap()]);
+    let o = t2grid(&[
+        "sim",
+        "ch3_three_phase_fault",
+        "--controller",
+        "it2",
+        "--no-bag",
+        "--out",
+        sim_out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let (a, b) = (std::fs::read(ros_out.join("trace.csv")).unwrap(), std::fs::read(sim_out.join("trace.csv")).unwrap());
     assert!(a == b, "the three-process ROS 2 trace differs from the in-process one");
@@ -311,7 +334,7 @@ fn ctrl_c_stops_a_run_cleanly_with_its_record_written() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let run = Command::new(env!("CARGO_BIN_EXE_t2grid"))
-        .args(["run", "ch3_three_phase_fault", "--realtime", "0.5", "--out", out.to_str().unwrap()])
+        .args(["run", "ch3_three_phase_fault", "--realtime", "0.5", "--no-bag", "--out", out.to_str().unwrap()])
         .env("ROS_DOMAIN_ID", "99")
         .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         .stdout(std::process::Stdio::piped())

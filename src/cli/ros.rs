@@ -3,7 +3,7 @@
 //! and ROS_AUTOMATIC_DISCOVERY_RANGE are honoured; Ctrl-C (or SIGTERM) ends a run cleanly with
 //! what was simulated so far written out.
 
-use super::sim::{load, report, ControllerChoice};
+use super::sim::{default_bag_dir, load, report, BagFlags, ControllerChoice};
 use anyhow::{anyhow, Context, Result};
 use clap::{Args, Subcommand};
 use ros2_client::NodeName;
@@ -16,6 +16,7 @@ use t2grid::params::{ParamFile, ParamValue};
 use t2grid::ros::controller_node::ControllerNode;
 use t2grid::ros::lockstep::LockstepLink;
 use t2grid::ros::plant_node::{Pacing, PlantNode, RunEnd};
+use t2grid::ros::recorder_node::{wait_for_recorder, RecorderNode};
 use t2grid::ros::scenario_node::{receive_timeline, ScenarioNode};
 use t2grid::ros::topics::ControlLoop;
 use t2grid::scenario::Scenario;
@@ -29,6 +30,8 @@ pub struct RunArgs {
     choice: ControllerChoice,
     #[command(flatten)]
     plant: PlantFlags,
+    #[command(flatten)]
+    bag: BagFlags,
 }
 
 /// Flags of the plant's side of a run.
@@ -45,6 +48,10 @@ pub struct PlantFlags {
     /// Output directory (default out/SCENARIO-CONTROLLER-ros).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Hold the first sample until a `/recorder` announces itself (so its bag holds the whole
+    /// run); `t2grid run` sets it when it records.
+    #[arg(long)]
+    wait_for_recorder: bool,
 }
 
 impl PlantFlags {
@@ -73,6 +80,15 @@ pub enum NodeCommand {
     Plant(PlantNodeArgs),
     /// The scenario node `/scenario`: publishes a scenario to the plant and follows the run.
     Scenario(ScenarioNodeArgs),
+    /// The recorder node `/recorder`: every run topic into a bag, until the run ends or Ctrl-C.
+    Record(RecordNodeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct RecordNodeArgs {
+    /// Bag directory (default bags/run-ros-TIME); an existing one is refused.
+    #[arg(long)]
+    bag: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -169,6 +185,10 @@ fn plant_node(
         }
         None => Pacing::Free,
     };
+    if flags.wait_for_recorder {
+        let bag = wait_for_recorder(node.node_mut(), Duration::from_secs(60)).map_err(|e| anyhow!(e))?;
+        eprintln!("/recorder is recording into {bag}");
+    }
     let stop = stop_on_signal()?;
     let started = std::time::Instant::now();
     let mut sim = Simulation::new(system, scenario, &mut link)
@@ -210,9 +230,19 @@ fn scenario_node(scenario: Scenario, path: &std::path::Path, stop: &AtomicBool) 
     node.conduct(stop).map_err(|e| anyhow!("/scenario: {e}"))
 }
 
+/// `/recorder` into `dir`: wait for the run's publishers, announce, record until the run ends.
+fn recorder_node(dir: &std::path::Path, stop: &AtomicBool) -> Result<()> {
+    let mut node = RecorderNode::new(&context()?, dir)?;
+    node.wait_ready(Duration::from_secs(60), stop).map_err(|e| anyhow!("/recorder: {e}"))?;
+    let m = node.record(stop)?;
+    eprintln!("/recorder wrote {} messages on {} topics into {}", m.message_count(), m.topics.len(), dir.display());
+    Ok(())
+}
+
 /// Every node of a run in this process, each its own participant: `/scenario` hands the plant
-/// its scenario over DDS, `/plant` runs it, `/dfig_rsc_controller` closes the loop.
-pub fn run_run(a: RunArgs) -> Result<()> {
+/// its scenario over DDS, `/plant` runs it, `/dfig_rsc_controller` closes the loop, `/recorder`
+/// writes the bag.
+pub fn run_run(mut a: RunArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
     let (_, path) = Scenario::load(&a.scenario, std::path::Path::new("."))?;
     let (controller, file) = load_controller(&scenario, &a.choice)?;
@@ -220,10 +250,26 @@ pub fn run_run(a: RunArgs) -> Result<()> {
     let dt = a.plant.system(system)?.config.control_period_s;
     let stop_c = stop.clone();
     let controller = std::thread::spawn(move || controller_node(controller, dt, &stop_c));
+    let label = a.choice.controller.name();
+    let bag = a.bag.dir(&scenario.name, &format!("{label}-ros"));
+    let stop_r = stop.clone();
+    let recorder = bag.clone().map(|dir| std::thread::spawn(move || recorder_node(&dir, &stop_r)));
+    a.plant.wait_for_recorder |= recorder.is_some();
     let stop_s = stop.clone();
     let conductor = std::thread::spawn(move || scenario_node(scenario, &path, &stop_s));
-    let label = a.choice.controller.name();
     let result = plant_node(None, &a.plant, &file.display().to_string(), |s| out_dir(&a.plant, s, label));
+    // The plant has published its last message: the recorder drains what is in flight and closes.
+    stop.store(true, Ordering::Relaxed);
+    if let Some(r) = recorder {
+        let recorded = r.join().map_err(|_| anyhow!("the recorder node panicked"))?;
+        if let (Some(dir), Err(e)) = (&bag, &recorded) {
+            eprintln!("t2grid: the bag {} may be incomplete: {e:#}", dir.display());
+        }
+        recorded?;
+        if let Some(dir) = &bag {
+            println!("bag: {}", dir.display());
+        }
+    }
     stop.store(true, Ordering::Relaxed);
     controller.join().map_err(|_| anyhow!("the controller node panicked"))??;
     conductor.join().map_err(|_| anyhow!("the scenario node panicked"))??;
@@ -247,6 +293,11 @@ pub fn run_node(c: NodeCommand) -> Result<()> {
         }
         NodeCommand::Plant(a) => {
             plant_node(a.scenario.as_deref(), &a.plant, "a controller node", |s| out_dir(&a.plant, s, "node"))
+        }
+        NodeCommand::Record(a) => {
+            let dir = a.bag.unwrap_or_else(|| default_bag_dir("run", "ros"));
+            eprintln!("/recorder recording into {} on domain {}", dir.display(), t2grid::ros::domain_id_from_env());
+            recorder_node(&dir, &*stop_on_signal()?)
         }
         NodeCommand::Scenario(a) => {
             let (scenario, path) = Scenario::load(&a.scenario, std::path::Path::new("."))?;

@@ -8,6 +8,7 @@ use t2grid::control::DqController;
 use t2grid::metrics::{thesis_values, RunMetrics};
 use t2grid::params::ParamFile;
 use t2grid::plot::{time_series, Panel};
+use t2grid::ros::record::{run_in_process, RunBag};
 use t2grid::scenario::Scenario;
 use t2grid::sim::{self, System, Trace};
 
@@ -38,9 +39,11 @@ pub struct SimArgs {
     pub(super) scenario: String,
     #[command(flatten)]
     pub(super) choice: ControllerChoice,
-    /// Output directory (default out/SCENARIO-CONTROLLER; `run` adds -ros).
+    /// Output directory (default out/SCENARIO-CONTROLLER).
     #[arg(long)]
     pub(super) out: Option<PathBuf>,
+    #[command(flatten)]
+    pub(super) bag: BagFlags,
 }
 
 /// Which controller closes the loop: a kind (its file from the scenario or the chapter-3
@@ -69,6 +72,9 @@ pub struct CompareArgs {
     /// Output directory (default out/SCENARIO).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Write no bags (by default each run leaves one in bags/).
+    #[arg(long)]
+    no_bag: bool,
 }
 
 fn controller_file(scenario: &Scenario, kind: Kind) -> PathBuf {
@@ -88,8 +94,60 @@ fn controller_file(scenario: &Scenario, kind: Kind) -> PathBuf {
     })
 }
 
-/// Run one scenario with one controller, with a progress bar.
-fn run_one(system: &System, scenario: &Scenario, file: &Path) -> Result<Trace> {
+/// Where a run's bag goes, and whether there is one.
+#[derive(Debug, Args)]
+pub struct BagFlags {
+    /// Bag directory (default bags/SCENARIO-CONTROLLER-TIME); an existing one is refused.
+    #[arg(long)]
+    pub(super) bag: Option<PathBuf>,
+    /// Write no bag.
+    #[arg(long, conflicts_with = "bag")]
+    pub(super) no_bag: bool,
+}
+
+impl BagFlags {
+    /// The bag directory for a run of `scenario` with `controller`, if any.
+    pub(super) fn dir(&self, scenario: &str, controller: &str) -> Option<PathBuf> {
+        if self.no_bag {
+            return None;
+        }
+        Some(self.bag.clone().unwrap_or_else(|| default_bag_dir(scenario, controller)))
+    }
+}
+
+/// `bags/SCENARIO-CONTROLLER-YYYYMMDD-HHMMSS` (UTC), with `-2`, `-3` ... when taken.
+pub(super) fn default_bag_dir(scenario: &str, controller: &str) -> PathBuf {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64;
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + (month <= 2) as i64;
+    let stamp = format!("{year:04}{month:02}{day:02}-{:02}{:02}{:02}", rem / 3600, rem % 3600 / 60, rem % 60);
+    let base = PathBuf::from("bags").join(format!("{scenario}-{controller}-{stamp}"));
+    let mut dir = base.clone();
+    let mut n = 1;
+    while dir.exists() {
+        n += 1;
+        dir = PathBuf::from(format!("{}-{n}", base.display()));
+    }
+    dir
+}
+
+/// The text of a scenario file (it travels on /scenario/timeline and into the bag).
+pub(super) fn scenario_text(name_or_path: &str) -> Result<String> {
+    let (_, path) = Scenario::load(name_or_path, Path::new("."))?;
+    std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))
+}
+
+/// Run one scenario with one controller, with a progress bar, writing its bag into `bag`.
+fn run_one(system: &System, scenario: &Scenario, text: &str, file: &Path, bag: Option<&Path>) -> Result<Trace> {
     let (_, map) = ParamFile::load(file)?.only_node()?;
     let mut controller = DqController::from_params(map)?;
     let bar = ProgressBar::new((scenario.duration_s * 10.0).round() as u64);
@@ -98,8 +156,20 @@ fn run_one(system: &System, scenario: &Scenario, file: &Path) -> Result<Trace> {
             .unwrap_or(ProgressStyle::default_bar()),
     );
     bar.set_message(format!("{} / {}", scenario.name, file.display()));
-    let trace = sim::run(system, scenario, &mut controller, |t| bar.set_position((t * 10.0) as u64))
-        .with_context(|| format!("running {} with {}", scenario.name, file.display()))?;
+    let progress = |t: f64| bar.set_position((t * 10.0) as u64);
+    let context = || format!("running {} with {}", scenario.name, file.display());
+    let trace = match bag {
+        Some(dir) => {
+            // Bad input leaves no bag behind.
+            sim::check_scenario(system, scenario).with_context(context)?;
+            let mut run_bag = RunBag::create(dir)?;
+            let trace = run_in_process(system, scenario, text, &mut controller, &mut run_bag, progress);
+            // The bag is closed whatever happened: what was recorded is kept.
+            run_bag.finish().with_context(|| format!("closing the bag {}", dir.display()))?;
+            trace.with_context(context)?
+        }
+        None => sim::run(system, scenario, &mut controller, progress).with_context(context)?,
+    };
     bar.finish_and_clear();
     Ok(trace)
 }
@@ -125,7 +195,11 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
     let file = a.choice.file(&scenario);
     let started = std::time::Instant::now();
-    let trace = run_one(&system, &scenario, &file)?;
+    let bag = a.bag.dir(&scenario.name, a.choice.controller.name());
+    let trace = run_one(&system, &scenario, &scenario_text(&a.scenario)?, &file, bag.as_deref())?;
+    if let Some(dir) = &bag {
+        println!("bag: {}", dir.display());
+    }
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.choice.controller.name())));
     report(&scenario, &file.display().to_string(), &trace, started.elapsed().as_secs_f64(), &out)
 }
@@ -176,7 +250,7 @@ pub fn run_compare(a: CompareArgs) -> Result<()> {
             Path::new(&a.scenario).file_stem().map_or(a.scenario.clone(), |s| s.to_string_lossy().into_owned())
         ))
     });
-    print!("{}", compare(&a.scenario, &out)?);
+    print!("{}", compare(&a.scenario, &out, !a.no_bag)?);
     Ok(())
 }
 
@@ -188,6 +262,9 @@ pub struct ReproduceArgs {
     /// Output directory (default out/reproduce_CHAPTER).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Write no bags (by default each run leaves one in bags/).
+    #[arg(long)]
+    no_bag: bool,
 }
 
 /// Every scenario of the chapter x every controller: one report directory.
@@ -202,7 +279,7 @@ pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
     }
     let mut report = format!("# t2grid reproduce {}\n\nEvery scenario with PI, type-1 and type-2; ours | the thesis's (- where it gives no number).\n\n", a.chapter);
     for s in &scenarios {
-        let table = compare(s, &out.join(s))?;
+        let table = compare(s, &out.join(s), !a.no_bag)?;
         println!("{table}");
         report.push_str(&format!("```\n{table}```\n\nPlots: {s}/responses.png\n\n"));
     }
@@ -213,13 +290,17 @@ pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
 }
 
 /// Run the three controllers on a scenario, write the comparison files into `out`, return the table.
-fn compare(scenario_name: &str, out: &Path) -> Result<String> {
+fn compare(scenario_name: &str, out: &Path, bags_on: bool) -> Result<String> {
     let (scenario, system) = load(scenario_name)?;
+    let text = scenario_text(scenario_name)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut bags = Vec::new();
     let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
     let mut rows = Vec::new();
     for kind in [Kind::Pi, Kind::T1, Kind::It2] {
-        let trace = run_one(&system, &scenario, &controller_file(&scenario, kind))?;
+        let bag = bags_on.then(|| default_bag_dir(&scenario.name, kind.name()));
+        let trace = run_one(&system, &scenario, &text, &controller_file(&scenario, kind), bag.as_deref())?;
+        bags.extend(bag);
         write_trace(&trace, &out.join(format!("trace_{}.csv", kind.name())))?;
         let m = RunMetrics::of(&trace, on, off);
         rows.push((kind, m, trace));
@@ -318,5 +399,9 @@ fn compare(scenario_name: &str, out: &Path) -> Result<String> {
     ];
     time_series(&out.join("responses.png"), &panels)?;
     table.push_str(&format!("wrote {}/comparison.csv, comparison.json, responses.png and the traces\n", out.display()));
+    let bags: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
+    if !bags.is_empty() {
+        table.push_str(&format!("bags: {}\n", bags.join(", ")));
+    }
     Ok(table)
 }

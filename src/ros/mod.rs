@@ -9,7 +9,10 @@ pub mod lockstep;
 pub mod msgs;
 pub mod params;
 pub mod plant_node;
+pub mod record;
+pub mod recorder_node;
 pub mod scenario_node;
+pub mod telemetry;
 pub mod topics;
 
 /// A node's background tasks.

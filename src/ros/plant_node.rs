@@ -3,8 +3,9 @@
 //! system parameter a ROS 2 parameter (the live ones: `q_ref_pu`, `wind_m_s`,
 //! `telemetry_rate_hz`; the rest are fixed for the run and say so when set).
 
-use super::msgs::{type_names, BreakerState, Clock, DfigState, Header, SetBreakerRequest, SetBreakerResponse, Time};
+use super::msgs::{type_names, BreakerState, Clock, DfigState, SetBreakerRequest, SetBreakerResponse};
 use super::params::{declare, Apply};
+use super::telemetry::{Telemetry, TelemetrySink};
 use super::topics::{service_qos, PlantTopics};
 use super::{spin, RosError};
 use crate::params::{ParamMap, ParamValue};
@@ -46,7 +47,7 @@ pub struct PlantNode {
     topics: PlantTopics,
     set_breaker: Server<SetBreakerRequest, SetBreakerResponse>,
     changes: Receiver<(String, ParamValue)>,
-    telemetry_rate_hz: f64,
+    telemetry: Telemetry,
     logger: NodeLoggingHandle,
     node: Node,
 }
@@ -96,7 +97,8 @@ impl PlantNode {
             .map_err(|e| err(format!("service /plant/set_breaker: {e:?}")))?;
         let logger = node.logging_handle();
         spin::start(&mut node).map_err(err)?;
-        Ok(Self { topics, set_breaker, changes, telemetry_rate_hz: system.node.telemetry_rate_hz, logger, node })
+        let telemetry = Telemetry::new(system.node.telemetry_rate_hz);
+        Ok(Self { topics, set_breaker, changes, telemetry, logger, node })
     }
 
     /// The node, to create the control-loop topics on.
@@ -109,40 +111,6 @@ impl PlantNode {
         rosout!(self.logger, level, "{text}");
     }
 
-    fn publish_breakers(&self, sim: &Simulation) {
-        let (names, closed) = sim.plant().breaker_states().map(|(n, c)| (n.to_string(), c)).unzip();
-        let msg = BreakerState { header: header(sim.time_s()), names, closed };
-        if let Err(e) = self.topics.breakers.publish(msg) {
-            self.log(LogLevel::Warn, &format!("publishing /plant/breakers: {e:?}"));
-        }
-    }
-
-    fn publish_telemetry(&self, sim: &Simulation) {
-        let t = sim.time_s();
-        let m = sim.plant().measurements();
-        let state = DfigState {
-            header: header(t),
-            stator_voltage_pu: m.stator_voltage_pu,
-            stator_p_pu: m.stator_p_pu,
-            stator_q_pu: m.stator_q_pu,
-            total_p_pu: m.total_p_pu,
-            dc_link_pu: m.dc_link_pu,
-            rotor_current_d_pu: m.rotor_current.re,
-            rotor_current_q_pu: m.rotor_current.im,
-            stator_current_pu: m.stator_current_pu,
-            speed_pu: m.speed_pu,
-            torque_pu: m.torque_pu,
-            mechanical_p_pu: m.mechanical_p_pu,
-            pitch_deg: m.pitch_deg,
-            wind_m_s: sim.plant().wind_m_s,
-            crowbar_on: m.crowbar_on,
-            chopper_on: m.chopper_on,
-        };
-        // Telemetry is best effort in spirit: a full queue must not stop the plant.
-        let _ = self.topics.clock.publish(Clock { clock: Time::from_secs(t) });
-        let _ = self.topics.dfig_state.publish(state);
-    }
-
     /// Inputs from outside: parameter changes, the wind topic, breaker service calls.
     fn poll_inputs(&mut self, sim: &mut Simulation) {
         while let Ok((name, value)) = self.changes.try_recv() {
@@ -150,7 +118,7 @@ impl PlantNode {
             match name.as_str() {
                 "q_ref_pu" => sim.plant_mut().q_ref_pu = v,
                 "wind_m_s" => sim.plant_mut().wind_m_s = v,
-                "telemetry_rate_hz" => self.telemetry_rate_hz = v,
+                "telemetry_rate_hz" => self.telemetry.set_rate(v),
                 _ => continue,
             }
             sim.record_event(format!("parameter {name} = {value}"));
@@ -189,37 +157,36 @@ impl PlantNode {
         pacing: Pacing,
         stop: &AtomicBool,
     ) -> Result<RunEnd, SimError> {
-        let step_s = sim.config().step_s;
         let started = Instant::now();
-        let mut breakers: Option<u32> = None;
-        let mut next_telemetry_s = 0.0;
         while !sim.done() {
             if stop.load(Ordering::Relaxed) {
                 return Ok(RunEnd::Stopped(sim.time_s()));
             }
-            let t = sim.time_s();
-            if t + 0.5 * step_s >= next_telemetry_s {
+            if self.telemetry.due(sim) {
                 self.poll_inputs(sim);
-                let mask = sim.plant().breaker_states().enumerate().fold(0u32, |m, (i, (_, c))| m | (c as u32) << i);
-                if breakers != Some(mask) {
-                    self.publish_breakers(sim);
-                    breakers = Some(mask);
-                }
-                self.publish_telemetry(sim);
-                next_telemetry_s += 1.0 / self.telemetry_rate_hz;
+                self.telemetry.emit(sim, &mut self.topics);
             }
             if let (Pacing::WallClock { factor }, true) = (pacing, sim.at_control_sample()) {
-                wait_until(started + Duration::from_secs_f64(t / factor), || link.idle());
+                wait_until(started + Duration::from_secs_f64(sim.time_s() / factor), || link.idle());
             }
             sim.step(link)?;
         }
-        self.publish_telemetry(sim);
+        self.telemetry.emit_state(sim, &mut self.topics);
         Ok(RunEnd::Completed)
     }
 }
 
-fn header(t_s: f64) -> Header {
-    Header { stamp: Time::from_secs(t_s), frame_id: String::new() }
+impl TelemetrySink for PlantTopics {
+    // Telemetry must not stop the plant: a full queue loses a sample, nothing more.
+    fn clock(&mut self, m: &Clock) {
+        let _ = self.clock.publish(*m);
+    }
+    fn dfig_state(&mut self, m: &DfigState) {
+        let _ = self.dfig_state.publish(m.clone());
+    }
+    fn breakers(&mut self, m: &BreakerState) {
+        let _ = self.breakers.publish(m.clone());
+    }
 }
 
 /// Wait for `deadline`, calling `idle` every 50 us or so (so that arriving commands are timed

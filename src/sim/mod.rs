@@ -33,7 +33,7 @@ pub enum SimError {
         message: String,
     },
     /// The scenario does not fit the system (an event names a breaker it does not have).
-    #[error("scenario event at t = {time_s} s: {source}")]
+    #[error("scenario event at t = {time_s} s")]
     BadScenario {
         /// When the event is due [s].
         time_s: f64,
@@ -49,7 +49,7 @@ pub enum SimError {
         reason: String,
     },
     /// The controller failed.
-    #[error("controller at t = {time_s:.6} s: {source}")]
+    #[error("controller at t = {time_s:.6} s")]
     Control {
         /// Simulation time [s].
         time_s: f64,
@@ -123,6 +123,29 @@ pub fn run_with(
     Ok(sim.into_trace())
 }
 
+/// Every breaker or fault a scenario's events name exists in the plant (before anything runs).
+fn check_events(plant: &DfigPlant, scenario: &Scenario) -> Result<(), SimError> {
+    for e in &scenario.events {
+        let (what, name) = match &e.action {
+            Action::Fault { fault, .. } => ("fault", fault),
+            Action::Breaker { breaker, .. } => ("breaker", breaker),
+            _ => continue,
+        };
+        let is_fault = |n: &str| n.starts_with("fault_");
+        if !plant.breaker_states().any(|(n, _)| n == name && is_fault(n) == (what == "fault")) {
+            let source = PlantError::new(PlantErrorKind::UnknownName { what, name: name.clone() });
+            return Err(SimError::BadScenario { time_s: e.at_s, source });
+        }
+    }
+    Ok(())
+}
+
+/// Check that `scenario` fits `system` (the breakers and faults its events name), without
+/// running it: what [`Simulation::new`] checks first.
+pub fn check_scenario(system: &System, scenario: &Scenario) -> Result<(), SimError> {
+    check_events(&DfigPlant::new(system.plant.clone(), system.config.step_s)?, scenario)
+}
+
 /// A run in progress, one network step at a time, so that a caller (the ROS 2 plant node) can
 /// interleave its own work - inputs from outside, telemetry, pacing - between steps. Each step:
 /// 1. apply the scenario events due at this time;
@@ -147,18 +170,7 @@ impl Simulation {
     pub fn new(system: &System, scenario: &Scenario, link: &mut dyn ControlLink) -> Result<Self, SimError> {
         let cfg = system.config;
         let plant = DfigPlant::new(system.plant.clone(), cfg.step_s)?;
-        for e in &scenario.events {
-            let (what, name) = match &e.action {
-                Action::Fault { fault, .. } => ("fault", fault),
-                Action::Breaker { breaker, .. } => ("breaker", breaker),
-                _ => continue,
-            };
-            let is_fault = |n: &str| n.starts_with("fault_");
-            if !plant.breaker_states().any(|(n, _)| n == name && is_fault(n) == (what == "fault")) {
-                let source = PlantError::new(PlantErrorKind::UnknownName { what, name: name.clone() });
-                return Err(SimError::BadScenario { time_s: e.at_s, source });
-            }
-        }
+        check_events(&plant, scenario)?;
         let steady = plant.steady_rotor_command();
         link.initialize(steady)?;
         let steps = (scenario.duration_s / cfg.step_s).round() as u64;
@@ -277,7 +289,8 @@ impl Simulation {
             }
         }
         self.plant.step()?;
-        if self.k.is_multiple_of(cfg.record_steps() as u64) {
+        // Rows at whole recording periods (t = 0.5 ms, 1 ms ...), where telemetry is sampled too.
+        if (self.k + 1).is_multiple_of(cfg.record_steps() as u64) {
             self.trace.push(TraceRow::new(
                 self.plant.time_s(),
                 &self.plant.measurements(),

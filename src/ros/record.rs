@@ -1,0 +1,187 @@
+//! A run's topics in a bag (DESIGN.md §8), by either path: [`RunBag`] is fed straight from the
+//! simulation (`t2grid sim`: telemetry through [`TelemetrySink`], the loop through
+//! [`RecordingLink`]) or by the `/recorder` node from DDS ([`super::recorder_node`]). Every
+//! message is logged at its own sim-time stamp (the header's, /clock's; others at the last
+//! /clock), so both paths give the same bag for the same run.
+
+use super::msgs::{type_names, BreakerState, Clock, DfigState, ErrorSignals, Header, StringMsg, Time, VoltageCommand};
+use super::telemetry::Telemetry;
+use super::telemetry::TelemetrySink;
+use crate::bag::{BagError, BagWriter, Metadata, TopicId};
+use crate::control::Controller;
+use crate::control::Dq;
+use crate::scenario::Scenario;
+use crate::sim::{ControlLink, InProcess, SimError, Simulation, System, Trace};
+use serde::Serialize;
+use std::path::Path;
+
+/// Every topic a t2grid run records, `(name, (package, type))`; all are in every bag, with or
+/// without messages, so that bags of the same run list the same topics.
+pub const TOPICS: [(&str, (&str, &str)); 9] = [
+    ("/scenario/timeline", type_names::STRING),
+    ("/clock", type_names::CLOCK),
+    ("/plant/breakers", type_names::BREAKER_STATE),
+    ("/dfig/state", type_names::DFIG_STATE),
+    ("/dfig/rsc/error", type_names::ERROR_SIGNALS),
+    ("/dfig/rsc/command", type_names::VOLTAGE_COMMAND),
+    ("/dfig/rsc/loop_delay", type_names::FLOAT64),
+    ("/dfig/wind_speed", type_names::FLOAT64),
+    ("/parameter_events", ("rcl_interfaces", "ParameterEvent")),
+];
+
+/// A topic of [`TOPICS`], by position.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[allow(missing_docs)]
+pub enum RunTopic {
+    Timeline = 0,
+    Clock,
+    Breakers,
+    DfigState,
+    Error,
+    Command,
+    LoopDelay,
+    WindSpeed,
+    ParameterEvents,
+}
+
+/// Sim time [s] as log time [ns].
+pub fn log_time_ns(t: Time) -> u64 {
+    t.sec.max(0) as u64 * 1_000_000_000 + t.nanosec as u64
+}
+
+/// The bag of one run.
+pub struct RunBag {
+    writer: BagWriter,
+    ids: Vec<TopicId>,
+    last_clock_ns: u64,
+    /// The first write error (telemetry sinks cannot fail; [`RunBag::finish`] reports it).
+    error: Option<BagError>,
+}
+
+impl RunBag {
+    /// Create the bag directory `dir` with every run topic.
+    pub fn create(dir: &Path) -> Result<Self, BagError> {
+        let mut writer = BagWriter::create(dir)?;
+        let ids = TOPICS
+            .iter()
+            .map(|(name, (pkg, ty))| writer.add_topic(name, &format!("{pkg}/msg/{ty}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self { writer, ids, last_clock_ns: 0, error: None })
+    }
+
+    /// The bag directory.
+    pub fn dir(&self) -> &Path {
+        self.writer.dir()
+    }
+
+    /// Write `msg` on `topic` at `log_time_ns`.
+    pub fn write<M: Serialize>(&mut self, topic: RunTopic, log_time_ns: u64, msg: &M) {
+        if topic == RunTopic::Clock {
+            self.last_clock_ns = log_time_ns;
+        }
+        if let Err(e) = self.writer.write(self.ids[topic as usize], log_time_ns, msg) {
+            self.error.get_or_insert(e);
+        }
+    }
+
+    /// Write `msg` at the last /clock time (messages without a stamp).
+    pub fn write_now<M: Serialize>(&mut self, topic: RunTopic, msg: &M) {
+        self.write(topic, self.last_clock_ns, msg);
+    }
+
+    /// The scenario file's text, at t = 0.
+    pub fn timeline(&mut self, text: &str) {
+        self.write(RunTopic::Timeline, 0, &StringMsg { data: text.to_string() });
+    }
+
+    /// Close the bag (summary, metadata.yaml); the first write error, if any, is the result.
+    pub fn finish(self) -> Result<Metadata, BagError> {
+        let metadata = self.writer.finish()?;
+        match self.error {
+            Some(e) => Err(e),
+            None => Ok(metadata),
+        }
+    }
+}
+
+impl TelemetrySink for RunBag {
+    fn clock(&mut self, m: &Clock) {
+        self.write(RunTopic::Clock, log_time_ns(m.clock), m);
+    }
+    fn dfig_state(&mut self, m: &DfigState) {
+        self.write(RunTopic::DfigState, log_time_ns(m.header.stamp), m);
+    }
+    fn breakers(&mut self, m: &BreakerState) {
+        self.write(RunTopic::Breakers, log_time_ns(m.header.stamp), m);
+    }
+}
+
+/// A link that records the control loop - each sample and its answer, as the plant and the
+/// controller publish them over DDS - into a [`RunBag`].
+pub struct RecordingLink<'a, L: ControlLink> {
+    /// The link recorded.
+    pub inner: L,
+    /// The bag.
+    pub bag: &'a mut RunBag,
+}
+
+impl<L: ControlLink> RecordingLink<'_, L> {
+    fn record(&mut self, seq: u64, t_s: f64, error: Dq, command: Dq) {
+        let header = Header { stamp: Time::from_secs(t_s), frame_id: String::new() };
+        let t = log_time_ns(header.stamp);
+        let e = ErrorSignals { header: header.clone(), seq, d: error.d, q: error.q };
+        self.bag.write(RunTopic::Error, t, &e);
+        self.bag.write(RunTopic::Command, t, &VoltageCommand { header, seq, d: command.d, q: command.q });
+    }
+}
+
+impl<L: ControlLink> ControlLink for RecordingLink<'_, L> {
+    fn initialize(&mut self, steady_command: Dq) -> Result<(), SimError> {
+        self.inner.initialize(steady_command)?;
+        self.record(0, 0.0, steady_command, steady_command);
+        Ok(())
+    }
+
+    fn exchange(&mut self, seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Dq, SimError> {
+        let command = self.inner.exchange(seq, t_s, error, dt_s)?;
+        self.record(seq, t_s, error, command);
+        Ok(command)
+    }
+
+    fn idle(&mut self) {
+        self.inner.idle();
+    }
+
+    fn take_event(&mut self) -> Option<String> {
+        self.inner.take_event()
+    }
+}
+
+/// Run `scenario` in process with `controller`, writing every run topic into `bag` as the DDS
+/// nodes would publish them (`scenario_text`: the scenario file, for /scenario/timeline).
+/// `progress(t)` is called every simulated 0.1 s.
+pub fn run_in_process(
+    system: &System,
+    scenario: &Scenario,
+    scenario_text: &str,
+    controller: &mut dyn Controller,
+    bag: &mut RunBag,
+    mut progress: impl FnMut(f64),
+) -> Result<Trace, SimError> {
+    bag.timeline(scenario_text);
+    let mut link = RecordingLink { inner: InProcess(controller), bag };
+    let mut sim = Simulation::new(system, scenario, &mut link)?;
+    let mut telemetry = Telemetry::new(system.node.telemetry_rate_hz);
+    let progress_every = (0.1 / system.config.step_s).round().max(1.0) as u64;
+    while !sim.done() {
+        if sim.step_index().is_multiple_of(progress_every) {
+            progress(sim.time_s());
+        }
+        if telemetry.due(&sim) {
+            telemetry.emit(&sim, &mut *link.bag);
+        }
+        sim.step(&mut link)?;
+    }
+    telemetry.emit_state(&sim, &mut *link.bag);
+    Ok(sim.into_trace())
+}

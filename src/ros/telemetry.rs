@@ -1,0 +1,92 @@
+//! What the plant tells the world besides the control loop, and when: `/clock` and
+//! `/dfig/state` at the telemetry rate (in simulated time), `/plant/breakers` on every change.
+//! One schedule for both outlets - the plant node's DDS publishers and the in-process bag - so
+//! that a run recorded either way holds the same messages.
+
+use super::msgs::{BreakerState, Clock, DfigState, Header, Time};
+use crate::sim::Simulation;
+
+/// Where telemetry goes.
+pub trait TelemetrySink {
+    /// `/clock`.
+    fn clock(&mut self, m: &Clock);
+    /// `/dfig/state`.
+    fn dfig_state(&mut self, m: &DfigState);
+    /// `/plant/breakers`.
+    fn breakers(&mut self, m: &BreakerState);
+}
+
+/// The telemetry schedule of a run.
+#[derive(Debug, Clone)]
+pub struct Telemetry {
+    rate_hz: f64,
+    next_s: f64,
+    breakers: Option<u32>,
+}
+
+impl Telemetry {
+    /// Telemetry at `rate_hz` of simulated time, from t = 0.
+    pub fn new(rate_hz: f64) -> Self {
+        Self { rate_hz, next_s: 0.0, breakers: None }
+    }
+
+    /// Change the rate (the `telemetry_rate_hz` parameter), from the next emission on.
+    pub fn set_rate(&mut self, rate_hz: f64) {
+        self.rate_hz = rate_hz;
+    }
+
+    /// True when telemetry is due before the next step of `sim`.
+    pub fn due(&self, sim: &Simulation) -> bool {
+        sim.time_s() + 0.5 * sim.config().step_s >= self.next_s
+    }
+
+    /// Emit what is due: the breakers if they changed, then /clock and /dfig/state.
+    pub fn emit(&mut self, sim: &Simulation, sink: &mut dyn TelemetrySink) {
+        let mask = sim.plant().breaker_states().enumerate().fold(0u32, |m, (i, (_, c))| m | (c as u32) << i);
+        if self.breakers != Some(mask) {
+            sink.breakers(&breaker_state(sim));
+            self.breakers = Some(mask);
+        }
+        self.emit_state(sim, sink);
+        self.next_s += 1.0 / self.rate_hz;
+    }
+
+    /// The last word at the end of a run: /clock and /dfig/state at the final time.
+    pub fn emit_state(&mut self, sim: &Simulation, sink: &mut dyn TelemetrySink) {
+        sink.clock(&Clock { clock: Time::from_secs(sim.time_s()) });
+        sink.dfig_state(&dfig_state(sim));
+    }
+}
+
+fn header(t_s: f64) -> Header {
+    Header { stamp: Time::from_secs(t_s), frame_id: String::new() }
+}
+
+/// `/plant/breakers` now.
+pub fn breaker_state(sim: &Simulation) -> BreakerState {
+    let (names, closed) = sim.plant().breaker_states().map(|(n, c)| (n.to_string(), c)).unzip();
+    BreakerState { header: header(sim.time_s()), names, closed }
+}
+
+/// `/dfig/state` now.
+pub fn dfig_state(sim: &Simulation) -> DfigState {
+    let m = sim.plant().measurements();
+    DfigState {
+        header: header(sim.time_s()),
+        stator_voltage_pu: m.stator_voltage_pu,
+        stator_p_pu: m.stator_p_pu,
+        stator_q_pu: m.stator_q_pu,
+        total_p_pu: m.total_p_pu,
+        dc_link_pu: m.dc_link_pu,
+        rotor_current_d_pu: m.rotor_current.re,
+        rotor_current_q_pu: m.rotor_current.im,
+        stator_current_pu: m.stator_current_pu,
+        speed_pu: m.speed_pu,
+        torque_pu: m.torque_pu,
+        mechanical_p_pu: m.mechanical_p_pu,
+        pitch_deg: m.pitch_deg,
+        wind_m_s: sim.plant().wind_m_s,
+        crowbar_on: m.crowbar_on,
+        chopper_on: m.chopper_on,
+    }
+}
