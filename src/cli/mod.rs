@@ -1,6 +1,7 @@
 //! Command definitions (clap) and dispatch. Each subcommand's flags are defined once, with their
 //! docs, in its own module.
 
+mod bag;
 mod flc;
 mod ros;
 mod sim;
@@ -32,6 +33,9 @@ enum Command {
     /// Run one node of a ROS 2 run (the others in other processes).
     #[command(subcommand)]
     Node(ros::NodeCommand),
+    /// Read bags back: info, CSV export, recovery of a killed recording.
+    #[command(subcommand)]
+    Bag(bag::BagCommand),
 }
 
 /// Run the parsed command.
@@ -43,5 +47,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Reproduce(a) => sim::run_reproduce(a),
         Command::Run(a) => ros::run_run(a),
         Command::Node(c) => ros::run_node(c),
+        Command::Bag(c) => bag::run(c),
     }
 }

@@ -1,0 +1,151 @@
+"""t2grid's bags opened by readers nobody here wrote: rosbags (types registered from the schema
+text inside the bag), mcap + mcap-ros2-support, pymcap-cli's `doctor`; the values against the
+in-process trace; the /recorder's DDS bag against the in-process one; a SIGKILLed recording read
+as it is and made whole by `t2grid bag recover`."""
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from conftest import ROOT, T2GRID, read_csv, wait_for
+from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
+from mcap.records import Message
+from mcap_ros2.decoder import DecoderFactory
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+CH3 = sorted(p.stem for p in (ROOT / "params/scenarios").glob("ch3_*.yaml"))
+TOPICS = {
+    "/scenario/timeline": "std_msgs/msg/String",
+    "/clock": "rosgraph_msgs/msg/Clock",
+    "/plant/breakers": "t2grid_msgs/msg/BreakerState",
+    "/dfig/state": "t2grid_msgs/msg/DfigState",
+    "/dfig/rsc/error": "t2grid_msgs/msg/ErrorSignals",
+    "/dfig/rsc/command": "t2grid_msgs/msg/VoltageCommand",
+    "/dfig/rsc/loop_delay": "std_msgs/msg/Float64",
+    "/dfig/wind_speed": "std_msgs/msg/Float64",
+    "/parameter_events": "rcl_interfaces/msg/ParameterEvent",
+}
+
+
+def t2grid_run(*args, env=None, timeout=300):
+    p = subprocess.run([str(T2GRID), *map(str, args)], cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+    assert p.returncode == 0, p.stderr
+    return p.stdout
+
+
+@pytest.fixture(scope="module")
+def sim_bags(tmp_path_factory):
+    """`t2grid sim` of every chapter-3 scenario with the type-2 controller: bag and trace."""
+    root = tmp_path_factory.mktemp("sim")
+    runs = {}
+    for s in CH3:
+        t2grid_run("sim", s, "--controller", "it2", "--bag", root / s, "--out", root / f"{s}-out")
+        runs[s] = (root / s, root / f"{s}-out" / "trace.csv")
+    return runs
+
+
+def mcap_of(bag):
+    (f,) = Path(bag).glob("*.mcap")
+    return f
+
+
+def test_rosbags_reads_every_message_with_types_from_the_bag(sim_bags):
+    for s, (bag, _) in sim_bags.items():
+        # An empty type store: every type, t2grid_msgs included, comes from the bag's schemas.
+        with AnyReader([bag], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+            assert {c.topic: c.msgtype for c in reader.connections} == TOPICS, s
+            n = 0
+            for conn, _, raw in reader.messages():
+                msg = reader.deserialize(raw, conn.msgtype)
+                n += 1
+            assert n == reader.message_count > 10_000, s
+            assert msg is not None
+
+
+def test_mcap_ros2_decodes_every_message_and_the_values_are_the_trace(sim_bags):
+    for s, (bag, trace_csv) in sim_bags.items():
+        with open(mcap_of(bag), "rb") as f:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            assert reader.get_header().profile == "ros2"
+            states, errors, commands = {}, [], 0
+            for _, channel, message, decoded in reader.iter_decoded_messages():
+                if channel.topic == "/dfig/state":
+                    states[round(message.log_time * 1e-9, 6)] = decoded
+                elif channel.topic == "/dfig/rsc/error":
+                    errors.append(decoded.seq)
+                elif channel.topic == "/dfig/rsc/command":
+                    commands += 1
+        assert errors == list(range(len(errors))) and commands == len(errors), s
+        rows = read_csv(trace_csv)
+        matched = 0
+        for r in rows:
+            st = states.get(round(float(r["t_s"]), 6))
+            if st is None:
+                continue
+            matched += 1
+            # The same floats: the bag and the trace read the same plant at the same instant.
+            assert st.stator_voltage_pu == float(r["stator_voltage_pu"]), (s, r["t_s"])
+            assert st.dc_link_pu == float(r["dc_link_pu"]) and st.speed_pu == float(r["speed_pu"]), (s, r["t_s"])
+            assert st.stator_p_pu == float(r["stator_p_pu"]) and st.wind_m_s == float(r["wind_m_s"]), (s, r["t_s"])
+        assert matched >= len(rows) // 2 - 1, (s, matched, len(rows))
+
+
+def test_pymcap_doctor_finds_nothing(sim_bags):
+    # doctor is slow in Python (about 3 s per MB); the 3 s fault bag is the representative.
+    bag, _ = sim_bags["ch3_three_phase_fault"]
+    doctor = Path(os.__file__).parents[2] / "bin" / "pymcap-cli"
+    doctor = doctor if doctor.exists() else Path(os.environ.get("VIRTUAL_ENV", ROOT / ".venv")) / "bin" / "pymcap-cli"
+    p = subprocess.run([str(doctor), "doctor", str(mcap_of(bag))], capture_output=True, text=True, timeout=300)
+    out = p.stdout + p.stderr
+    assert p.returncode == 0 and "passed MCAP doctor checks" in out, out
+    assert "error" not in out.lower().replace("errors: 0", ""), out
+
+
+def raw_messages(bag):
+    with open(mcap_of(bag), "rb") as f:
+        return sorted((c.topic, m.log_time, bytes(m.data)) for _, c, m in make_reader(f).iter_messages())
+
+
+def test_the_recorder_node_writes_the_in_process_bag(sim_bags, t2grid, tmp_path):
+    """`t2grid run` (the /recorder among the nodes, over DDS) against `t2grid sim`."""
+    bag = tmp_path / "ros"
+    run = t2grid("run", "ch3_three_phase_fault", "--controller", "it2", "--bag", bag, "--out", tmp_path / "out",
+                 log=tmp_path / "run.log")
+    assert run.wait(timeout=120) == 0, (tmp_path / "run.log").read_text()
+    ours, theirs = raw_messages(bag), raw_messages(sim_bags["ch3_three_phase_fault"][0])
+    assert len(ours) == len(theirs) and ours == theirs, "the DDS bag differs from the in-process one"
+
+
+def test_a_killed_recording_is_readable_and_recover_makes_it_whole(t2grid, tmp_path):
+    bag = tmp_path / "killed"
+    run = t2grid("run", "ch3_wind_step", "--controller", "it2", "--bag", bag, "--out", tmp_path / "out",
+                 log=tmp_path / "run.log")
+    wait_for(lambda: bag.exists() and mcap_of(bag).stat().st_size > 2_000_000, 60, "two MB of bag")
+    time.sleep(1.5)
+    run.send_signal(signal.SIGKILL)
+    run.wait()
+    assert not (bag / "metadata.yaml").exists()
+    # Readable as it is, up to the last chunk on disk.
+    read = 0
+    with open(mcap_of(bag), "rb") as f:
+        try:
+            for record in StreamReader(f, skip_magic=False).records:
+                read += isinstance(record, Message)
+        except Exception:  # the torn end
+            pass
+    assert read > 10_000, read
+    info = subprocess.run([str(T2GRID), "bag", "info", str(bag)], capture_output=True, text=True)
+    assert "not closed" in info.stdout, info.stdout
+    out = t2grid_run("bag", "recover", bag)
+    assert "ended early" in out, out
+    with AnyReader([bag], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        n = sum(1 for _ in reader.messages())
+        assert n == reader.message_count >= read, (n, read)
+    with open(mcap_of(bag), "rb") as f:
+        summary = make_reader(f).get_summary()
+        assert summary is not None and summary.statistics.message_count == n
