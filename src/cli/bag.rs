@@ -13,6 +13,8 @@ pub enum BagCommand {
     Info(DirArg),
     /// One CSV per topic, fields flattened (`header.stamp.sec`, `names.0` ...).
     Export(ExportArgs),
+    /// Republish a bag on its topics with the recorded spacing (over DDS, on ROS_DOMAIN_ID).
+    Replay(ReplayArgs),
     /// Rebuild a bag whose recorder was killed: summary, indexes and metadata.yaml, from what
     /// its MCAP holds up to the last complete chunk.
     Recover(DirArg),
@@ -22,6 +24,24 @@ pub enum BagCommand {
 pub struct DirArg {
     /// The bag directory.
     dir: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The bag directory.
+    dir: PathBuf,
+    /// Speed factor (2 = twice as fast as recorded).
+    #[arg(long, default_value_t = 1.0)]
+    rate: f64,
+    /// Publish /clock from the bag's log times (instead of the recorded /clock).
+    #[arg(long)]
+    clock: bool,
+    /// Only these topics (default: all).
+    #[arg(long, num_args = 1..)]
+    topics: Vec<String>,
+    /// Seconds to wait for subscribers to discover the replay before the first message.
+    #[arg(long, default_value_t = 1.5)]
+    discovery_s: f64,
 }
 
 #[derive(Debug, Args)]
@@ -37,6 +57,30 @@ pub fn run(c: BagCommand) -> Result<()> {
     match c {
         BagCommand::Info(a) => info(&a.dir),
         BagCommand::Export(a) => export(&a.dir, &a.csv),
+        BagCommand::Replay(a) => {
+            anyhow::ensure!(a.rate.is_finite() && a.rate > 0.0, "--rate {}: expected a positive factor", a.rate);
+            anyhow::ensure!(a.discovery_s >= 0.0, "--discovery-s {}: expected seconds >= 0", a.discovery_s);
+            let contents = reader::read(&a.dir).with_context(|| format!("reading {}", a.dir.display()))?;
+            for t in &a.topics {
+                anyhow::ensure!(
+                    contents.topics.iter().any(|(x, _)| x == t),
+                    "--topics {t}: not in the bag; it has {}",
+                    contents.topics.iter().map(|(x, _)| x.as_str()).collect::<Vec<_>>().join(", ")
+                );
+            }
+            let (domain, local) = (t2grid::ros::domain_id_from_env(), t2grid::ros::localhost_only());
+            let ctx = t2grid::ros::context(domain, local)?;
+            let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+            let s = stop.clone();
+            ctrlc::set_handler(move || s.store(true, std::sync::atomic::Ordering::Relaxed))?;
+            let discovery = std::time::Duration::from_secs_f64(a.discovery_s);
+            let r = t2grid::ros::replay::replay(&ctx, &contents, a.rate, a.clock, &a.topics, discovery, &stop)?;
+            println!(
+                "replayed {} messages: {:.3} s of bag in {:.3} s on domain {domain}",
+                r.messages, r.bag_s, r.wall_s
+            );
+            Ok(())
+        }
         BagCommand::Recover(a) => {
             let r = reader::recover(&a.dir).with_context(|| format!("recovering {}", a.dir.display()))?;
             match &r.truncated {

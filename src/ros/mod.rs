@@ -11,6 +11,7 @@ pub mod params;
 pub mod plant_node;
 pub mod record;
 pub mod recorder_node;
+pub mod replay;
 pub mod scenario_node;
 pub mod telemetry;
 pub mod topics;

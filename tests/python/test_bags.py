@@ -149,3 +149,55 @@ def test_a_killed_recording_is_readable_and_recover_makes_it_whole(t2grid, tmp_p
     with open(mcap_of(bag), "rb") as f:
         summary = make_reader(f).get_summary()
         assert summary is not None and summary.statistics.message_count == n
+
+
+def test_replay_reaches_rclpy_and_cyclonedds_with_the_recorded_spacing(sim_bags, ros, domain, t2grid, tmp_path):
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.internal import InvalidSample
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from rosgraph_msgs.msg import Clock
+    from test_python_controller import CddsErrorSignals
+
+    bag, _ = sim_bags["ch3_three_phase_fault"]
+    expected = {}
+    with open(mcap_of(bag), "rb") as f:
+        for _, c, m in make_reader(f).iter_messages(topics=["/clock", "/dfig/rsc/error"]):
+            expected.setdefault(c.topic, []).append(m.log_time * 1e-9)
+
+    node = ros.node("t2grid_replay_listener")
+    clock_arrivals = []
+    node.create_subscription(Clock, "/clock", lambda m: clock_arrivals.append((time.monotonic(), m)), 1000)
+    dp = DomainParticipant(domain)
+    qos = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.History.KeepLast(100_000))
+    reader = DataReader(dp, Topic(dp, "rt/dfig/rsc/error", CddsErrorSignals), qos=qos)
+    error_arrivals = []
+
+    replay = t2grid("bag", "replay", bag, "--topics", "/clock", "/dfig/rsc/error", "--discovery-s", "2.5",
+                    log=tmp_path / "replay.log")
+    deadline = time.monotonic() + 60
+    while replay.poll() is None and time.monotonic() < deadline:
+        for s in reader.take(N=10_000):
+            if not isinstance(s, InvalidSample):
+                error_arrivals.append((time.monotonic(), s.seq))
+        time.sleep(0.002)
+    for s in reader.take(N=100_000):
+        if not isinstance(s, InvalidSample):
+            error_arrivals.append((time.monotonic(), s.seq))
+    assert replay.wait(timeout=10) == 0, (tmp_path / "replay.log").read_text()
+    time.sleep(0.5)
+
+    for name, arrivals, recorded in [
+        ("/clock (rclpy)", [a for a, _ in clock_arrivals], expected["/clock"]),
+        ("/dfig/rsc/error (cyclonedds)", [a for a, _ in error_arrivals], expected["/dfig/rsc/error"]),
+    ]:
+        assert len(arrivals) >= 0.95 * len(recorded), (name, len(arrivals), len(recorded))
+        span, recorded_span = arrivals[-1] - arrivals[0], recorded[-1] - recorded[0]
+        assert abs(span - recorded_span) < 0.1 * recorded_span, (name, span, recorded_span)
+        # And in between: a second into the bag is a second into the replay.
+        mid = len(arrivals) // 3
+        frac = (arrivals[mid] - arrivals[0]) / span
+        assert abs(frac - (recorded[mid] - recorded[0]) / recorded_span) < 0.1, name
+    stamps = [m.clock.sec + m.clock.nanosec * 1e-9 for _, m in clock_arrivals]
+    assert stamps == sorted(stamps) and stamps[-1] == pytest.approx(expected["/clock"][-1], abs=1e-6)

@@ -1,0 +1,139 @@
+//! Replay (DESIGN.md §8): a bag's messages republished on their topics as stored (the CDR
+//! bytes go out untouched, so any type replays, known to t2grid or not), with the recorded
+//! spacing scaled by a rate, and optionally a `/clock` that follows the bag's log times, so
+//! rclpy tools and other nodes see the run again.
+
+use super::msgs::{type_names, Clock, Time};
+use super::topics::{control_qos, latched_qos, telemetry_qos};
+use super::RosError;
+use crate::bag::reader::Contents;
+use bytes::Bytes;
+use ros2_client::dds::rustdds::no_key::DataWriter;
+use ros2_client::dds::rustdds::{self, RepresentationIdentifier, TopicKind};
+use ros2_client::dds::Context;
+use ros2_client::QosProfile;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// A message's CDR bytes as stored (encapsulation header included).
+#[derive(Debug, Clone)]
+pub struct RawCdr(pub Vec<u8>);
+
+/// Writes [`RawCdr`] as it is: the stored header says little-endian CDR.
+pub struct RawAdapter;
+
+impl rustdds::no_key::SerializerAdapter<RawCdr> for RawAdapter {
+    type Error = std::io::Error;
+
+    fn output_encoding() -> RepresentationIdentifier {
+        RepresentationIdentifier::CDR_LE
+    }
+
+    fn to_bytes(value: &RawCdr) -> Result<Bytes, Self::Error> {
+        Ok(Bytes::copy_from_slice(value.0.get(4..).unwrap_or(&[])))
+    }
+}
+
+/// What a replay did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayStats {
+    /// Messages published.
+    pub messages: u64,
+    /// Wall time from the first message to the last [s].
+    pub wall_s: f64,
+    /// Bag time covered [s].
+    pub bag_s: f64,
+}
+
+/// The QoS a topic is published with (the run's own, DESIGN.md §3).
+fn qos_of(topic: &str) -> QosProfile {
+    match topic {
+        "/plant/breakers" | "/scenario/timeline" => latched_qos(),
+        "/dfig/rsc/error" | "/dfig/rsc/command" | "/clock" | "/dfig/wind_speed" => control_qos(),
+        _ => telemetry_qos(),
+    }
+}
+
+/// ROS 2's DDS names: `rt/TOPIC` and `pkg::msg::dds_::Type_`.
+fn dds_names(topic: &str, type_name: &str) -> (String, String) {
+    let mut parts = type_name.split('/');
+    let (pkg, ty) = (parts.next().unwrap_or(""), parts.last().unwrap_or(""));
+    (format!("rt{topic}"), format!("{pkg}::msg::dds_::{ty}_"))
+}
+
+/// Republish `contents` (only `topics`, if given) on `ctx`, `rate` times as fast as recorded;
+/// with `clock`, publish `/clock` at every new log time instead of the recorded one. Waits
+/// `discovery` first so that subscribers can match.
+pub fn replay(
+    ctx: &Context,
+    contents: &Contents,
+    rate: f64,
+    clock: bool,
+    topics: &[String],
+    discovery: Duration,
+    stop: &AtomicBool,
+) -> Result<ReplayStats, RosError> {
+    let err = |message: String| RosError { domain_id: ctx.domain_id(), message };
+    let dp = ctx.domain_participant();
+    let wanted = |t: &str| (topics.is_empty() || topics.iter().any(|x| x == t)) && !(clock && t == "/clock");
+    let mut writers: Vec<(String, DataWriter<RawCdr, RawAdapter>)> = Vec::new();
+    for (topic, ty) in contents.topics.iter().filter(|(t, _)| wanted(t)) {
+        let (name, dds_type) = dds_names(topic, ty);
+        let qos: rustdds::QosPolicies = qos_of(topic).into();
+        let publisher = dp.create_publisher(&qos).map_err(|e| err(format!("publisher for {topic}: {e:?}")))?;
+        let t = dp.create_topic(name, dds_type, &qos, TopicKind::NoKey).map_err(|e| err(format!("{topic}: {e:?}")))?;
+        let w = publisher.create_datawriter_no_key(&t, None).map_err(|e| err(format!("writer {topic}: {e:?}")))?;
+        writers.push((topic.clone(), w));
+    }
+    let clock_writer = if clock {
+        let (name, dds_type) = dds_names("/clock", &format!("{}/msg/{}", type_names::CLOCK.0, type_names::CLOCK.1));
+        let qos: rustdds::QosPolicies = control_qos().into();
+        let publisher = dp.create_publisher(&qos).map_err(|e| err(format!("publisher for /clock: {e:?}")))?;
+        let t = dp.create_topic(name, dds_type, &qos, TopicKind::NoKey).map_err(|e| err(format!("/clock: {e:?}")))?;
+        Some(
+            publisher
+                .create_datawriter_no_key::<RawCdr, RawAdapter>(&t, None)
+                .map_err(|e| err(format!("/clock: {e:?}")))?,
+        )
+    } else {
+        None
+    };
+    std::thread::sleep(discovery);
+    let mut messages: Vec<&crate::bag::reader::Recorded> =
+        contents.messages.iter().filter(|m| writers.iter().any(|(t, _)| *t == m.topic)).collect();
+    messages.sort_by_key(|m| m.log_time_ns);
+    let Some(first) = messages.first().map(|m| m.log_time_ns) else {
+        return Ok(ReplayStats { messages: 0, wall_s: 0.0, bag_s: 0.0 });
+    };
+    let start = Instant::now();
+    let mut last_clock = None;
+    let mut buffer = Vec::new();
+    let mut n = 0;
+    for m in &messages {
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        let due = start + Duration::from_secs_f64((m.log_time_ns - first) as f64 * 1e-9 / rate);
+        while Instant::now() < due {
+            let left = due - Instant::now();
+            std::thread::sleep(left.min(Duration::from_millis(1)));
+        }
+        if let (Some(w), true) = (&clock_writer, last_clock != Some(m.log_time_ns)) {
+            let t =
+                Time { sec: (m.log_time_ns / 1_000_000_000) as i32, nanosec: (m.log_time_ns % 1_000_000_000) as u32 };
+            crate::bag::serialize_into(&Clock { clock: t }, &mut buffer).map_err(|e| err(e.to_string()))?;
+            let _ = w.write(RawCdr(buffer.clone()), None);
+            last_clock = Some(m.log_time_ns);
+        }
+        if let Some((_, w)) = writers.iter().find(|(t, _)| *t == m.topic) {
+            w.write(RawCdr(m.data.clone()), None).map_err(|e| err(format!("{}: {e:?}", m.topic)))?;
+            n += 1;
+        }
+    }
+    let last = messages.last().map_or(first, |m| m.log_time_ns);
+    // Let reliable writers deliver before they go.
+    for (_, w) in &writers {
+        let _ = w.wait_for_acknowledgments(Duration::from_millis(500));
+    }
+    Ok(ReplayStats { messages: n, wall_s: start.elapsed().as_secs_f64(), bag_s: (last - first) as f64 * 1e-9 })
+}
