@@ -56,8 +56,8 @@ fn qos_of(topic: &str) -> QosProfile {
 
 /// ROS 2's DDS names: `rt/TOPIC` and `pkg::msg::dds_::Type_`.
 fn dds_names(topic: &str, type_name: &str) -> (String, String) {
-    let mut parts = type_name.split('/');
-    let (pkg, ty) = (parts.next().unwrap_or(""), parts.last().unwrap_or(""));
+    let pkg = type_name.split('/').next().unwrap_or("");
+    let ty = type_name.rsplit('/').next().unwrap_or("");
     (format!("rt{topic}"), format!("{pkg}::msg::dds_::{ty}_"))
 }
 
