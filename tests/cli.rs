@@ -352,3 +352,27 @@ fn ctrl_c_stops_a_run_cleanly_with_its_record_written() {
     assert!(rows > 10 && rows < 6001, "{rows} rows");
     assert!(stdout(&o).contains("loop delay p50"), "{}", stdout(&o));
 }
+
+#[test]
+fn sigterm_during_sim_closes_the_bag_properly() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("long.yaml");
+    std::fs::write(&scenario, "name: long\ndescription: steady\nsystem: smib\nduration_s: 500\nevents: []\n").unwrap();
+    let bag = dir.path().join("bag");
+    let out = dir.path().join("out");
+    let run = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["sim", scenario.to_str().unwrap(), "--bag", bag.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(Command::new("kill").args(["-TERM", &run.id().to_string()]).status().unwrap().success());
+    let o = run.wait_with_output().unwrap();
+    assert!(stderr(&o).contains("stopped by a signal"), "{}", stderr(&o));
+    assert!(bag.join("metadata.yaml").exists(), "metadata.yaml written on SIGTERM");
+    let info = t2grid(&["bag", "info", bag.to_str().unwrap()]);
+    let text = stdout(&info);
+    assert!(info.status.success() && !text.contains("not closed") && text.contains("/dfig/state"), "{text}");
+    assert!(std::fs::read_to_string(out.join("events.csv")).unwrap().contains("run stopped by a signal"));
+}

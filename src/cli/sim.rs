@@ -4,6 +4,8 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::OnceLock;
 use t2grid::control::DqController;
 use t2grid::metrics::{thesis_values, RunMetrics};
 use t2grid::params::ParamFile;
@@ -140,6 +142,30 @@ pub(super) fn default_bag_dir(scenario: &str, controller: &str) -> PathBuf {
     dir
 }
 
+/// Set by Ctrl-C / SIGTERM during in-process runs that write a bag: the run stops, the bag is
+/// closed properly.
+fn interrupted() -> Result<&'static AtomicBool> {
+    static FLAG: OnceLock<AtomicBool> = OnceLock::new();
+    static HANDLER: OnceLock<Result<(), String>> = OnceLock::new();
+    let flag = FLAG.get_or_init(|| AtomicBool::new(false));
+    HANDLER
+        .get_or_init(|| {
+            ctrlc::set_handler(|| FLAG.get().into_iter().for_each(|f| f.store(true, Ordering::Relaxed)))
+                .map_err(|e| e.to_string())
+        })
+        .clone()
+        .map_err(|e| anyhow::anyhow!("installing the Ctrl-C handler: {e}"))?;
+    Ok(flag)
+}
+
+/// Stop with an error if a signal stopped the last run (after its files were written).
+fn bail_if_interrupted() -> Result<()> {
+    if interrupted()?.load(Ordering::Relaxed) {
+        bail!("stopped by a signal; what was simulated is written and the bag is closed");
+    }
+    Ok(())
+}
+
 /// The text of a scenario file (it travels on /scenario/timeline and into the bag).
 pub(super) fn scenario_text(name_or_path: &str) -> Result<String> {
     let (_, path) = Scenario::load(name_or_path, Path::new("."))?;
@@ -163,7 +189,7 @@ fn run_one(system: &System, scenario: &Scenario, text: &str, file: &Path, bag: O
             // Bad input leaves no bag behind.
             sim::check_scenario(system, scenario).with_context(context)?;
             let mut run_bag = RunBag::create(dir)?;
-            let trace = run_in_process(system, scenario, text, &mut controller, &mut run_bag, progress);
+            let trace = run_in_process(system, scenario, text, &mut controller, &mut run_bag, interrupted()?, progress);
             // The bag is closed whatever happened: what was recorded is kept.
             run_bag.finish().with_context(|| format!("closing the bag {}", dir.display()))?;
             trace.with_context(context)?
@@ -201,7 +227,8 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
         println!("bag: {}", dir.display());
     }
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.choice.controller.name())));
-    report(&scenario, &file.display().to_string(), &trace, started.elapsed().as_secs_f64(), &out)
+    report(&scenario, &file.display().to_string(), &trace, started.elapsed().as_secs_f64(), &out)?;
+    bail_if_interrupted()
 }
 
 /// Write a run's trace and metrics into `out` and print its summary.
@@ -301,6 +328,7 @@ fn compare(scenario_name: &str, out: &Path, bags_on: bool) -> Result<String> {
         let bag = bags_on.then(|| default_bag_dir(&scenario.name, kind.name()));
         let trace = run_one(&system, &scenario, &text, &controller_file(&scenario, kind), bag.as_deref())?;
         bags.extend(bag);
+        bail_if_interrupted()?;
         write_trace(&trace, &out.join(format!("trace_{}.csv", kind.name())))?;
         let m = RunMetrics::of(&trace, on, off);
         rows.push((kind, m, trace));

@@ -14,6 +14,7 @@ use crate::scenario::Scenario;
 use crate::sim::{ControlLink, InProcess, SimError, Simulation, System, Trace};
 use serde::Serialize;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Every topic a t2grid run records, `(name, (package, type))`; all are in every bag, with or
 /// without messages, so that bags of the same run list the same topics.
@@ -159,13 +160,14 @@ impl<L: ControlLink> ControlLink for RecordingLink<'_, L> {
 
 /// Run `scenario` in process with `controller`, writing every run topic into `bag` as the DDS
 /// nodes would publish them (`scenario_text`: the scenario file, for /scenario/timeline).
-/// `progress(t)` is called every simulated 0.1 s.
+/// `progress(t)` is called every simulated 0.1 s; `stop` ends the run early (the trace says when).
 pub fn run_in_process(
     system: &System,
     scenario: &Scenario,
     scenario_text: &str,
     controller: &mut dyn Controller,
     bag: &mut RunBag,
+    stop: &AtomicBool,
     mut progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
     bag.timeline(scenario_text);
@@ -179,6 +181,10 @@ pub fn run_in_process(
         }
         if telemetry.due(&sim) {
             telemetry.emit(&sim, &mut *link.bag);
+        }
+        if stop.load(Ordering::Relaxed) {
+            sim.record_event(format!("run stopped by a signal at {:.6} s", sim.time_s()));
+            break;
         }
         sim.step(&mut link)?;
     }

@@ -10,7 +10,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import Float64
+from std_msgs.msg import Float64, String
 from t2grid_msgs.msg import BreakerState, DfigState, ErrorSignals, VoltageCommand
 from t2grid_msgs.srv import SetBreaker
 
@@ -74,6 +74,8 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     commands = Latest(node, VoltageCommand, "/dfig/rsc/command")
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     breakers = Latest(node, BreakerState, "/plant/breakers", latched)
+    timeline = Latest(node, String, "/scenario/timeline", latched)
+    loop_delay = Latest(node, Float64, "/dfig/rsc/loop_delay", 100)
     wind = node.create_publisher(Float64, "/dfig/wind_speed", 10)
     set_breaker = node.create_client(SetBreaker, "/plant/set_breaker")
     params = AsyncParameterClient(node, "dfig_rsc_controller")
@@ -93,6 +95,9 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     seqs = [e.seq for e in errors.msgs[-20:]]
     assert seqs == sorted(seqs) and seqs[0] > 0
     assert commands.last.seq > 0 and -1.0 <= commands.last.d <= 1.0
+    wait_for(lambda: timeline.last and len(loop_delay.msgs) > 50, 10, "/scenario/timeline and /dfig/rsc/loop_delay")
+    assert timeline.last.data == scenario.read_text()
+    assert all(0.0 < m.data < 0.5 for m in loop_delay.msgs[-50:]), [m.data for m in loop_delay.msgs[-50:]]
 
     # Parameters: the controller's file is there; bad values are refused with their reason.
     got = wait_future(params.get_parameters(["ku", "ke", "controller_type"]), 10, "get_parameters").values
