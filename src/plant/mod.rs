@@ -11,6 +11,7 @@
 pub mod components;
 pub mod dfig_plant;
 pub mod drive_train;
+pub mod feeder;
 pub mod network;
 pub mod pll;
 pub mod turbine;

@@ -1,0 +1,10 @@
+//! Distribution feeders described in data files: the IEEE 34-bus test feeder (THESIS.md
+//! chapter 4) read from its OpenDSS model, which the repository carries in data/ieee34/ with
+//! its licence. [`dss`] reads the script language, [`model`] types the elements.
+
+pub mod dss;
+pub mod model;
+
+pub use model::{
+    Capacitor, Connection, FeederData, FeederError, Line, Load, LoadModel, Regulator, Terminal, Transformer,
+};
