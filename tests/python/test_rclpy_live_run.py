@@ -44,7 +44,10 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     scenario = tmp_path / "scenario.yaml"
     scenario.write_text(SCENARIO.format(duration=16.0))
     out = tmp_path / "run"
-    run = t2grid("run", scenario, "--controller", "it2", "--realtime", "--out", out, log=tmp_path / "run.log")
+    # A 1 kHz control loop: at the default 10 kHz a realtime loop over DDS on two cores, with
+    # rclpy echoing every topic beside it, holds stale commands too often (README: performance).
+    run = t2grid("run", scenario, "--controller", "it2", "--realtime", "-p", "control_period_s:=1e-3", "--out", out,
+                 log=tmp_path / "run.log")
     node = ros.node("t2grid_lab")
 
     # The graph, as `ros2 node list`, `ros2 topic list -t`, `ros2 service list -t` show it.
@@ -85,6 +88,8 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     # Every topic arrives with sensible values.
     wait_for(lambda: len(state.msgs) > 50 and len(clock.msgs) > 50 and breakers.last, 10, "telemetry")
     wait_for(lambda: len(errors.msgs) > 50 and len(commands.msgs) > 50, 10, "the control loop")
+    # The start-up transient of the plant (README: the plant) has settled by t = 1.5 s.
+    wait_for(lambda: clock.last.clock.sec + clock.last.clock.nanosec * 1e-9 > 1.5, 10, "t = 1.5 s")
     stamps = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clock.msgs[-50:]]
     assert all(b > a for a, b in zip(stamps, stamps[1:])), "/clock must advance"
     s = state.last

@@ -37,7 +37,9 @@ def test_drive_and_live_plot_against_a_realtime_run(t2grid, domain, tmp_path):
     (tmp_path / "s.yaml").write_text(SCENARIO)
     (tmp_path / "drive.yaml").write_text(SCHEDULE)
     bag = tmp_path / "bag"
-    run = t2grid("run", tmp_path / "s.yaml", "--realtime", "--bag", bag, "--out", tmp_path / "out", log=tmp_path / "run.log")
+    # 1 kHz control: a 10 kHz realtime loop shares two cores badly with three Python processes.
+    run = t2grid("run", tmp_path / "s.yaml", "--realtime", "-p", "control_period_s:=1e-3", "--bag", bag,
+                 "--out", tmp_path / "out", log=tmp_path / "run.log")
     live = script("live_plot", "--duration", "5", "--out", tmp_path / "live.png", domain=domain)
     drive = script("drive", tmp_path / "drive.yaml", domain=domain)
     out, _ = drive.communicate(timeout=60)
