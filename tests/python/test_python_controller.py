@@ -148,7 +148,7 @@ def test_a_python_controller_closes_the_loop_and_cyclonedds_reads_it(ros, t2grid
     assert len(controller.sent) == samples + 1  # the handshake and every sample, once each
 
     reference = tmp_path / "in_process"
-    sim = t2grid("sim", scenario, "--controller", "pi", "--out", reference)
+    sim = t2grid("sim", scenario, "--controller", "pi", "--no-bag", "--out", reference)
     assert sim.wait(timeout=120) == 0
     ours, theirs = (out / "trace.csv").read_bytes(), (reference / "trace.csv").read_bytes()
     assert ours == theirs, "the run closed by the Python controller differs from t2grid sim --controller pi"

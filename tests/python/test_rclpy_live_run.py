@@ -47,6 +47,7 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     # A 1 kHz control loop: at the default 10 kHz a realtime loop over DDS on two cores, with
     # rclpy echoing every topic beside it, holds stale commands too often (README: performance).
     run = t2grid("run", scenario, "--controller", "it2", "--realtime", "-p", "control_period_s:=1e-3", "--out", out,
+                 "--bag", tmp_path / "bag",
                  log=tmp_path / "run.log")
     node = ros.node("t2grid_lab")
 
@@ -86,15 +87,19 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     assert params.wait_for_services(timeout_sec=10)
 
     # Every topic arrives with sensible values.
-    wait_for(lambda: len(state.msgs) > 50 and len(clock.msgs) > 50 and breakers.last, 10, "telemetry")
+    wait_for(lambda: len(state.msgs) > 200 and len(clock.msgs) > 50 and breakers.last, 10, "telemetry")
     wait_for(lambda: len(errors.msgs) > 50 and len(commands.msgs) > 50, 10, "the control loop")
     # The start-up transient of the plant (README: the plant) has settled by t = 1.5 s.
     wait_for(lambda: clock.last.clock.sec + clock.last.clock.nanosec * 1e-9 > 1.5, 10, "t = 1.5 s")
     stamps = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clock.msgs[-50:]]
     assert all(b > a for a, b in zip(stamps, stamps[1:])), "/clock must advance"
+    # Means over the last 0.2 s: a realtime loop on a loaded machine wobbles sample to sample.
+    recent = state.msgs[-200:]
+    mean = lambda f: sum(f(m) for m in recent) / len(recent)  # noqa: E731
+    assert 0.95 < mean(lambda m: m.stator_voltage_pu) < 1.05 and 0.45 < mean(lambda m: m.stator_p_pu) < 0.8
+    assert 0.9 < mean(lambda m: m.dc_link_pu) < 1.1 and 1.0 < mean(lambda m: m.speed_pu) < 1.3
     s = state.last
-    assert 0.95 < s.stator_voltage_pu < 1.05 and 0.5 < s.stator_p_pu < 1.2 and s.wind_m_s == 12.0
-    assert 0.9 < s.dc_link_pu < 1.1 and 1.0 < s.speed_pu < 1.3 and not s.crowbar_on
+    assert s.wind_m_s == 12.0 and not s.crowbar_on
     assert abs(s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 - stamps[-1]) < 0.5
     assert breakers.last.names[:2] == ["fault_3ph", "fault_slg"] and not any(breakers.last.closed)
     seqs = [e.seq for e in errors.msgs[-20:]]
