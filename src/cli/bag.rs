@@ -68,16 +68,16 @@ pub fn run(c: BagCommand) -> Result<()> {
                     contents.topics.iter().map(|(x, _)| x.as_str()).collect::<Vec<_>>().join(", ")
                 );
             }
-            let (domain, local) = (t2grid::ros::domain_id_from_env(), t2grid::ros::localhost_only());
-            let ctx = t2grid::ros::context(domain, local)?;
-            let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-            let s = stop.clone();
-            ctrlc::set_handler(move || s.store(true, std::sync::atomic::Ordering::Relaxed))?;
+            let ctx = super::ros_context()?;
             let discovery = std::time::Duration::from_secs_f64(a.discovery_s);
-            let r = t2grid::ros::replay::replay(&ctx, &contents, a.rate, a.clock, &a.topics, discovery, &stop)?;
+            let stop = super::stop_flag()?;
+            let r = t2grid::ros::replay::replay(&ctx, &contents, a.rate, a.clock, &a.topics, discovery, stop)?;
             println!(
-                "replayed {} messages: {:.3} s of bag in {:.3} s on domain {domain}",
-                r.messages, r.bag_s, r.wall_s
+                "replayed {} messages: {:.3} s of bag in {:.3} s on domain {}",
+                r.messages,
+                r.bag_s,
+                r.wall_s,
+                t2grid::ros::domain_id_from_env()
             );
             Ok(())
         }

@@ -6,7 +6,10 @@ mod flc;
 mod ros;
 mod sim;
 
+use anyhow::{Context as _, Result};
 use clap::{Parser, Subcommand};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::OnceLock;
 
 /// t2grid: a ROS 2 testbench for interval type-2 fuzzy control of DFIG wind turbines and
 /// microgrids.
@@ -49,4 +52,24 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Node(c) => ros::run_node(c),
         Command::Bag(c) => bag::run(c),
     }
+}
+
+/// The ROS 2 context of this process: `ROS_DOMAIN_ID`, and loopback only with
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`.
+fn ros_context() -> Result<ros2_client::dds::Context> {
+    let (domain, local) = (t2grid::ros::domain_id_from_env(), t2grid::ros::localhost_only());
+    Ok(t2grid::ros::context(domain, local)?)
+}
+
+/// The flag Ctrl-C / SIGTERM sets: one handler for the whole process, whichever command asks
+/// first; runs watch it to stop cleanly with their record written.
+fn stop_flag() -> Result<&'static AtomicBool> {
+    static FLAG: AtomicBool = AtomicBool::new(false);
+    static HANDLER: OnceLock<Result<(), String>> = OnceLock::new();
+    HANDLER
+        .get_or_init(|| ctrlc::set_handler(|| FLAG.store(true, Ordering::Relaxed)).map_err(|e| e.to_string()))
+        .clone()
+        .map_err(anyhow::Error::msg)
+        .context("installing the Ctrl-C handler")?;
+    Ok(&FLAG)
 }

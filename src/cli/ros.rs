@@ -123,22 +123,10 @@ fn load_controller(scenario: &Scenario, choice: &ControllerChoice) -> Result<(Dq
     Ok((DqController::from_params(map)?, file))
 }
 
-fn context() -> Result<ros2_client::dds::Context> {
-    let (domain, local) = (t2grid::ros::domain_id_from_env(), t2grid::ros::localhost_only());
-    Ok(t2grid::ros::context(domain, local)?)
-}
-
-/// A flag set by Ctrl-C / SIGTERM.
-fn stop_on_signal() -> Result<Arc<AtomicBool>> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed)).context("installing the Ctrl-C handler")?;
-    Ok(stop)
-}
-
 /// Serve `controller` as `/dfig_rsc_controller` until `stop`.
 fn controller_node(controller: DqController, control_period_s: f64, stop: &AtomicBool) -> Result<()> {
-    let node = ControllerNode::new(&context()?, "dfig_rsc_controller", &ControlLoop::dfig_rsc(), controller)?;
+    let node =
+        ControllerNode::new(&super::ros_context()?, "dfig_rsc_controller", &ControlLoop::dfig_rsc(), controller)?;
     node.serve(control_period_s, stop).map_err(|e| anyhow!("/dfig_rsc_controller: {e}"))
 }
 
@@ -150,7 +138,7 @@ fn plant_node(
     label: &str,
     out: impl Fn(&Scenario) -> PathBuf,
 ) -> Result<()> {
-    let ctx = context()?;
+    let ctx = super::ros_context()?;
     let (scenario, system) = match scenario {
         Some(s) => load(s)?,
         None => {
@@ -189,11 +177,11 @@ fn plant_node(
         let bag = wait_for_recorder(node.node_mut(), Duration::from_secs(60)).map_err(|e| anyhow!(e))?;
         eprintln!("/recorder is recording into {bag}");
     }
-    let stop = stop_on_signal()?;
+    let stop = super::stop_flag()?;
     let started = std::time::Instant::now();
     let mut sim = Simulation::new(system, scenario, &mut link)
         .with_context(|| format!("starting {} over ROS 2 (is a controller node running?)", scenario.name))?;
-    let end = node.run(&mut sim, &mut link, pacing, &stop);
+    let end = node.run(&mut sim, &mut link, pacing, stop);
     let wall = started.elapsed().as_secs_f64();
     let mode = match pacing {
         Pacing::Free => "lockstep".to_string(),
@@ -226,13 +214,13 @@ fn out_dir(flags: &PlantFlags, scenario: &Scenario, label: &str) -> PathBuf {
 /// `/scenario` for the scenario file at `path`, conducting until `stop`.
 fn scenario_node(scenario: Scenario, path: &std::path::Path, stop: &AtomicBool) -> Result<()> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let node = ScenarioNode::new(&context()?, scenario, text)?;
+    let node = ScenarioNode::new(&super::ros_context()?, scenario, text)?;
     node.conduct(stop).map_err(|e| anyhow!("/scenario: {e}"))
 }
 
 /// `/recorder` into `dir`: wait for the run's publishers, announce, record until the run ends.
 fn recorder_node(dir: &std::path::Path, stop: &AtomicBool) -> Result<()> {
-    let mut node = RecorderNode::new(&context()?, dir)?;
+    let mut node = RecorderNode::new(&super::ros_context()?, dir)?;
     node.wait_ready(Duration::from_secs(60), stop).map_err(|e| anyhow!("/recorder: {e}"))?;
     let m = node.record(stop)?;
     eprintln!("/recorder wrote {} messages on {} topics into {}", m.message_count(), m.topics.len(), dir.display());
@@ -286,10 +274,10 @@ pub fn run_node(c: NodeCommand) -> Result<()> {
                 file.display(),
                 t2grid::ros::domain_id_from_env()
             );
-            let stop = stop_on_signal()?;
+            let stop = super::stop_flag()?;
             let dt = a.control_period_s.unwrap_or(system.config.control_period_s);
             anyhow::ensure!(dt.is_finite() && dt > 0.0, "--control-period-s {dt}: expected a positive time [s]");
-            controller_node(controller, dt, &stop)
+            controller_node(controller, dt, stop)
         }
         NodeCommand::Plant(a) => {
             plant_node(a.scenario.as_deref(), &a.plant, "a controller node", |s| out_dir(&a.plant, s, "node"))
@@ -297,12 +285,12 @@ pub fn run_node(c: NodeCommand) -> Result<()> {
         NodeCommand::Record(a) => {
             let dir = a.bag.unwrap_or_else(|| default_bag_dir("run", "ros"));
             eprintln!("/recorder recording into {} on domain {}", dir.display(), t2grid::ros::domain_id_from_env());
-            recorder_node(&dir, &*stop_on_signal()?)
+            recorder_node(&dir, super::stop_flag()?)
         }
         NodeCommand::Scenario(a) => {
             let (scenario, path) = Scenario::load(&a.scenario, std::path::Path::new("."))?;
             eprintln!("/scenario conducting {} on domain {}", scenario.name, t2grid::ros::domain_id_from_env());
-            scenario_node(scenario, &path, &*stop_on_signal()?)
+            scenario_node(scenario, &path, super::stop_flag()?)
         }
     }
 }

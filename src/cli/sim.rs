@@ -4,8 +4,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::OnceLock;
+use std::sync::atomic::Ordering;
 use t2grid::control::DqController;
 use t2grid::metrics::{thesis_values, RunMetrics};
 use t2grid::params::ParamFile;
@@ -142,25 +141,9 @@ pub(super) fn default_bag_dir(scenario: &str, controller: &str) -> PathBuf {
     dir
 }
 
-/// Set by Ctrl-C / SIGTERM during in-process runs that write a bag: the run stops, the bag is
-/// closed properly.
-fn interrupted() -> Result<&'static AtomicBool> {
-    static FLAG: OnceLock<AtomicBool> = OnceLock::new();
-    static HANDLER: OnceLock<Result<(), String>> = OnceLock::new();
-    let flag = FLAG.get_or_init(|| AtomicBool::new(false));
-    HANDLER
-        .get_or_init(|| {
-            ctrlc::set_handler(|| FLAG.get().into_iter().for_each(|f| f.store(true, Ordering::Relaxed)))
-                .map_err(|e| e.to_string())
-        })
-        .clone()
-        .map_err(|e| anyhow::anyhow!("installing the Ctrl-C handler: {e}"))?;
-    Ok(flag)
-}
-
 /// Stop with an error if a signal stopped the last run (after its files were written).
 fn bail_if_interrupted() -> Result<()> {
-    if interrupted()?.load(Ordering::Relaxed) {
+    if super::stop_flag()?.load(Ordering::Relaxed) {
         bail!("stopped by a signal; what was simulated is written and the bag is closed");
     }
     Ok(())
@@ -189,7 +172,8 @@ fn run_one(system: &System, scenario: &Scenario, text: &str, file: &Path, bag: O
             // Bad input leaves no bag behind.
             sim::check_scenario(system, scenario).with_context(context)?;
             let mut run_bag = RunBag::create(dir)?;
-            let trace = run_in_process(system, scenario, text, &mut controller, &mut run_bag, interrupted()?, progress);
+            let trace =
+                run_in_process(system, scenario, text, &mut controller, &mut run_bag, super::stop_flag()?, progress);
             // The bag is closed whatever happened: what was recorded is kept.
             run_bag.finish().with_context(|| format!("closing the bag {}", dir.display()))?;
             trace.with_context(context)?

@@ -104,7 +104,7 @@ impl LockstepLink {
     /// Realtime: take what has arrived, publish sample `seq`, hold the newest command.
     fn publish_and_hold(&mut self, msg: ErrorSignals) -> Result<Dq, SimError> {
         let seq = msg.seq;
-        self.take_commands().map_err(|message| SimError::Link { time_s: stamp_s(&msg), message })?;
+        self.take_commands().map_err(|message| SimError::Link { time_s: msg.header.stamp.as_secs(), message })?;
         if self.last_seq + 1 < seq && seq > 1 {
             self.stats.missed += 1;
         }
@@ -225,10 +225,6 @@ impl ControlLink for LockstepLink {
 /// The system clock [ns since the Unix epoch]: the clock RustDDS stamps receptions with.
 fn system_ns() -> i64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as i64)
-}
-
-fn stamp_s(m: &ErrorSignals) -> f64 {
-    m.header.stamp.sec as f64 + m.header.stamp.nanosec as f64 * 1e-9
 }
 
 /// Serve a controller on the controller's end of the link until `stop`: answer each sample once,

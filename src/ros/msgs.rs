@@ -19,6 +19,11 @@ impl Time {
         let sec = t_s.floor();
         Self { sec: sec as i32, nanosec: ((t_s - sec) * 1e9).round().min(999_999_999.0) as u32 }
     }
+
+    /// As seconds.
+    pub fn as_secs(self) -> f64 {
+        self.sec as f64 + self.nanosec as f64 * 1e-9
+    }
 }
 
 /// std_msgs/msg/Header.

@@ -6,7 +6,7 @@
 
 use super::msgs::{type_names, BreakerState, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand};
 use super::record::{log_time_ns, RunBag, RunTopic, TOPICS};
-use super::topics::{latched_qos, telemetry_qos, topic};
+use super::topics::{latched_qos, telemetry_qos, topic, wait_for_latched_string};
 use super::{spin, RosError};
 use crate::bag::{BagError, Metadata};
 use crate::scenario::Scenario;
@@ -138,7 +138,7 @@ impl RecorderNode {
             bag.write(RunTopic::Timeline, 0, &m)
         });
         n += take(&self.clock, |m| {
-            *clock_s = m.clock.sec as f64 + m.clock.nanosec as f64 * 1e-9;
+            *clock_s = m.clock.as_secs();
             bag.write(RunTopic::Clock, log_time_ns(m.clock), &m)
         });
         n += take(&self.breakers, |m| bag.write(RunTopic::Breakers, log_time_ns(m.header.stamp), &m));
@@ -185,17 +185,6 @@ impl RecorderNode {
 
 /// The plant's side: wait up to `timeout` for a recorder's `/recorder/ready`.
 pub fn wait_for_recorder(node: &mut Node, timeout: Duration) -> Result<String, String> {
-    let t = topic(node, READY.0, READY.1, type_names::STRING, &latched_qos())?;
-    let sub: Subscription<StringMsg> =
-        node.create_subscription(&t, None).map_err(|e| format!("/recorder/ready: {e:?}"))?;
-    let start = Instant::now();
-    loop {
-        if let Ok(Some((m, _))) = sub.take() {
-            return Ok(m.data);
-        }
-        if start.elapsed() > timeout {
-            return Err(format!("no /recorder announced itself on /recorder/ready within {timeout:?}"));
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_for_latched_string(node, READY, timeout)?
+        .ok_or_else(|| format!("no /recorder announced itself on /recorder/ready within {timeout:?}"))
 }

@@ -7,7 +7,7 @@
 //! DDS identical to the in-process one, whichever process the scenario node runs in.
 
 use super::msgs::{type_names, Clock, StringMsg};
-use super::topics::{latched_qos, telemetry_qos, topic};
+use super::topics::{latched_qos, telemetry_qos, topic, wait_for_latched_string};
 use super::{spin, RosError};
 use crate::params::{ParamMap, ParamValue};
 use crate::scenario::Scenario;
@@ -16,7 +16,7 @@ use ros2_client::log::LogLevel;
 use ros2_client::{rosout, NodeName};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Where the plant finds the scenario.
 pub const TIMELINE: (&str, &str) = ("/scenario", "timeline");
@@ -71,7 +71,7 @@ impl ScenarioNode {
         while !stop.load(Ordering::Relaxed) {
             let mut t_s = None;
             while let Ok(Some((c, _))) = self.clock.take() {
-                t_s = Some(c.clock.sec as f64 + c.clock.nanosec as f64 * 1e-9);
+                t_s = Some(c.clock.as_secs());
             }
             let Some(t) = t_s else {
                 std::thread::sleep(Duration::from_millis(1));
@@ -92,19 +92,10 @@ impl ScenarioNode {
 
 /// The plant's side: wait up to `timeout` for a `/scenario` node's timeline.
 pub fn receive_timeline(node: &mut Node, timeout: Duration) -> Result<Scenario, String> {
-    let t = topic(node, TIMELINE.0, TIMELINE.1, type_names::STRING, &latched_qos())?;
-    let sub: Subscription<StringMsg> =
-        node.create_subscription(&t, None).map_err(|e| format!("subscribing to /scenario/timeline: {e:?}"))?;
-    let start = Instant::now();
-    loop {
-        if let Some((m, _)) = sub.take().map_err(|e| format!("/scenario/timeline: {e:?}"))? {
-            return Scenario::from_yaml_str(&m.data, Path::new("/scenario/timeline")).map_err(|e| e.to_string());
-        }
-        if start.elapsed() > timeout {
-            return Err(format!(
-                "no /scenario node published /scenario/timeline within {timeout:?}: start `t2grid node scenario SCENARIO`"
-            ));
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    let text = wait_for_latched_string(node, TIMELINE, timeout)?.ok_or_else(|| {
+        format!(
+            "no /scenario node published /scenario/timeline within {timeout:?}: start `t2grid node scenario SCENARIO`"
+        )
+    })?;
+    Scenario::from_yaml_str(&text, Path::new("/scenario/timeline")).map_err(|e| e.to_string())
 }

@@ -1,7 +1,7 @@
 //! Every topic in one place: its name, ROS type and QoS (DESIGN.md §3), so that none of them
 //! can be chosen apart from the others.
 
-use super::msgs::{type_names, BreakerState, Clock, DfigState, ErrorSignals, Float64, VoltageCommand};
+use super::msgs::{type_names, BreakerState, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand};
 use ros2_client::dds::rustdds::Topic;
 use ros2_client::dds::{Node, Publisher, Subscription};
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
@@ -41,6 +41,26 @@ pub fn topic(
     let name = Name::new(namespace, base).map_err(|e| format!("topic {namespace}/{base}: {e:?}"))?;
     node.create_topic(&name, MessageTypeName::new(ty.0, ty.1), qos)
         .map_err(|e| format!("topic {namespace}/{base}: {e:?}"))
+}
+
+/// Wait up to `timeout` for the (transient-local) std_msgs/String on `namespace/base`; `None`
+/// when none came.
+pub fn wait_for_latched_string(
+    node: &mut Node,
+    (namespace, base): (&str, &str),
+    timeout: std::time::Duration,
+) -> Result<Option<String>, String> {
+    let t = topic(node, namespace, base, type_names::STRING, &latched_qos())?;
+    let sub: Subscription<StringMsg> =
+        node.create_subscription(&t, None).map_err(|e| format!("subscribing to {namespace}/{base}: {e:?}"))?;
+    let start = std::time::Instant::now();
+    while start.elapsed() <= timeout {
+        if let Some((m, _)) = sub.take().map_err(|e| format!("{namespace}/{base}: {e:?}"))? {
+            return Ok(Some(m.data));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    Ok(None)
 }
 
 fn publisher<M: serde::Serialize>(
@@ -96,14 +116,8 @@ impl ControlLoop {
 
     /// The error and command topics on `node`.
     fn topics(&self, node: &mut Node) -> Result<(Topic, Topic), String> {
-        let name = |base: &str| Name::new(&self.namespace, base).map_err(|e| format!("{e:?}"));
-        let (ep, et) = type_names::ERROR_SIGNALS;
-        let (cp, ct) = type_names::VOLTAGE_COMMAND;
-        let create = |node: &mut Node, n: Name, t: MessageTypeName| {
-            node.create_topic(&n, t, &control_qos()).map_err(|x| format!("{x:?}"))
-        };
-        let e = create(node, name("error")?, MessageTypeName::new(ep, et))?;
-        let c = create(node, name("command")?, MessageTypeName::new(cp, ct))?;
+        let e = topic(node, &self.namespace, "error", type_names::ERROR_SIGNALS, &control_qos())?;
+        let c = topic(node, &self.namespace, "command", type_names::VOLTAGE_COMMAND, &control_qos())?;
         Ok((e, c))
     }
 
