@@ -2,9 +2,13 @@
 //! chapter 4) read from its OpenDSS model, which the repository carries in data/ieee34/ with
 //! its licence. [`dss`] reads the script language, [`model`] types the elements.
 
+pub mod circuit;
 pub mod dss;
 pub mod model;
+pub mod powerflow;
 
+pub use circuit::{bus_phasors, BusPhasor, FeederCircuit};
 pub use model::{
     Capacitor, Connection, FeederData, FeederError, Line, Load, LoadModel, Regulator, Terminal, Transformer,
 };
+pub use powerflow::PowerFlow;

@@ -139,6 +139,14 @@ pub struct Load {
     pub kw: f64,
     /// Reactive power at rated voltage [kvar], all phases.
     pub kvar: f64,
+    /// OpenDSS's voltage limits of the model [pu of `kv`]: constant Z below `vlow_pu` (0.5),
+    /// interpolated up to `vmin_pu` (0.95), the model itself up to `vmax_pu` (1.05), constant Z
+    /// above.
+    pub vlow_pu: f64,
+    /// Lower limit of the model proper [pu].
+    pub vmin_pu: f64,
+    /// Upper limit [pu].
+    pub vmax_pu: f64,
 }
 
 /// A shunt capacitor bank.
@@ -286,6 +294,9 @@ impl FeederData {
                 kv: num(o, "kv")?,
                 kw: num(o, "kw")?,
                 kvar: num_or(o, "kvar", 0.0)?,
+                vlow_pu: num_or(o, "vlowpu", 0.5)?,
+                vmin_pu: num_or(o, "vminpu", 0.95)?,
+                vmax_pu: num_or(o, "vmaxpu", 1.05)?,
             });
         }
         let capacitors = c

@@ -1,0 +1,195 @@
+//! The unbalanced three-phase phasor power flow of a [`FeederCircuit`], solved as OpenDSS
+//! solves it: the nodal admittance matrix with every load's rated admittance in it, and a
+//! fixed-point iteration on the loads' compensation currents `(1 - scale(v)) Y_eq V`
+//! (OpenDSS's "normal" current-injection solution). It gives the EMT network its initial
+//! steady state and is checked against the OpenDSS solutions in tests/ieee34_powerflow.rs.
+
+use super::circuit::{FeederCircuit, LoadPhase, NodeIx};
+use crate::plant::network::{DenseLu, LinearSolver};
+use num_complex::Complex64 as Cplx;
+use std::f64::consts::TAU;
+use thiserror::Error;
+
+/// Why the power flow has no solution.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PowerFlowError {
+    /// The admittance matrix is singular.
+    #[error("the feeder's admittance matrix is singular at node {0}: is every node connected to the source?")]
+    Singular(String),
+    /// No convergence.
+    #[error("the power flow did not converge in {iterations} iterations (last change {change_pu:.3e} pu)")]
+    NoConvergence {
+        /// Iterations made.
+        iterations: usize,
+        /// Largest voltage change of the last iteration [pu].
+        change_pu: f64,
+    },
+    /// A series element whose impedance matrix cannot be inverted.
+    #[error("{0}: singular impedance matrix")]
+    SingularBranch(String),
+}
+
+/// A solved power flow.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PowerFlow {
+    /// Node voltages [V rms phasors, line to ground].
+    pub v: Vec<Cplx>,
+    /// Iterations to converge.
+    pub iterations: usize,
+    /// Power the source delivers into its bus [VA].
+    pub source_power_va: Cplx,
+}
+
+/// Invert a small complex matrix (row-major, `k x k`) by Gauss-Jordan with partial pivoting.
+pub fn invert(k: usize, m: &[Cplx]) -> Option<Vec<Cplx>> {
+    let mut a = m.to_vec();
+    let mut inv: Vec<Cplx> =
+        (0..k * k).map(|i| if i % (k + 1) == 0 { Cplx::new(1.0, 0.0) } else { Cplx::default() }).collect();
+    for c in 0..k {
+        let p = (c..k).max_by(|&x, &y| a[x * k + c].norm().total_cmp(&a[y * k + c].norm()))?;
+        if a[p * k + c].norm() == 0.0 {
+            return None;
+        }
+        for j in 0..k {
+            a.swap(c * k + j, p * k + j);
+            inv.swap(c * k + j, p * k + j);
+        }
+        let d = a[c * k + c];
+        for j in 0..k {
+            a[c * k + j] /= d;
+            inv[c * k + j] /= d;
+        }
+        for r in (0..k).filter(|&r| r != c) {
+            let f = a[r * k + c];
+            for j in 0..k {
+                let (ac, ic) = (a[c * k + j], inv[c * k + j]);
+                a[r * k + j] -= f * ac;
+                inv[r * k + j] -= f * ic;
+            }
+        }
+    }
+    Some(inv)
+}
+
+/// The load element's voltage `V_a - V_b`.
+fn element_voltage(l: &LoadPhase, v: &[Cplx]) -> Cplx {
+    v[l.a] - l.b.map_or(Cplx::default(), |b| v[b])
+}
+
+/// The nodal admittance matrix of every linear element and the loads' rated admittances.
+struct Admittance {
+    n: usize,
+    y: Vec<Cplx>,
+}
+
+impl Admittance {
+    fn add(&mut self, i: NodeIx, j: NodeIx, y: Cplx) {
+        self.y[i * self.n + j] += y;
+    }
+
+    /// `y` between `a` and `b` (ground when `None`).
+    fn between(&mut self, a: NodeIx, b: Option<NodeIx>, y: Cplx) {
+        self.add(a, a, y);
+        if let Some(b) = b {
+            self.add(b, b, y);
+            self.add(a, b, -y);
+            self.add(b, a, -y);
+        }
+    }
+}
+
+/// Solve the power flow; `tolerance_pu` is the largest voltage change [pu] of the last iteration.
+pub fn solve(circuit: &FeederCircuit, tolerance_pu: f64, max_iterations: usize) -> Result<PowerFlow, PowerFlowError> {
+    let n = circuit.nodes.len();
+    let w = TAU * circuit.frequency_hz;
+    let mut y = Admittance { n, y: vec![Cplx::default(); n * n] };
+    for b in &circuit.branches {
+        let k = b.ports.len();
+        let z: Vec<Cplx> = b.r_ohm.iter().zip(&b.l_h).map(|(r, l)| Cplx::new(*r, w * l)).collect();
+        let yp = invert(k, &z).ok_or_else(|| PowerFlowError::SingularBranch(b.name.clone()))?;
+        for (p, port_p) in b.ports.iter().enumerate() {
+            for (q, port_q) in b.ports.iter().enumerate() {
+                for &(i, ci) in port_p {
+                    for &(j, cj) in port_q {
+                        y.add(i, j, yp[p * k + q] * (ci * cj));
+                    }
+                }
+            }
+        }
+    }
+    for s in &circuit.shunts {
+        let k = s.nodes.len();
+        for (p, &i) in s.nodes.iter().enumerate() {
+            for (q, &j) in s.nodes.iter().enumerate() {
+                y.add(i, j, Cplx::new(0.0, w * s.c_f[p * k + q]));
+            }
+        }
+    }
+    let src = &circuit.source;
+    let y_src = 1.0 / Cplx::new(src.r_ohm, w * src.l_h);
+    let emf: Vec<Cplx> = (0..3).map(|p| src.emf_v * Cplx::from_polar(1.0, -(p as f64) * TAU / 3.0)).collect();
+    for &i in &src.nodes {
+        y.add(i, i, y_src);
+    }
+    for l in &circuit.loads {
+        y.between(l.a, l.b, l.y_eq_s);
+    }
+    // Real form [G -B; B G] [Vr; Vi] = [Ir; Ii].
+    let m = 2 * n;
+    let mut real = vec![0.0; m * m];
+    for i in 0..n {
+        for j in 0..n {
+            let yij = y.y[i * n + j];
+            real[i * m + j] = yij.re;
+            real[i * m + n + j] = -yij.im;
+            real[(n + i) * m + j] = yij.im;
+            real[(n + i) * m + n + j] = yij.re;
+        }
+    }
+    let lu = DenseLu::factorize(m, &real).map_err(|row| {
+        let node = &circuit.nodes[row % n];
+        PowerFlowError::Singular(format!("{}.{}", node.bus, node.phase))
+    })?;
+    let mut v = vec![Cplx::default(); n];
+    let (mut rhs, mut x) = (vec![0.0; m], vec![0.0; m]);
+    let mut change = f64::INFINITY;
+    for iteration in 1..=max_iterations {
+        rhs.fill(0.0);
+        for (&i, e) in src.nodes.iter().zip(&emf) {
+            let inj = y_src * e;
+            rhs[i] += inj.re;
+            rhs[n + i] += inj.im;
+        }
+        if iteration > 1 {
+            for l in &circuit.loads {
+                let u = element_voltage(l, &v);
+                let comp = l.y_eq_s * u * (1.0 - l.law.scale(u.norm() / l.v_base_v));
+                rhs[l.a] += comp.re;
+                rhs[n + l.a] += comp.im;
+                if let Some(b) = l.b {
+                    rhs[b] -= comp.re;
+                    rhs[n + b] -= comp.im;
+                }
+            }
+        }
+        lu.solve(&rhs, &mut x);
+        change = 0.0f64;
+        for (i, vi) in v.iter_mut().enumerate() {
+            let new = Cplx::new(x[i], x[n + i]);
+            change = change.max((new - *vi).norm() / circuit.v_base_ln_v[i]);
+            *vi = new;
+        }
+        if change < tolerance_pu && iteration > 1 {
+            let source_power_va =
+                src.nodes.iter().zip(&emf).map(|(&i, e)| v[i] * ((e - v[i]) * y_src).conj()).sum::<Cplx>();
+            return Ok(PowerFlow { v, iterations: iteration, source_power_va });
+        }
+    }
+    Err(PowerFlowError::NoConvergence { iterations: max_iterations, change_pu: change })
+}
+
+/// The current each load phase draws from `a` to `b` at voltages `v` [A rms phasor].
+pub fn load_current(l: &LoadPhase, v: &[Cplx]) -> Cplx {
+    let u = element_voltage(l, v);
+    l.y_eq_s * u * l.law.scale(u.norm() / l.v_base_v)
+}
