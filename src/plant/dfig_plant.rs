@@ -11,7 +11,7 @@
 
 use super::components::{
     abc_of, alpha_beta, dq_to_abc, expj, AveragedConverter, Breaker, Capacitor, Cplx, Dfig, DfigParams, DfigPu, Fault,
-    FaultKind, SeriesRl, ThreePhaseSource,
+    FaultClearing, FaultKind, SeriesRl, ThreePhaseSource,
 };
 use super::drive_train::{DriveTrain, DriveTrainParams};
 use super::error::{check, PlantError, PlantErrorKind};
@@ -214,8 +214,7 @@ pub struct DfigPlant {
     fault_slg: Handle<Fault>,
     /// The feeder load's breaker, when the system has a feeder.
     load_breaker: Option<SwitchId>,
-    /// Faults told to clear: each phase opens at its next current zero.
-    clearing: Vec<Handle<Fault>>,
+    clearing: FaultClearing,
     crowbar: SwitchId,
     crowbar_since_s: Option<f64>,
     chopper_on: bool,
@@ -406,7 +405,7 @@ impl DfigPlant {
             stator_bus,
             fault_3ph,
             fault_slg,
-            clearing: Vec::new(),
+            clearing: FaultClearing::default(),
             load_breaker,
             crowbar,
             crowbar_since_s: None,
@@ -466,13 +465,7 @@ impl DfigPlant {
             "fault_slg" => self.fault_slg,
             _ => return Err(PlantError::new(PlantErrorKind::UnknownName { what: "fault", name: name.into() })),
         };
-        self.clearing.retain(|c| c.index() != h.index());
-        if on {
-            let switches = self.net.get(h).switches().to_vec();
-            switches.into_iter().for_each(|s| self.net.set_switch(s, true));
-        } else {
-            self.clearing.push(h);
-        }
+        self.clearing.set(&mut self.net, h, on);
         Ok(())
     }
 
@@ -501,24 +494,10 @@ impl DfigPlant {
     /// of it conducts).
     pub fn breaker_states(&self) -> impl Iterator<Item = (&'static str, bool)> + '_ {
         let state = self.net.switches();
-        let fault = move |h: Handle<Fault>| self.net.get(h).switches().iter().any(|s| state.closed(*s));
+        let fault = |h: Handle<Fault>| FaultClearing::applied(&self.net, h);
         [("fault_3ph", fault(self.fault_3ph)), ("fault_slg", fault(self.fault_slg))]
             .into_iter()
             .chain(self.load_breaker.map(|s| ("load_breaker", state.closed(s))))
-    }
-
-    /// Open the phases of clearing faults that passed a current zero.
-    fn clear_at_current_zeros(&mut self) {
-        for k in 0..self.clearing.len() {
-            let mut zeros: [Option<SwitchId>; 3] = [None; 3];
-            for (slot, s) in zeros.iter_mut().zip(self.net.get(self.clearing[k]).phases_past_current_zero()) {
-                *slot = Some(s);
-            }
-            zeros.into_iter().flatten().for_each(|s| self.net.set_switch(s, false));
-        }
-        let state = self.net.switches();
-        let net = &self.net;
-        self.clearing.retain(|h| net.get(*h).switches().iter().any(|s| state.closed(*s)));
     }
 
     /// Scale the grid EMF (1 nominal, 0.85 for a 0.15 pu sag).
@@ -634,7 +613,7 @@ impl DfigPlant {
         let energy = 0.5 * self.p.dc_link_c_f * self.dc_link_v * self.dc_link_v - (p_rotor + p_gsc + p_chopper) * dt;
         self.dc_link_v = (2.0 * energy.max(0.0) / self.p.dc_link_c_f).sqrt();
         self.protection();
-        self.clear_at_current_zeros();
+        self.clearing.after_step(&mut self.net);
         if !self.dc_link_v.is_finite() || !speed_pu.is_finite() {
             let kind = PlantErrorKind::Diverged { variable: "dc link voltage or speed".into(), value: self.dc_link_v };
             return Err(PlantError::new(kind).at(self.net.time_s()));

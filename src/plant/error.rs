@@ -47,6 +47,9 @@ pub enum PlantErrorKind {
         /// Its value.
         value: f64,
     },
+    /// The feeder's data could not be read, or its power flow has no solution.
+    #[error("feeder: {0}")]
+    Feeder(String),
     /// A name that no component, node or switch has.
     #[error("no {what} named `{name}`")]
     UnknownName {

@@ -12,7 +12,9 @@ pub mod components;
 pub mod dfig_plant;
 pub mod drive_train;
 pub mod feeder;
+pub mod feeder_plant;
 pub mod network;
+pub mod phasor;
 pub mod pll;
 pub mod turbine;
 

@@ -3,7 +3,9 @@
 
 use super::any_component;
 use crate::plant::error::{check, PlantError};
-use crate::plant::network::{Component, NodeId, Rhs, Solution, Stamper, StepContext, SwitchId, SwitchState, GROUND};
+use crate::plant::network::{
+    Component, Handle, Network, NodeId, Rhs, Solution, Stamper, StepContext, SwitchId, SwitchState, GROUND,
+};
 
 /// A breaker: one switch bit operating every pole `(a_i, b_i)` together. Closed: `r_on_ohm`;
 /// open: `r_off_ohm` (large, so that no node floats). It opens at the commanded instant, not at a
@@ -154,4 +156,43 @@ impl Component for Fault {
         }
     }
     any_component!();
+}
+
+/// Faults told to clear: each phase opens at its next current zero, as a circuit breaker does.
+#[derive(Default, Clone)]
+pub struct FaultClearing {
+    pending: Vec<Handle<Fault>>,
+}
+
+impl FaultClearing {
+    /// Apply fault `h` at once (`on`) or start clearing it.
+    pub fn set(&mut self, net: &mut Network, h: Handle<Fault>, on: bool) {
+        self.pending.retain(|c| c.index() != h.index());
+        if on {
+            let switches = net.get(h).switches().to_vec();
+            switches.into_iter().for_each(|s| net.set_switch(s, true));
+        } else {
+            self.pending.push(h);
+        }
+    }
+
+    /// After a step: open the phases of clearing faults that passed a current zero.
+    pub fn after_step(&mut self, net: &mut Network) {
+        for k in 0..self.pending.len() {
+            let mut zeros: [Option<SwitchId>; 3] = [None; 3];
+            for (slot, s) in zeros.iter_mut().zip(net.get(self.pending[k]).phases_past_current_zero()) {
+                *slot = Some(s);
+            }
+            zeros.into_iter().flatten().for_each(|s| net.set_switch(s, false));
+        }
+        let state = net.switches();
+        let net = &*net;
+        self.pending.retain(|h| net.get(*h).switches().iter().any(|s| state.closed(*s)));
+    }
+
+    /// Is fault `h` applied (any phase conducting)?
+    pub fn applied(net: &Network, h: Handle<Fault>) -> bool {
+        let state = net.switches();
+        net.get(h).switches().iter().any(|s| state.closed(*s))
+    }
 }

@@ -4,6 +4,7 @@
 
 pub mod circuit;
 pub mod dss;
+pub mod emt;
 pub mod model;
 pub mod powerflow;
 

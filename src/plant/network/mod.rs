@@ -358,6 +358,13 @@ impl Network {
         Ok(())
     }
 
+    /// Drop every cached factorization: a component changed its matrix stamp (a regulator's tap),
+    /// so the next step factorizes again.
+    pub fn invalidate_factors(&mut self) {
+        self.cache.clear();
+        self.current = 0;
+    }
+
     /// Open or close a switch; takes effect at the next step.
     pub fn set_switch(&mut self, s: SwitchId, closed: bool) {
         self.state = self.state.with(s, closed);

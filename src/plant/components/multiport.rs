@@ -1,0 +1,302 @@
+//! Coupled multiport elements: a series R-L multiport (a line's coupled phase impedance, a
+//! transformer's leakage behind its ideal ratio) and a coupled shunt capacitance to ground (a
+//! line's charging). Up to three ports; matrices row-major.
+//!
+//! Series: port voltages `u = A v` (each port a weighted sum of node voltages), `u = R i + L di/dt`.
+//! Trapezoidal: `i_n = G u_n + h_n`, `G = (R + 2L/dt)^-1`, `h_{n+1} = G (u_n + (2L/dt - R) i_n)`,
+//! the matrix form of docs/models/emt_network.md eq. 3; the nodes see `A^T G A` and `-A^T h`.
+//! Shunt: `i = C dv/dt`, `i_n = G v_n + h_n`, `G = 2C/dt`, `h_{n+1} = -(G v_n + i_n)`.
+
+// Small dense matrices read clearer with indices.
+#![allow(clippy::needless_range_loop)]
+
+use super::any_component;
+use crate::plant::error::{check, PlantError};
+use crate::plant::network::{Component, InitContext, NodeId, Rhs, Solution, Stamper, StepContext, SwitchState};
+
+/// Most ports of one element (three phases).
+pub const MAX_PORTS: usize = 3;
+
+type Mat = [f64; MAX_PORTS * MAX_PORTS];
+
+/// Invert the leading `k x k` block of `m` (Gauss-Jordan, partial pivoting); `None` if singular.
+fn invert(k: usize, m: &Mat) -> Option<Mat> {
+    let mut a = *m;
+    let mut inv = [0.0; MAX_PORTS * MAX_PORTS];
+    for i in 0..k {
+        inv[i * k + i] = 1.0;
+    }
+    for c in 0..k {
+        let p = (c..k).max_by(|&x, &y| a[x * k + c].abs().total_cmp(&a[y * k + c].abs()))?;
+        if a[p * k + c].abs() < 1e-300 {
+            return None;
+        }
+        for j in 0..k {
+            a.swap(c * k + j, p * k + j);
+            inv.swap(c * k + j, p * k + j);
+        }
+        let d = a[c * k + c];
+        for j in 0..k {
+            a[c * k + j] /= d;
+            inv[c * k + j] /= d;
+        }
+        for r in (0..k).filter(|&r| r != c) {
+            let f = a[r * k + c];
+            for j in 0..k {
+                a[r * k + j] -= f * a[c * k + j];
+                inv[r * k + j] -= f * inv[c * k + j];
+            }
+        }
+    }
+    Some(inv)
+}
+
+fn to_mat(k: usize, v: &[f64], name: &str, what: &str) -> Result<Mat, PlantError> {
+    check((1..=MAX_PORTS).contains(&k) && v.len() == k * k, name, what, v.len() as f64, "a 1x1 to 3x3 matrix")?;
+    let mut m = [0.0; MAX_PORTS * MAX_PORTS];
+    m[..k * k].copy_from_slice(v);
+    Ok(m)
+}
+
+fn mat_vec(k: usize, m: &Mat, x: &[f64; MAX_PORTS]) -> [f64; MAX_PORTS] {
+    let mut y = [0.0; MAX_PORTS];
+    for (r, yr) in y.iter_mut().enumerate().take(k) {
+        *yr = (0..k).map(|c| m[r * k + c] * x[c]).sum();
+    }
+    y
+}
+
+/// A coupled series R-L multiport (see the module docs).
+#[derive(Debug, Clone)]
+pub struct CoupledRl {
+    name: String,
+    k: usize,
+    ports: Vec<Vec<(NodeId, f64)>>,
+    r_ohm: Mat,
+    l_h: Mat,
+    g: Mat,
+    k_minus_r: Mat,
+    u: [f64; MAX_PORTS],
+    i: [f64; MAX_PORTS],
+    h: [f64; MAX_PORTS],
+}
+
+impl CoupledRl {
+    /// Ports `ports` (each `sum c v`), resistance and inductance matrices (`k x k`, row-major),
+    /// initially without current.
+    pub fn new(
+        name: impl Into<String>,
+        ports: Vec<Vec<(NodeId, f64)>>,
+        r_ohm: &[f64],
+        l_h: &[f64],
+    ) -> Result<Self, PlantError> {
+        let name = name.into();
+        let k = ports.len();
+        let r_ohm = to_mat(k, r_ohm, &name, "r_ohm")?;
+        let l_h = to_mat(k, l_h, &name, "l_h")?;
+        check((0..k).all(|p| l_h[p * k + p] > 0.0), &name, "l_h", l_h[0], "positive self inductances [H]")?;
+        let zero = [0.0; MAX_PORTS];
+        Ok(Self { name, k, ports, r_ohm, l_h, g: [0.0; 9], k_minus_r: [0.0; 9], u: zero, i: zero, h: zero })
+    }
+
+    /// Start at `t = 0` with port voltages `u_v` and port currents `i_a`.
+    pub fn with_initial(mut self, u_v: &[f64], i_a: &[f64]) -> Self {
+        self.u[..self.k].copy_from_slice(&u_v[..self.k]);
+        self.i[..self.k].copy_from_slice(&i_a[..self.k]);
+        self
+    }
+
+    /// Port currents after the last step [A] (from the positive-coefficient nodes of a port to
+    /// its negative ones: for a transformer, into its low-voltage terminal).
+    pub fn currents(&self) -> &[f64] {
+        &self.i[..self.k]
+    }
+
+    /// New port coefficients (a tap change); the caller refactorizes the network. The history
+    /// is kept: the tap change is a discontinuity of the circuit as it is of the device.
+    pub fn set_ports(&mut self, ports: Vec<Vec<(NodeId, f64)>>) {
+        debug_assert_eq!(ports.len(), self.k);
+        self.ports = ports;
+    }
+
+    fn history(&mut self) {
+        let mut x = [0.0; MAX_PORTS];
+        let ki = mat_vec(self.k, &self.k_minus_r, &self.i);
+        for p in 0..self.k {
+            x[p] = self.u[p] + ki[p];
+        }
+        self.h = mat_vec(self.k, &self.g, &x);
+    }
+}
+
+impl Component for CoupledRl {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
+        let k = self.k;
+        let mut z = [0.0; 9];
+        for e in 0..k * k {
+            z[e] = self.r_ohm[e] + 2.0 * self.l_h[e] / ctx.dt_s;
+            self.k_minus_r[e] = 2.0 * self.l_h[e] / ctx.dt_s - self.r_ohm[e];
+        }
+        self.g = invert(k, &z).ok_or_else(|| {
+            crate::plant::error::check(false, &self.name, "r_ohm + 2 l_h / dt", z[0], "an invertible matrix")
+                .unwrap_err()
+        })?;
+        self.history();
+        Ok(())
+    }
+    fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
+        let k = self.k;
+        for (p, port_p) in self.ports.iter().enumerate() {
+            for (q, port_q) in self.ports.iter().enumerate() {
+                let g = self.g[p * k + q];
+                for &(a, ca) in port_p {
+                    for &(b, cb) in port_q {
+                        st.entry(a, b, ca * g * cb);
+                    }
+                }
+            }
+        }
+    }
+    fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
+        for (port, h) in self.ports.iter().zip(self.h) {
+            for &(node, c) in port {
+                rhs.current(node, crate::plant::network::GROUND, c * h);
+            }
+        }
+    }
+    fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
+        for (u, port) in self.u.iter_mut().zip(&self.ports) {
+            *u = port.iter().map(|&(n, c)| c * sol.v(n)).sum();
+        }
+        let gu = mat_vec(self.k, &self.g, &self.u);
+        for p in 0..self.k {
+            self.i[p] = gu[p] + self.h[p];
+        }
+        self.history();
+    }
+    any_component!();
+}
+
+/// Coupled shunt capacitance from up to three nodes to ground.
+#[derive(Debug, Clone)]
+pub struct CoupledShunt {
+    name: String,
+    k: usize,
+    nodes: [NodeId; MAX_PORTS],
+    c_f: Mat,
+    g: Mat,
+    v: [f64; MAX_PORTS],
+    i: [f64; MAX_PORTS],
+    h: [f64; MAX_PORTS],
+}
+
+impl CoupledShunt {
+    /// Capacitance matrix `c_f` (`k x k`, row-major) from `nodes` to ground, uncharged.
+    pub fn new(name: impl Into<String>, nodes: &[NodeId], c_f: &[f64]) -> Result<Self, PlantError> {
+        let name = name.into();
+        let k = nodes.len();
+        let c_f = to_mat(k, c_f, &name, "c_f")?;
+        check((0..k).all(|p| c_f[p * k + p] > 0.0), &name, "c_f", c_f[0], "positive self capacitances [F]")?;
+        let mut n = [crate::plant::network::GROUND; MAX_PORTS];
+        n[..k].copy_from_slice(nodes);
+        let zero = [0.0; MAX_PORTS];
+        Ok(Self { name, k, nodes: n, c_f, g: [0.0; 9], v: zero, i: zero, h: zero })
+    }
+
+    /// Start at `t = 0` with node voltages `v_v` and currents `i_a` into the capacitance.
+    pub fn with_initial(mut self, v_v: &[f64], i_a: &[f64]) -> Self {
+        self.v[..self.k].copy_from_slice(&v_v[..self.k]);
+        self.i[..self.k].copy_from_slice(&i_a[..self.k]);
+        self
+    }
+
+    fn history(&mut self) {
+        let gv = mat_vec(self.k, &self.g, &self.v);
+        for p in 0..self.k {
+            self.h[p] = -(gv[p] + self.i[p]);
+        }
+    }
+}
+
+impl Component for CoupledShunt {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
+        for e in 0..self.k * self.k {
+            self.g[e] = 2.0 * self.c_f[e] / ctx.dt_s;
+        }
+        self.history();
+        Ok(())
+    }
+    fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
+        let k = self.k;
+        for p in 0..k {
+            for q in 0..k {
+                st.entry(self.nodes[p], self.nodes[q], self.g[p * k + q]);
+            }
+        }
+    }
+    fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
+        for p in 0..self.k {
+            rhs.current(self.nodes[p], crate::plant::network::GROUND, self.h[p]);
+        }
+    }
+    fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
+        for p in 0..self.k {
+            self.v[p] = sol.v(self.nodes[p]);
+        }
+        let gv = mat_vec(self.k, &self.g, &self.v);
+        for p in 0..self.k {
+            self.i[p] = gv[p] + self.h[p];
+        }
+        self.history();
+    }
+    any_component!();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::components::{Capacitor, SeriesRl, VoltageSource, Waveform};
+    use crate::plant::network::{NetworkBuilder, GROUND};
+
+    /// A one-port CoupledRl and CoupledShunt behave exactly as SeriesRl and Capacitor.
+    #[test]
+    fn one_port_matches_the_scalar_components() {
+        let run = |coupled: bool| {
+            let mut b = NetworkBuilder::new();
+            let (n1, n2) = (b.node("1"), b.node("2"));
+            let emf = Waveform::Cosine { amplitude_v: 100.0, frequency_hz: 60.0, phase_rad: 0.3 };
+            b.add(VoltageSource::new("src", n1, GROUND, emf, 0.5, 1e-3).unwrap());
+            if coupled {
+                b.add(CoupledRl::new("rl", vec![vec![(n1, 1.0), (n2, -1.0)]], &[2.0], &[5e-3]).unwrap());
+                b.add(CoupledShunt::new("c", &[n2], &[20e-6]).unwrap());
+            } else {
+                b.add(SeriesRl::new("rl", n1, n2, 2.0, 5e-3).unwrap());
+                b.add(Capacitor::new("c", n2, GROUND, 20e-6).unwrap());
+            }
+            let mut net = b.build(50e-6).unwrap();
+            (0..2000).map(|_| net.step().map(|_| net.voltage(n2)).unwrap()).collect::<Vec<_>>()
+        };
+        let (a, c) = (run(false), run(true));
+        for (x, y) in a.iter().zip(&c) {
+            assert!((x - y).abs() < 1e-9, "{x} vs {y}");
+        }
+    }
+
+    #[test]
+    fn inverts_a_coupled_matrix() {
+        let m = [4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0];
+        let inv = invert(3, &m).unwrap();
+        for r in 0..3 {
+            for c in 0..3 {
+                let x: f64 = (0..3).map(|j| m[r * 3 + j] * inv[j * 3 + c]).sum();
+                assert!((x - if r == c { 1.0 } else { 0.0 }).abs() < 1e-14);
+            }
+        }
+    }
+}

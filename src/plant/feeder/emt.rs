@@ -1,0 +1,313 @@
+//! The feeder in the EMT network: every element of a [`FeederCircuit`] as a companion model,
+//! started in the steady state of its phasor power flow, plus what runs beside the network
+//! each step: the fundamental phasors of every node over the last cycle and the regulators'
+//! tap controls (OpenDSS RegControl: band, time delay, line-drop compensation, tap limits).
+//!
+//! [`FeederNetwork::add`] puts the feeder into a [`NetworkBuilder`], so that a plant can join
+//! its own components (a DFIG at a feeder bus) to the same network.
+
+use super::circuit::{bus_phasors, BusPhasor, FeederCircuit, PortTerms, RegulatorControl};
+use super::powerflow::{invert, PowerFlow};
+use crate::plant::components::{CoupledRl, CoupledShunt, FeederLoad, ThreePhaseSource};
+use crate::plant::error::{PlantError, PlantErrorKind};
+use crate::plant::network::{Handle, Network, NetworkBuilder, NodeId, SwitchId, GROUND};
+use crate::plant::phasor::CycleWindow;
+use num_complex::Complex64 as Cplx;
+use std::f64::consts::{SQRT_2, TAU};
+
+/// Regulator tap settings the OpenDSS data leave to defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TapSettings {
+    /// Hold every tap where it is (automatic control off).
+    pub hold: bool,
+    /// Delay between successive taps once the first has moved [s] (OpenDSS TapDelay, 2 s).
+    pub tap_delay_s: f64,
+    /// Voltage change per tap [pu] (0.00625: 32 steps over +-10 %).
+    pub step_pu: f64,
+    /// Highest tap position either way (16).
+    pub max_tap: i32,
+}
+
+impl Default for TapSettings {
+    fn default() -> Self {
+        Self { hold: false, tap_delay_s: 2.0, step_pu: 0.00625, max_tap: 16 }
+    }
+}
+
+/// A tap change the regulators made.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TapChange {
+    /// When [s].
+    pub t_s: f64,
+    /// Regulator control name (`creg1a`).
+    pub regulator: String,
+    /// New tap position.
+    pub tap: i32,
+    /// Compensated voltage that caused it [V on the 120 V base].
+    pub v_compensated_v: f64,
+}
+
+#[derive(Debug, Clone)]
+struct TapControl {
+    control: RegulatorControl,
+    tap: i32,
+    /// When the voltage left the band, or when the last tap of this excursion moved.
+    timer_s: Option<f64>,
+    moved: bool,
+}
+
+/// The feeder's part of a network (see the module docs).
+pub struct FeederNetwork {
+    circuit: FeederCircuit,
+    nodes: Vec<NodeId>,
+    source: Handle<ThreePhaseSource>,
+    branches: Vec<Handle<CoupledRl>>,
+    /// One switch per load of the data (all its phases), named `load.NAME`.
+    load_switches: Vec<(String, SwitchId)>,
+    regulators: Vec<TapControl>,
+    settings: TapSettings,
+    voltages: CycleWindow,
+    regulator_currents: CycleWindow,
+    source_currents: CycleWindow,
+    steps_per_cycle: usize,
+    steps: usize,
+    phasors: Vec<Cplx>,
+    current_phasors: Vec<Cplx>,
+    tap_changes: Vec<TapChange>,
+}
+
+/// `sqrt 2 Re{X}`: the instantaneous value at t = 0 of an RMS phasor.
+fn at_zero(x: Cplx) -> f64 {
+    SQRT_2 * x.re
+}
+
+impl FeederNetwork {
+    /// Add the feeder's nodes and elements to `b`, each started in the steady state `pf`.
+    pub fn add(
+        b: &mut NetworkBuilder,
+        circuit: FeederCircuit,
+        pf: &PowerFlow,
+        dt_s: f64,
+        settings: TapSettings,
+    ) -> Result<Self, PlantError> {
+        let w = TAU * circuit.frequency_hz;
+        let nodes: Vec<NodeId> = circuit.nodes.iter().map(|n| b.node(format!("{}.{}", n.bus, n.phase))).collect();
+        let v = &pf.v;
+        let map = |port: &PortTerms| -> Vec<(NodeId, f64)> { port.iter().map(|&(i, c)| (nodes[i], c)).collect() };
+        let src = &circuit.source;
+        let src_nodes = src.nodes.map(|i| nodes[i]);
+        let mut source = ThreePhaseSource::new(
+            "source",
+            src_nodes,
+            src.emf_v.norm() * 3f64.sqrt(),
+            circuit.frequency_hz,
+            src.emf_v.arg(),
+            src.r_ohm,
+            src.l_h,
+        )?;
+        let z_src = Cplx::new(src.r_ohm, w * src.l_h);
+        let mut i0 = [0.0; 3];
+        let mut u0 = [0.0; 3];
+        for p in 0..3 {
+            let e = src.emf_v * Cplx::from_polar(1.0, -(p as f64) * TAU / 3.0);
+            let u = e - v[src.nodes[p]];
+            (i0[p], u0[p]) = (at_zero(u / z_src), at_zero(u));
+        }
+        source.set_initial(i0, u0);
+        let source = b.add(source);
+
+        let mut branches = Vec::new();
+        for br in &circuit.branches {
+            let k = br.ports.len();
+            let u: Vec<Cplx> = br.ports.iter().map(|p| p.iter().map(|&(i, c)| v[i] * c).sum()).collect();
+            let z: Vec<Cplx> = br.r_ohm.iter().zip(&br.l_h).map(|(r, l)| Cplx::new(*r, w * l)).collect();
+            let y = invert(k, &z).ok_or_else(|| {
+                PlantError::new(PlantErrorKind::UnknownName { what: "invertible branch", name: br.name.clone() })
+            })?;
+            let i: Vec<f64> = (0..k).map(|p| at_zero((0..k).map(|q| y[p * k + q] * u[q]).sum())).collect();
+            let u0: Vec<f64> = u.iter().copied().map(at_zero).collect();
+            let ports = br.ports.iter().map(map).collect();
+            branches.push(b.add(CoupledRl::new(&br.name, ports, &br.r_ohm, &br.l_h)?.with_initial(&u0, &i)));
+        }
+        for s in &circuit.shunts {
+            let k = s.nodes.len();
+            let v0: Vec<f64> = s.nodes.iter().map(|&i| at_zero(v[i])).collect();
+            let i0: Vec<f64> = (0..k)
+                .map(|p| at_zero((0..k).map(|q| Cplx::new(0.0, w * s.c_f[p * k + q]) * v[s.nodes[q]]).sum()))
+                .collect();
+            let n: Vec<NodeId> = s.nodes.iter().map(|&i| nodes[i]).collect();
+            b.add(CoupledShunt::new(&s.name, &n, &s.c_f)?.with_initial(&v0, &i0));
+        }
+        let mut load_switches: Vec<(String, SwitchId)> = Vec::new();
+        for (k, l) in circuit.loads.iter().enumerate() {
+            let sw = match load_switches.iter().find(|(n, _)| *n == l.load) {
+                Some((_, s)) => *s,
+                None => {
+                    let s = b.switch(format!("load.{}", l.load), true);
+                    load_switches.push((l.load.clone(), s));
+                    s
+                }
+            };
+            let u = v[l.a] - l.b.map_or(Cplx::default(), |j| v[j]);
+            b.add(FeederLoad::new(
+                format!("load.{}.{k}", l.load),
+                nodes[l.a],
+                l.b.map_or(GROUND, |j| nodes[j]),
+                Some(sw),
+                circuit.frequency_hz,
+                l.y_eq_s,
+                l.v_base_v,
+                l.law,
+                u,
+            )?);
+        }
+        let regulators = circuit
+            .regulators
+            .iter()
+            .map(|r| {
+                let tap = ((circuit.transformers[r.transformer].taps[1] - 1.0) / settings.step_pu).round() as i32;
+                TapControl { control: r.clone(), tap, timer_s: None, moved: false }
+            })
+            .collect::<Vec<_>>();
+        let n = nodes.len();
+        let voltages = CycleWindow::new(n, circuit.frequency_hz, dt_s);
+        let regulator_currents = CycleWindow::new(regulators.len(), circuit.frequency_hz, dt_s);
+        let source_currents = CycleWindow::new(3, circuit.frequency_hz, dt_s);
+        let steps_per_cycle = ((1.0 / (circuit.frequency_hz * dt_s)).round() as usize).max(1);
+        let nreg = regulators.len();
+        Ok(Self {
+            circuit,
+            nodes,
+            source,
+            branches,
+            load_switches,
+            regulators,
+            settings,
+            voltages,
+            regulator_currents,
+            source_currents,
+            steps_per_cycle,
+            steps: 0,
+            phasors: vec![Cplx::default(); n],
+            current_phasors: vec![Cplx::default(); nreg],
+            tap_changes: Vec::new(),
+        })
+    }
+
+    /// After each network step: sample the phasor windows; once a cycle, run the tap controls.
+    /// A tap change re-forms the regulator's ports and refactorizes the network.
+    pub fn after_step(&mut self, net: &mut Network) {
+        let t = net.time_s();
+        self.voltages.push(t, self.nodes.iter().map(|&n| net.voltage(n)));
+        let branches = &self.branches;
+        let circuit = &self.circuit;
+        self.regulator_currents.push(
+            t,
+            self.regulators
+                .iter()
+                .map(|r| net.get(branches[circuit.transformers[r.control.transformer].branch]).currents()[0]),
+        );
+        self.source_currents.push(t, net.get(self.source).currents());
+        self.steps += 1;
+        if self.steps.is_multiple_of(self.steps_per_cycle) && !self.settings.hold && self.voltages.full() {
+            self.run_tap_controls(net);
+        }
+    }
+
+    fn run_tap_controls(&mut self, net: &mut Network) {
+        let t = net.time_s();
+        self.voltages.phasors(&mut self.phasors);
+        self.regulator_currents.phasors(&mut self.current_phasors);
+        let s = self.settings;
+        let mut changed = false;
+        for (k, r) in self.regulators.iter_mut().enumerate() {
+            let c = &r.control.settings;
+            // OpenDSS RegControl: V/PT minus the line-drop compensator's (R + jX) I/CT [V].
+            let v = self.phasors[r.control.node] / c.pt_ratio;
+            let v_comp = (v - Cplx::new(c.r_v, c.x_v) * (self.current_phasors[k] / c.ct_primary_a)).norm();
+            let direction = if v_comp < c.vreg_v - c.band_v / 2.0 {
+                1
+            } else if v_comp > c.vreg_v + c.band_v / 2.0 {
+                -1
+            } else {
+                r.timer_s = None;
+                r.moved = false;
+                continue;
+            };
+            let since = *r.timer_s.get_or_insert(t);
+            let wait = if r.moved { s.tap_delay_s } else { c.delay_s };
+            let next = (r.tap + direction).clamp(-s.max_tap, s.max_tap);
+            if t - since >= wait - 1e-9 && next != r.tap {
+                r.tap = next;
+                r.moved = true;
+                r.timer_s = Some(t);
+                let tr = &mut self.circuit.transformers[r.control.transformer];
+                tr.taps[1] = 1.0 + s.step_pu * r.tap as f64;
+                let ports = tr.ports().iter().map(|p| p.iter().map(|&(i, c)| (self.nodes[i], c)).collect()).collect();
+                net.get_mut(self.branches[tr.branch]).set_ports(ports);
+                self.tap_changes.push(TapChange {
+                    t_s: t,
+                    regulator: r.control.name.clone(),
+                    tap: r.tap,
+                    v_compensated_v: v_comp,
+                });
+                changed = true;
+            }
+        }
+        if changed {
+            net.invalidate_factors();
+        }
+    }
+
+    /// Connect or disconnect a load (all its phases) by its data name (`s890`).
+    pub fn set_load(&self, net: &mut Network, name: &str, connected: bool) -> Result<(), PlantError> {
+        let (_, s) = self
+            .load_switches
+            .iter()
+            .find(|(n, _)| n == name)
+            .ok_or_else(|| PlantError::new(PlantErrorKind::UnknownName { what: "load", name: name.into() }))?;
+        net.set_switch(*s, connected);
+        Ok(())
+    }
+
+    /// Every load with its state.
+    pub fn load_states<'a>(&'a self, net: &'a Network) -> impl Iterator<Item = (&'a str, bool)> + 'a {
+        let state = net.switches();
+        self.load_switches.iter().map(move |(n, s)| (n.as_str(), state.closed(*s)))
+    }
+
+    /// The fundamental phasor of every bus phase over the last cycle.
+    pub fn bus_phasors(&mut self) -> Vec<BusPhasor> {
+        self.voltages.phasors(&mut self.phasors);
+        bus_phasors(&self.circuit, &self.phasors)
+    }
+
+    /// The network nodes of a bus's phases 1, 2, 3 (`None` if it lacks one).
+    pub fn bus3(&self, bus: &str) -> Option<[NodeId; 3]> {
+        let n = |p| self.circuit.node(bus, p).map(|i| self.nodes[i]);
+        Some([n(1)?, n(2)?, n(3)?])
+    }
+
+    /// The circuit.
+    pub fn circuit(&self) -> &FeederCircuit {
+        &self.circuit
+    }
+
+    /// Tap positions of every regulator control.
+    pub fn taps(&self) -> impl Iterator<Item = (&str, i32)> + '_ {
+        self.regulators.iter().map(|r| (r.control.name.as_str(), r.tap))
+    }
+
+    /// Every tap change so far.
+    pub fn tap_changes(&self) -> &[TapChange] {
+        &self.tap_changes
+    }
+
+    /// Power the source delivers into its bus over the last cycle [VA] (fundamental).
+    pub fn source_power_va(&mut self) -> Cplx {
+        self.voltages.phasors(&mut self.phasors);
+        let mut i = [Cplx::default(); 3];
+        self.source_currents.phasors(&mut i);
+        self.circuit.source.nodes.iter().zip(i).map(|(&n, i)| self.phasors[n] * i.conj()).sum()
+    }
+}

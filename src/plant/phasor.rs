@@ -1,0 +1,135 @@
+//! Fundamental phasors of sampled signals over their last cycle: a least-squares fit of
+//! `a cos(wt) + b sin(wt) + c` to the samples of the last `round(1 / (f dt))` steps. Unlike a
+//! sliding DFT it is exact for a pure sinusoid whatever the step (60 Hz at 50 us is 333.3 steps
+//! per cycle), and the DC term keeps a decaying offset out of the magnitude.
+
+// Small dense matrices read clearer with indices.
+#![allow(clippy::needless_range_loop)]
+
+use num_complex::Complex64 as Cplx;
+use std::f64::consts::{SQRT_2, TAU};
+
+/// The last cycle of several signals sampled each step.
+#[derive(Debug, Clone)]
+pub struct CycleWindow {
+    channels: usize,
+    len: usize,
+    w: f64,
+    /// Samples, `len` rows of `channels`; row `head` is the newest.
+    data: Vec<f64>,
+    times: Vec<f64>,
+    head: usize,
+    filled: usize,
+}
+
+impl CycleWindow {
+    /// A window of one cycle at `frequency_hz` for `channels` signals sampled every `dt_s`.
+    pub fn new(channels: usize, frequency_hz: f64, dt_s: f64) -> Self {
+        let len = ((1.0 / (frequency_hz * dt_s)).round() as usize).max(4);
+        Self {
+            channels,
+            len,
+            w: TAU * frequency_hz,
+            data: vec![0.0; len * channels],
+            times: vec![0.0; len],
+            head: len - 1,
+            filled: 0,
+        }
+    }
+
+    /// Add the samples of time `t_s` (one per channel).
+    pub fn push(&mut self, t_s: f64, samples: impl IntoIterator<Item = f64>) {
+        self.head = (self.head + 1) % self.len;
+        self.times[self.head] = t_s;
+        let row = &mut self.data[self.head * self.channels..(self.head + 1) * self.channels];
+        for (slot, x) in row.iter_mut().zip(samples) {
+            *slot = x;
+        }
+        self.filled = (self.filled + 1).min(self.len);
+    }
+
+    /// Has a whole cycle been seen?
+    pub fn full(&self) -> bool {
+        self.filled == self.len
+    }
+
+    /// The RMS phasors `X` of every channel (`x(t) = sqrt 2 Re{X e^{jwt}}`), into `out`.
+    /// Before a whole cycle has been seen, the fit uses what there is.
+    pub fn phasors(&self, out: &mut [Cplx]) {
+        let n = self.filled;
+        if n < 3 {
+            out.iter_mut().for_each(|x| *x = Cplx::default());
+            return;
+        }
+        // Normal equations of the basis [cos, sin, 1] over the window (t relative to the newest
+        // sample, for conditioning; the phase is restored below).
+        let t0 = self.times[self.head];
+        let rows: Vec<usize> = (0..n).map(|k| (self.head + self.len - k) % self.len).collect();
+        let basis: Vec<[f64; 3]> = rows
+            .iter()
+            .map(|&r| {
+                let (s, c) = (self.w * (self.times[r] - t0)).sin_cos();
+                [c, s, 1.0]
+            })
+            .collect();
+        let mut m = [[0.0; 3]; 3];
+        for b in &basis {
+            for i in 0..3 {
+                for j in 0..3 {
+                    m[i][j] += b[i] * b[j];
+                }
+            }
+        }
+        let inv = invert3(m);
+        let rotation = Cplx::from_polar(1.0, -self.w * t0);
+        for (ch, x) in out.iter_mut().enumerate().take(self.channels) {
+            let mut rhs = [0.0; 3];
+            for (b, &r) in basis.iter().zip(&rows) {
+                let v = self.data[r * self.channels + ch];
+                for i in 0..3 {
+                    rhs[i] += b[i] * v;
+                }
+            }
+            let a = inv[0][0] * rhs[0] + inv[0][1] * rhs[1] + inv[0][2] * rhs[2];
+            let b = inv[1][0] * rhs[0] + inv[1][1] * rhs[1] + inv[1][2] * rhs[2];
+            // a cos(w tau) + b sin(w tau) = sqrt2 Re{X' e^{j w tau}} with X' = (a - jb)/sqrt2,
+            // tau = t - t0: X = X' e^{-j w t0}.
+            *x = Cplx::new(a, -b) / SQRT_2 * rotation;
+        }
+    }
+}
+
+fn invert3(m: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    let mut inv = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            let (r0, r1) = ((j + 1) % 3, (j + 2) % 3);
+            let (c0, c1) = ((i + 1) % 3, (i + 2) % 3);
+            inv[i][j] = (m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0]) / det;
+        }
+    }
+    inv
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recovers_a_sinusoid_with_offset_at_a_non_integer_cycle() {
+        let (f, dt) = (60.0, 50e-6);
+        let mut w = CycleWindow::new(2, f, dt);
+        let x = Cplx::from_polar(1000.0, 0.7);
+        for k in 0..2000 {
+            let t = k as f64 * dt;
+            let v = SQRT_2 * (x * Cplx::from_polar(1.0, TAU * f * t)).re;
+            w.push(t, [v + 50.0, -v]);
+        }
+        let mut out = [Cplx::default(); 2];
+        w.phasors(&mut out);
+        assert!((out[0] - x).norm() < 1e-9 * x.norm(), "{}", out[0]);
+        assert!((out[1] + x).norm() < 1e-9 * x.norm(), "{}", out[1]);
+    }
+}
