@@ -376,3 +376,50 @@ fn sigterm_during_sim_closes_the_bag_properly() {
     assert!(info.status.success() && !text.contains("not closed") && text.contains("/dfig/state"), "{text}");
     assert!(std::fs::read_to_string(out.join("events.csv")).unwrap().contains("run stopped by a signal"));
 }
+
+/// `t2grid sim ieee34_steady --buses-csv`: the EMT steady state of the feeder alone, published
+/// taps held, against OpenDSS's solution of the same model (data/ieee34/golden), every bus
+/// phase within 2e-3 pu and 0.2 degrees.
+#[test]
+fn ieee34_steady_buses_csv_matches_opendss() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("buses.csv");
+    let out = dir.path().join("out");
+    let o = t2grid(&["sim", "ieee34_steady", "--buses-csv", csv.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("substation input 2042"), "{}", stdout(&o));
+    let read = |p: &Path| -> Vec<Vec<String>> {
+        let text = std::fs::read_to_string(p).unwrap();
+        text.lines().map(|l| l.split(',').map(String::from).collect()).collect()
+    };
+    let ours = read(&csv);
+    let golden = read(Path::new("data/ieee34/golden/opendss_ieee34Mod2_forced_taps_voltages.csv"));
+    assert_eq!(ours[0], golden[0], "columns");
+    let a800: f64 = golden.iter().find(|r| r[0] == "800" && r[1] == "1").unwrap()[3].parse().unwrap();
+    let mut errors: Vec<(f64, f64, String)> = Vec::new();
+    for g in &golden[1..] {
+        let r = ours.iter().find(|r| r[0] == g[0] && r[1] == g[1]).unwrap_or_else(|| panic!("no {}.{}", g[0], g[1]));
+        let f = |row: &Vec<String>, i: usize| row[i].parse::<f64>().unwrap();
+        let dv = (f(r, 2) - f(g, 2)).abs();
+        let da = ((f(r, 3) - (f(g, 3) - a800) + 540.0) % 360.0 - 180.0).abs();
+        errors.push((dv, da, format!("{}.{}", g[0], g[1])));
+    }
+    errors.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (dv, da, n) in errors.iter().take(5) {
+        eprintln!("{n:>10}: |dv| {dv:.2e} pu, |da| {da:.4} deg");
+    }
+    assert_eq!(ours.len(), golden.len());
+    assert!(errors.iter().all(|e| e.0 < 2e-3 && e.1 < 0.2), "{:?}", &errors[..5]);
+    assert!(out.join("buses.csv").exists() && out.join("events.csv").exists());
+}
+
+#[test]
+fn a_controller_scenario_on_the_feeder_alone_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scen = dir.path().join("s.yaml");
+    std::fs::write(&scen, "name: s\nsystem: ieee34\nduration_s: 0.1\nevents:\n  - {at_s: 0.05, wind_m_s: 10.0}\n")
+        .unwrap();
+    let o = t2grid(&["sim", scen.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("wind speed 10 m/s"), "{}", stderr(&o));
+}

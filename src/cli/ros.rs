@@ -151,7 +151,7 @@ fn plant_node(
                 .map_err(|e| anyhow!("{e:?}"))?;
             eprintln!("/plant waiting for /scenario/timeline on domain {}", t2grid::ros::domain_id_from_env());
             let s = receive_timeline(&mut listener, Duration::from_secs(60)).map_err(|e| anyhow!(e))?;
-            let system = System::load_named(&s.system, std::path::Path::new("."))
+            let system = System::of_scenario(&s, std::path::Path::new("."))
                 .with_context(|| format!("system `{}` of scenario {} (from /scenario)", s.system, s.name))?;
             (s, system)
         }

@@ -45,6 +45,10 @@ pub struct SimArgs {
     pub(super) out: Option<PathBuf>,
     #[command(flatten)]
     pub(super) bag: BagFlags,
+    /// Write the fundamental phasor of every bus phase over the run's last cycle to FILE
+    /// (feeder systems; the columns of the OpenDSS golden files).
+    #[arg(long, value_name = "FILE")]
+    pub(super) buses_csv: Option<PathBuf>,
 }
 
 /// Which controller closes the loop: a kind (its file from the scenario or the chapter-3
@@ -188,7 +192,7 @@ pub(super) fn load(scenario: &str) -> Result<(Scenario, System)> {
     let root = Path::new(".");
     let (s, path) = Scenario::load(scenario, root)?;
     let system =
-        System::load_named(&s.system, root).with_context(|| format!("system `{}` of {}", s.system, path.display()))?;
+        System::of_scenario(&s, root).with_context(|| format!("system `{}` of {}", s.system, path.display()))?;
     Ok((s, system))
 }
 
@@ -203,6 +207,12 @@ fn fmt(v: Option<f64>) -> String {
 
 pub fn run_sim(a: SimArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
+    if let sim::PlantParams::Feeder(_) = system.plant {
+        return run_feeder_sim(&a, &scenario, &system);
+    }
+    if a.buses_csv.is_some() {
+        bail!("--buses-csv: system `{}` has no feeder buses (ieee34 has)", system.name);
+    }
     let file = a.choice.file(&scenario);
     let started = std::time::Instant::now();
     let bag = a.bag.dir(&scenario.name, a.choice.controller.name());
@@ -212,6 +222,64 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     }
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.choice.controller.name())));
     report(&scenario, &file.display().to_string(), &trace, started.elapsed().as_secs_f64(), &out)?;
+    bail_if_interrupted()
+}
+
+/// A feeder run: no controller, the bus voltages and events into `out`, the final phasors into
+/// `--buses-csv`.
+fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<()> {
+    if a.bag.bag.is_some() {
+        bail!("--bag: feeder-only runs write no bag yet (their CSV goes to --out)");
+    }
+    let started = std::time::Instant::now();
+    let bar = ProgressBar::new((scenario.duration_s * 10.0).round() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} x0.1 s simulated")
+            .unwrap_or(ProgressStyle::default_bar()),
+    );
+    bar.set_message(scenario.name.clone());
+    let trace = sim::feeder::run_feeder(system, scenario, |t| bar.set_position((t * 10.0) as u64))
+        .with_context(|| format!("running {}", scenario.name))?;
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}", scenario.name)));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let write = |path: &Path, f: &dyn Fn(std::io::BufWriter<std::fs::File>) -> std::io::Result<()>| -> Result<()> {
+        let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        f(std::io::BufWriter::new(file)).with_context(|| format!("writing {}", path.display()))
+    };
+    write(&out.join("buses.csv"), &|w| trace.write_csv(w))?;
+    let events = Trace { events: trace.events.clone(), ..Trace::default() };
+    write(&out.join("events.csv"), &|w| events.write_events_csv(w))?;
+    println!(
+        "{}: {} ({} s simulated in {:.2} s wall, {:.1}x real time)",
+        scenario.name,
+        scenario.description,
+        scenario.duration_s,
+        wall,
+        scenario.duration_s / wall
+    );
+    let (p, q) = trace.source_kw_kvar;
+    println!("  substation input {p:.1} kW, {q:.1} kvar");
+    for bus in ["800", "814r", "852r", "848", "890"] {
+        let v: Vec<String> = trace
+            .final_phasors
+            .iter()
+            .filter(|r| r.bus == bus)
+            .map(|r| format!("{:.4} pu / {:.2} deg", r.v_pu, r.angle_deg))
+            .collect();
+        if !v.is_empty() {
+            println!("  bus {bus:>4}: {}", v.join(", "));
+        }
+    }
+    for e in trace.events.iter() {
+        println!("  event at {:.4} s: {}", e.t_s, e.what);
+    }
+    if let Some(path) = &a.buses_csv {
+        write(path, &|w| trace.write_buses_csv(w))?;
+        println!("wrote {}", path.display());
+    }
+    println!("wrote {} and events.csv", out.join("buses.csv").display());
     bail_if_interrupted()
 }
 

@@ -149,6 +149,14 @@ impl ParamMap {
         self.values.insert(key.into(), value);
     }
 
+    /// Set every leaf of a YAML mapping (nested keys joined with dots), over what is there.
+    pub fn apply_yaml(&mut self, value: &serde_yaml::Value) -> Result<(), ParamError> {
+        let mut out = BTreeMap::new();
+        flatten(value, "", &mut out).map_err(|(key, kind)| ParamError::new(self.origin.clone(), key, kind))?;
+        self.values.extend(out);
+        Ok(())
+    }
+
     /// All parameters, sorted by name.
     pub fn iter(&self) -> impl Iterator<Item = (&str, &ParamValue)> {
         self.values.iter().map(|(k, v)| (k.as_str(), v))

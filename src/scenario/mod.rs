@@ -119,6 +119,9 @@ pub struct Scenario {
     /// Controller files per kind (default: params/controllers/ch3_rt_*.yaml).
     #[serde(default)]
     pub controllers: ControllerFiles,
+    /// Parameters of the system file this scenario changes (`feeder: {hold_taps: true}`).
+    #[serde(default)]
+    pub system_params: Option<serde_yaml::Value>,
 }
 
 impl Scenario {

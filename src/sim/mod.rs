@@ -4,10 +4,11 @@
 //! a sampled controller board does; with `hil.enabled` errors and commands pass through the
 //! emulated 16-bit +-10 V analog link. [`Simulation`] gives the order of a step.
 
+pub mod feeder;
 mod system;
 mod trace;
 
-pub use system::{AnalogChannel, Fallback, NodeSettings, SimConfig, System};
+pub use system::{AnalogChannel, Fallback, NodeSettings, PlantParams, SimConfig, System};
 pub use trace::{RunEvent, Trace, TraceRow};
 
 use crate::control::{ControlError, Controller, Dq};
@@ -48,6 +49,14 @@ pub enum SimError {
         /// Why.
         reason: String,
     },
+    /// The system's plant is not the kind this run needs (a controller run on a feeder alone).
+    #[error("system `{system}` {message}")]
+    WrongPlant {
+        /// System name.
+        system: String,
+        /// What it lacks.
+        message: String,
+    },
     /// The controller failed.
     #[error("controller at t = {time_s:.6} s")]
     Control {
@@ -61,7 +70,7 @@ pub enum SimError {
 impl SimError {
     /// True when the run never started because its input was wrong (not a failure of a run).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Self::BadScenario { .. })
+        matches!(self, Self::BadScenario { .. } | Self::WrongPlant { .. })
     }
 }
 
@@ -143,7 +152,7 @@ fn check_events(plant: &DfigPlant, scenario: &Scenario) -> Result<(), SimError> 
 /// Check that `scenario` fits `system` (the breakers and faults its events name), without
 /// running it: what [`Simulation::new`] checks first.
 pub fn check_scenario(system: &System, scenario: &Scenario) -> Result<(), SimError> {
-    check_events(&DfigPlant::new(system.plant.clone(), system.config.step_s)?, scenario)
+    check_events(&DfigPlant::new(system.dfig()?.clone(), system.config.step_s)?, scenario)
 }
 
 /// A run in progress, one network step at a time, so that a caller (the ROS 2 plant node) can
@@ -169,7 +178,7 @@ impl Simulation {
     /// initialized for a bumpless start.
     pub fn new(system: &System, scenario: &Scenario, link: &mut dyn ControlLink) -> Result<Self, SimError> {
         let cfg = system.config;
-        let plant = DfigPlant::new(system.plant.clone(), cfg.step_s)?;
+        let plant = DfigPlant::new(system.dfig()?.clone(), cfg.step_s)?;
         check_events(&plant, scenario)?;
         let steady = plant.steady_rotor_command();
         link.initialize(steady)?;

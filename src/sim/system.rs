@@ -3,7 +3,9 @@
 use crate::params::{ParamError, ParamErrorKind, ParamMap, ParamReader, ParamValue};
 use crate::plant::components::DfigPu;
 use crate::plant::dfig_plant::{DfigPlantParams, FeederParams};
-use std::path::Path;
+use crate::plant::feeder::emt::TapSettings;
+use crate::plant::feeder_plant::FeederPlantParams;
+use std::path::{Path, PathBuf};
 
 /// Stepping settings (DESIGN.md §4).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -89,6 +91,15 @@ pub struct NodeSettings {
     pub fallback: Fallback,
 }
 
+/// The plant of a system.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlantParams {
+    /// A DFIG wind turbine on a grid (`smib`, `windfarm_25kv`).
+    Dfig(Box<DfigPlantParams>),
+    /// A distribution feeder alone (`ieee34`).
+    Feeder(FeederPlantParams),
+}
+
 /// A system: which plant, its parameters and the stepping settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct System {
@@ -99,7 +110,7 @@ pub struct System {
     /// ROS 2 node settings.
     pub node: NodeSettings,
     /// Plant parameters.
-    pub plant: DfigPlantParams,
+    pub plant: PlantParams,
     /// Every parameter of the `/plant` node, defaults filled in (what the node declares).
     pub params: ParamMap,
 }
@@ -115,6 +126,17 @@ fn multiple(r: &ParamReader<'_>, key: &str, period: f64, step: f64) -> Result<()
 }
 
 impl System {
+    /// The DFIG plant's parameters; an error for a system without one.
+    pub fn dfig(&self) -> Result<&DfigPlantParams, super::SimError> {
+        match &self.plant {
+            PlantParams::Dfig(p) => Ok(p),
+            PlantParams::Feeder(_) => Err(super::SimError::WrongPlant {
+                system: self.name.clone(),
+                message: "is a feeder without a DFIG: it has no control loop, run it with `t2grid sim` alone".into(),
+            }),
+        }
+    }
+
     /// Read a system from the `plant` node of its parameter file.
     pub fn load(path: &Path) -> Result<Self, ParamError> {
         Self::from_params(&ParamMap::load(path, "plant")?)
@@ -125,11 +147,20 @@ impl System {
         Self::load(&root.join("params/systems").join(format!("{name}.yaml")))
     }
 
+    /// The system of a scenario: its file with the scenario's `system_params` over it.
+    pub fn of_scenario(scenario: &crate::scenario::Scenario, root: &Path) -> Result<Self, ParamError> {
+        let path = root.join("params/systems").join(format!("{}.yaml", scenario.system));
+        let mut map = ParamMap::load(&path, "plant")?;
+        if let Some(over) = &scenario.system_params {
+            map.apply_yaml(over)?;
+        }
+        Self::from_params(&map)
+    }
+
     /// Validate the `plant` node's parameters.
     pub fn from_params(map: &ParamMap) -> Result<Self, ParamError> {
         let r = ParamReader::new(map);
-        let name = r.choice("system", None, &["smib", "windfarm_25kv"])?.to_string();
-        let d = DfigPlantParams::default();
+        let name = r.choice("system", None, &["smib", "windfarm_25kv", "ieee34"])?.to_string();
         let step_s = r.f64_in("step_s", Some(50e-6), 1e-6, 1e-3)?;
         let control_period_s = r.f64_in("control_period_s", Some(100e-6), 1e-6, 0.1)?;
         multiple(&r, "control_period_s", control_period_s, step_s)?;
@@ -157,83 +188,10 @@ impl System {
             fallback: Fallback::from_name(r.choice("lockstep.fallback", Some("hold"), &["hold", "zero", "trip"])?)
                 .unwrap_or(Fallback::Hold),
         };
-        let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(key, Some(default), min, max);
-        let m = d.machine_pu;
-        let machine_pu = DfigPu {
-            rs: f("machine.rs_pu", m.rs, 0.0, 1.0)?,
-            lls: f("machine.lls_pu", m.lls, 1e-4, 10.0)?,
-            lm: f("machine.lm_pu", m.lm, 1e-3, 100.0)?,
-            rr: f("machine.rr_pu", m.rr, 1e-6, 1.0)?,
-            llr: f("machine.llr_pu", m.llr, 1e-4, 10.0)?,
-            pole_pairs: f("machine.pole_pairs", m.pole_pairs, 1.0, 50.0)?,
+        let plant = match name.as_str() {
+            "ieee34" => PlantParams::Feeder(feeder_params(&r)?),
+            _ => PlantParams::Dfig(Box::new(dfig_params(&r, &name)?)),
         };
-        let dt = d.drive_train;
-        let drive_train = crate::plant::drive_train::DriveTrainParams {
-            h_turbine_s: f("drive_train.h_turbine_s", dt.h_turbine_s, 1e-3, 100.0)?,
-            h_generator_s: f("drive_train.h_generator_s", dt.h_generator_s, 1e-3, 100.0)?,
-            stiffness_pu_per_rad: f("drive_train.stiffness_pu_per_rad", dt.stiffness_pu_per_rad, 1e-3, 1e3)?,
-            damping_pu: f("drive_train.damping_pu", dt.damping_pu, 0.0, 100.0)?,
-            base_rad_s: dt.base_rad_s,
-        };
-        let pair = |key: &str, default: [f64; 2]| -> Result<[f64; 2], ParamError> {
-            let v = r.opt_f64_array(key, Some(2))?.unwrap_or(default.to_vec());
-            r.ensure(v.iter().all(|x| *x >= 0.0), key, format!("{v:?}"), "two gains >= 0 [kp, ki]")?;
-            Ok([v[0], v[1]])
-        };
-        let feeder = if name == "windfarm_25kv" {
-            Some(FeederParams {
-                v_rms_ll_v: f("feeder.v_rms_ll_v", 25e3, 1e3, 1e6)?,
-                length_km: f("feeder.length_km", 30.0, 0.01, 1e3)?,
-                line_r_ohm_per_km: f("feeder.r_ohm_per_km", 0.1153, 0.0, 10.0)?,
-                line_l_h_per_km: f("feeder.l_h_per_km", 1.05e-3, 1e-6, 1.0)?,
-                line_c_f_per_km: f("feeder.c_f_per_km", 0.0, 0.0, 1e-3)?,
-                load_p_w: f("feeder.load_p_w", 2.0e6, 0.0, 1e9)?,
-                load_q_var: f("feeder.load_q_var", 0.5e6, 0.0, 1e9)?,
-                hv_transformer_x_pu: f("feeder.grid_transformer_x_pu", 0.08, 1e-4, 1.0)?,
-                hv_transformer_r_pu: f("feeder.grid_transformer_r_pu", 0.008, 0.0, 1.0)?,
-            })
-        } else {
-            None
-        };
-        if let Some(fd) = &feeder {
-            r.ensure(fd.load_p_w > 0.0, "feeder.load_p_w", fd.load_p_w, "a positive load [W]")?;
-        }
-        let plant = DfigPlantParams {
-            feeder,
-            rating_va: f("rating_va", d.rating_va, 1e3, 1e9)?,
-            v_rms_ll_v: f("v_rms_ll_v", d.v_rms_ll_v, 1.0, 1e6)?,
-            frequency_hz: f("frequency_hz", d.frequency_hz, 1.0, 1000.0)?,
-            machine_pu,
-            short_circuit_ratio: f("grid.short_circuit_ratio", d.short_circuit_ratio, 1.01, 1e6)?,
-            grid_x_over_r: f("grid.x_over_r", d.grid_x_over_r, 0.1, 1e3)?,
-            transformer_x_pu: f("transformer.x_pu", d.transformer_x_pu, 1e-4, 1.0)?,
-            transformer_r_pu: f("transformer.r_pu", d.transformer_r_pu, 0.0, 1.0)?,
-            converter_fraction: f("converter.rating_fraction", d.converter_fraction, 0.05, 1.0)?,
-            turns_ratio: f("converter.turns_ratio", d.turns_ratio, 0.01, 10.0)?,
-            dc_link_v: f("dc_link.v_v", d.dc_link_v, 1.0, 1e5)?,
-            dc_link_c_f: f("dc_link.c_f", d.dc_link_c_f, 1e-6, 10.0)?,
-            max_modulation: f("converter.max_modulation", d.max_modulation, 0.1, 1.2)?,
-            gsc_choke_l_pu: f("gsc.choke_l_pu", d.gsc_choke_l_pu, 1e-3, 5.0)?,
-            gsc_choke_r_pu: f("gsc.choke_r_pu", d.gsc_choke_r_pu, 0.0, 1.0)?,
-            gsc_current_pi: pair("gsc.current_pi", d.gsc_current_pi)?,
-            gsc_dc_pi: pair("gsc.dc_voltage_pi", d.gsc_dc_pi)?,
-            q_ref_pu: f("q_ref_pu", d.q_ref_pu, -1.0, 1.0)?,
-            fault_r_ohm: f("fault_r_ohm", d.fault_r_ohm, 1e-6, 1e6)?,
-            rated_speed_pu: f("rated_speed_pu", d.rated_speed_pu, 0.8, 1.5)?,
-            crowbar_r_pu: f("crowbar.r_pu", d.crowbar_r_pu, 1e-3, 10.0)?,
-            crowbar_trigger_current_pu: f("crowbar.trigger_current_pu", d.crowbar_trigger_current_pu, 0.5, 20.0)?,
-            crowbar_trigger_dc_pu: f("crowbar.trigger_dc_pu", d.crowbar_trigger_dc_pu, 1.0, 3.0)?,
-            crowbar_release_current_pu: f("crowbar.release_current_pu", d.crowbar_release_current_pu, 0.1, 20.0)?,
-            crowbar_min_on_s: f("crowbar.min_on_s", d.crowbar_min_on_s, 0.0, 10.0)?,
-            chopper_on_pu: f("chopper.on_pu", d.chopper_on_pu, 1.0, 3.0)?,
-            chopper_off_pu: f("chopper.off_pu", d.chopper_off_pu, 1.0, 3.0)?,
-            chopper_r_ohm: f("chopper.r_ohm", d.chopper_r_ohm, 1e-3, 1e6)?,
-            drive_train,
-            wind_m_s: f("wind_m_s", d.wind_m_s, 3.0, 30.0)?,
-        };
-        if plant.chopper_off_pu >= plant.chopper_on_pu {
-            return Err(r.error("chopper.off_pu", ParamErrorKind::Invalid("must be below chopper.on_pu".into())));
-        }
         r.defaulted("hil.enabled", ParamValue::Bool(hil_on));
         let params = r.with_defaults();
         r.finish()?;
@@ -245,4 +203,119 @@ impl System {
             params,
         })
     }
+}
+
+/// The DFIG plant's parameters of system `name`.
+fn dfig_params(r: &ParamReader<'_>, name: &str) -> Result<DfigPlantParams, ParamError> {
+    let d = DfigPlantParams::default();
+    let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(key, Some(default), min, max);
+    let m = d.machine_pu;
+    let machine_pu = DfigPu {
+        rs: f("machine.rs_pu", m.rs, 0.0, 1.0)?,
+        lls: f("machine.lls_pu", m.lls, 1e-4, 10.0)?,
+        lm: f("machine.lm_pu", m.lm, 1e-3, 100.0)?,
+        rr: f("machine.rr_pu", m.rr, 1e-6, 1.0)?,
+        llr: f("machine.llr_pu", m.llr, 1e-4, 10.0)?,
+        pole_pairs: f("machine.pole_pairs", m.pole_pairs, 1.0, 50.0)?,
+    };
+    let dt = d.drive_train;
+    let drive_train = crate::plant::drive_train::DriveTrainParams {
+        h_turbine_s: f("drive_train.h_turbine_s", dt.h_turbine_s, 1e-3, 100.0)?,
+        h_generator_s: f("drive_train.h_generator_s", dt.h_generator_s, 1e-3, 100.0)?,
+        stiffness_pu_per_rad: f("drive_train.stiffness_pu_per_rad", dt.stiffness_pu_per_rad, 1e-3, 1e3)?,
+        damping_pu: f("drive_train.damping_pu", dt.damping_pu, 0.0, 100.0)?,
+        base_rad_s: dt.base_rad_s,
+    };
+    let pair = |key: &str, default: [f64; 2]| -> Result<[f64; 2], ParamError> {
+        let v = r.opt_f64_array(key, Some(2))?.unwrap_or(default.to_vec());
+        r.ensure(v.iter().all(|x| *x >= 0.0), key, format!("{v:?}"), "two gains >= 0 [kp, ki]")?;
+        Ok([v[0], v[1]])
+    };
+    let feeder = if name == "windfarm_25kv" {
+        Some(FeederParams {
+            v_rms_ll_v: f("feeder.v_rms_ll_v", 25e3, 1e3, 1e6)?,
+            length_km: f("feeder.length_km", 30.0, 0.01, 1e3)?,
+            line_r_ohm_per_km: f("feeder.r_ohm_per_km", 0.1153, 0.0, 10.0)?,
+            line_l_h_per_km: f("feeder.l_h_per_km", 1.05e-3, 1e-6, 1.0)?,
+            line_c_f_per_km: f("feeder.c_f_per_km", 0.0, 0.0, 1e-3)?,
+            load_p_w: f("feeder.load_p_w", 2.0e6, 0.0, 1e9)?,
+            load_q_var: f("feeder.load_q_var", 0.5e6, 0.0, 1e9)?,
+            hv_transformer_x_pu: f("feeder.grid_transformer_x_pu", 0.08, 1e-4, 1.0)?,
+            hv_transformer_r_pu: f("feeder.grid_transformer_r_pu", 0.008, 0.0, 1.0)?,
+        })
+    } else {
+        None
+    };
+    if let Some(fd) = &feeder {
+        r.ensure(fd.load_p_w > 0.0, "feeder.load_p_w", fd.load_p_w, "a positive load [W]")?;
+    }
+    let plant = DfigPlantParams {
+        feeder,
+        rating_va: f("rating_va", d.rating_va, 1e3, 1e9)?,
+        v_rms_ll_v: f("v_rms_ll_v", d.v_rms_ll_v, 1.0, 1e6)?,
+        frequency_hz: f("frequency_hz", d.frequency_hz, 1.0, 1000.0)?,
+        machine_pu,
+        short_circuit_ratio: f("grid.short_circuit_ratio", d.short_circuit_ratio, 1.01, 1e6)?,
+        grid_x_over_r: f("grid.x_over_r", d.grid_x_over_r, 0.1, 1e3)?,
+        transformer_x_pu: f("transformer.x_pu", d.transformer_x_pu, 1e-4, 1.0)?,
+        transformer_r_pu: f("transformer.r_pu", d.transformer_r_pu, 0.0, 1.0)?,
+        converter_fraction: f("converter.rating_fraction", d.converter_fraction, 0.05, 1.0)?,
+        turns_ratio: f("converter.turns_ratio", d.turns_ratio, 0.01, 10.0)?,
+        dc_link_v: f("dc_link.v_v", d.dc_link_v, 1.0, 1e5)?,
+        dc_link_c_f: f("dc_link.c_f", d.dc_link_c_f, 1e-6, 10.0)?,
+        max_modulation: f("converter.max_modulation", d.max_modulation, 0.1, 1.2)?,
+        gsc_choke_l_pu: f("gsc.choke_l_pu", d.gsc_choke_l_pu, 1e-3, 5.0)?,
+        gsc_choke_r_pu: f("gsc.choke_r_pu", d.gsc_choke_r_pu, 0.0, 1.0)?,
+        gsc_current_pi: pair("gsc.current_pi", d.gsc_current_pi)?,
+        gsc_dc_pi: pair("gsc.dc_voltage_pi", d.gsc_dc_pi)?,
+        q_ref_pu: f("q_ref_pu", d.q_ref_pu, -1.0, 1.0)?,
+        fault_r_ohm: f("fault_r_ohm", d.fault_r_ohm, 1e-6, 1e6)?,
+        rated_speed_pu: f("rated_speed_pu", d.rated_speed_pu, 0.8, 1.5)?,
+        crowbar_r_pu: f("crowbar.r_pu", d.crowbar_r_pu, 1e-3, 10.0)?,
+        crowbar_trigger_current_pu: f("crowbar.trigger_current_pu", d.crowbar_trigger_current_pu, 0.5, 20.0)?,
+        crowbar_trigger_dc_pu: f("crowbar.trigger_dc_pu", d.crowbar_trigger_dc_pu, 1.0, 3.0)?,
+        crowbar_release_current_pu: f("crowbar.release_current_pu", d.crowbar_release_current_pu, 0.1, 20.0)?,
+        crowbar_min_on_s: f("crowbar.min_on_s", d.crowbar_min_on_s, 0.0, 10.0)?,
+        chopper_on_pu: f("chopper.on_pu", d.chopper_on_pu, 1.0, 3.0)?,
+        chopper_off_pu: f("chopper.off_pu", d.chopper_off_pu, 1.0, 3.0)?,
+        chopper_r_ohm: f("chopper.r_ohm", d.chopper_r_ohm, 1e-3, 1e6)?,
+        drive_train,
+        wind_m_s: f("wind_m_s", d.wind_m_s, 3.0, 30.0)?,
+    };
+    if plant.chopper_off_pu >= plant.chopper_on_pu {
+        return Err(r.error("chopper.off_pu", ParamErrorKind::Invalid("must be below chopper.on_pu".into())));
+    }
+    Ok(plant)
+}
+
+/// The feeder plant's parameters (system `ieee34`).
+fn feeder_params(r: &ParamReader<'_>) -> Result<FeederPlantParams, ParamError> {
+    let script = r.opt_string("feeder.script")?.unwrap_or("data/ieee34/opendss_34bus/Run_IEEE34Mod2.dss");
+    r.defaulted("feeder.script", ParamValue::String(script.to_string()));
+    let hold = match r.value("feeder.hold_taps") {
+        None => false,
+        Some(ParamValue::Bool(b)) => *b,
+        Some(v) => {
+            return Err(r.error(
+                "feeder.hold_taps",
+                ParamErrorKind::WrongType { expected: "bool".into(), found: format!("{} {v}", v.type_name()) },
+            ))
+        }
+    };
+    r.defaulted("feeder.hold_taps", ParamValue::Bool(hold));
+    let d = TapSettings::default();
+    let fault_bus = r.opt_string("fault_bus")?.unwrap_or("890").to_ascii_lowercase();
+    r.defaulted("fault_bus", ParamValue::String(fault_bus.clone()));
+    Ok(FeederPlantParams {
+        script: PathBuf::from(script),
+        frequency_hz: r.f64_in("frequency_hz", Some(60.0), 1.0, 1000.0)?,
+        taps: TapSettings {
+            hold,
+            tap_delay_s: r.f64_in("feeder.tap_delay_s", Some(d.tap_delay_s), 0.0, 3600.0)?,
+            step_pu: r.f64_in("feeder.tap_step_pu", Some(d.step_pu), 1e-4, 0.1)?,
+            max_tap: r.usize_in("feeder.max_tap", d.max_tap as usize, 1, 64)? as i32,
+        },
+        fault_bus,
+        fault_r_ohm: r.f64_in("fault_r_ohm", Some(1e-3), 1e-6, 1e6)?,
+    })
 }
