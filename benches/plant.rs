@@ -2,6 +2,10 @@
 //! 100 times faster than real time in process). Prints the real-time factor of a 10 s run per
 //! controller, then criterion figures for one step of each stage.
 //!
+//! The IEEE 34-bus feeder (issue 6 target: `ieee34_dfig` at 50 us at least 20 times faster than
+//! real time): the feeder alone, and how the cost of a network step grows with its nodes (a
+//! radial chain of coupled three-phase pi sections).
+//!
 //! Run: `cargo bench --bench plant`; add `--features profiling` for the per-stage breakdown.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -48,8 +52,71 @@ fn real_time_factors() {
     }
 }
 
+fn feeder_real_time_factor() {
+    use t2grid::plant::feeder::emt::TapSettings;
+    use t2grid::plant::feeder_plant::{FeederPlant, FeederPlantParams};
+    let params = FeederPlantParams {
+        script: "data/ieee34/opendss_34bus/Run_IEEE34Mod2.dss".into(),
+        frequency_hz: 60.0,
+        taps: TapSettings::default(),
+        fault_bus: "890".into(),
+        fault_r_ohm: 1e-3,
+    };
+    let mut p = FeederPlant::new(&params, 50e-6).unwrap();
+    let steps = 40_000;
+    let start = std::time::Instant::now();
+    for _ in 0..steps {
+        p.step().unwrap();
+    }
+    let wall = start.elapsed().as_secs_f64();
+    println!(
+        "ieee34 feeder alone, 2 s at 50 us: {wall:.3} s wall, {:.1}x faster than real time, {:.2} us per step ({} nodes)",
+        2.0 / wall,
+        wall / steps as f64 * 1e6,
+        p.network().node_count()
+    );
+}
+
+/// Per-step cost of a radial chain of `sections` coupled three-phase pi sections behind a
+/// source [us]: how a network step grows with its nodes.
+fn chain_step_us(sections: usize) -> f64 {
+    use t2grid::plant::components::{CoupledRl, CoupledShunt, Resistor, ThreePhaseSource};
+    use t2grid::plant::network::{NetworkBuilder, GROUND};
+    let mut b = NetworkBuilder::new();
+    let mut bus = b.bus3("0");
+    b.add(ThreePhaseSource::new("src", bus, 24.9e3, 60.0, 0.0, 0.1, 1e-3).unwrap());
+    let r = [0.3, 0.1, 0.1, 0.1, 0.3, 0.1, 0.1, 0.1, 0.3];
+    let l = [2e-3, 0.8e-3, 0.7e-3, 0.8e-3, 2e-3, 0.8e-3, 0.7e-3, 0.8e-3, 2e-3];
+    let c = [10e-9, -2e-9, -1e-9, -2e-9, 10e-9, -2e-9, -1e-9, -2e-9, 10e-9];
+    for k in 1..=sections {
+        let next = b.bus3(&k.to_string());
+        let ports = (0..3).map(|p| vec![(bus[p], 1.0), (next[p], -1.0)]).collect();
+        b.add(CoupledRl::new(format!("l{k}"), ports, &r, &l).unwrap());
+        b.add(CoupledShunt::new(format!("c{k}"), &next, &c).unwrap());
+        for (p, n) in next.iter().enumerate() {
+            b.add(Resistor::new(format!("load{k}.{p}"), *n, GROUND, 2000.0).unwrap());
+        }
+        bus = next;
+    }
+    let mut net = b.build(50e-6).unwrap();
+    let steps = 20_000;
+    let start = std::time::Instant::now();
+    for _ in 0..steps {
+        net.step().unwrap();
+    }
+    start.elapsed().as_secs_f64() / steps as f64 * 1e6
+}
+
 fn plant(c: &mut Criterion) {
     real_time_factors();
+    feeder_real_time_factor();
+    for sections in [5, 10, 20, 40, 80] {
+        println!(
+            "radial chain of {sections} pi sections ({} nodes): {:.2} us per step",
+            3 * (sections + 1),
+            chain_step_us(sections)
+        );
+    }
     let mut p = DfigPlant::new(DfigPlantParams::default(), 50e-6).unwrap();
     let u = p.steady_rotor_command();
     p.set_rotor_command(u);

@@ -123,7 +123,7 @@ impl FeederLoad {
         let back = self.quarter_steps;
         let (k, frac) = (back.floor() as usize, back.fract());
         // ring[head] is the previous step's sample (t - dt); at(j) is t - (j + 1) dt.
-        let at = |j: usize| self.ring[(self.head + n - j) % n];
+        let at = |j: usize| self.ring[if self.head >= j { self.head - j } else { self.head + n - j }];
         let delayed = at(k.max(1) - 1) * (1.0 - frac) + at(k) * frac;
         (u * u + delayed * delayed).sqrt() / (SQRT_2 * self.v_base_v)
     }
@@ -194,7 +194,7 @@ impl Component for FeederLoad {
     fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
         let u = sol.v(self.a) - sol.v(self.b);
         let v_pu = self.magnitude_pu(u);
-        self.head = (self.head + 1) % self.ring.len();
+        self.head = if self.head + 1 == self.ring.len() { 0 } else { self.head + 1 };
         self.ring[self.head] = u;
         if !self.closed(ctx.switches) {
             self.reset_reactive(u, 0.0);

@@ -248,6 +248,16 @@ impl FeederCircuit {
                 }
             }
         }
+        // One shunt per node set: the charging of every line end at a bus (and its capacitor
+        // bank) is a single coupled capacitance there, one companion instead of several.
+        let mut merged: Vec<Shunt> = Vec::new();
+        for sh in shunts.drain(..) {
+            match merged.iter_mut().find(|m| m.nodes == sh.nodes) {
+                Some(m) => m.c_f.iter_mut().zip(&sh.c_f).for_each(|(a, b)| *a += b),
+                None => merged.push(Shunt { name: format!("shunt.{}", sh.name), ..sh }),
+            }
+        }
+        let mut shunts = merged;
         for c in &data.capacitors {
             let nodes = terminal_nodes(&c.terminal);
             // kvar at rated kV across the bank: per phase C = Q / (w V_LL^2) for a wye bank.

@@ -102,12 +102,15 @@ impl LinearSolver for DenseInverse {
     }
 }
 
-/// The factors of one switch state: the explicit inverse for small networks, LU above.
+/// The factors of one switch state: the explicit inverse for small networks, sparse LU above,
+/// dense LU with partial pivoting when a matrix needs pivoting.
 #[derive(Debug, Clone)]
 pub enum Factors {
     /// `n <= INVERSE_MAX_NODES`.
     Inverse(DenseInverse),
     /// Larger networks.
+    Sparse(super::sparse::SparseLu),
+    /// Larger networks whose matrix needs pivoting.
     Lu(DenseLu),
 }
 
@@ -119,13 +122,16 @@ impl LinearSolver for Factors {
         if n <= INVERSE_MAX_NODES {
             DenseInverse::factorize(n, matrix).map(Self::Inverse)
         } else {
-            DenseLu::factorize(n, matrix).map(Self::Lu)
+            super::sparse::SparseLu::factorize(n, matrix)
+                .map(Self::Sparse)
+                .or_else(|_| DenseLu::factorize(n, matrix).map(Self::Lu))
         }
     }
 
     fn solve(&self, rhs: &[f64], x: &mut [f64]) {
         match self {
             Self::Inverse(f) => f.solve(rhs, x),
+            Self::Sparse(f) => f.solve(rhs, x),
             Self::Lu(f) => f.solve(rhs, x),
         }
     }

@@ -23,8 +23,10 @@
 //! ```
 
 mod lu;
+mod sparse;
 
 pub use lu::{DenseInverse, DenseLu, Factors, LinearSolver, INVERSE_MAX_NODES};
+pub use sparse::SparseLu;
 
 use super::error::{PlantError, PlantErrorKind};
 use std::any::Any;
