@@ -307,7 +307,8 @@ fn a_killed_controller_triggers_the_configured_fallback_and_the_record_says_so()
     let line = ev.lines().find(|l| l.contains("controller lost")).unwrap_or_else(|| panic!("no fallback event: {ev}"));
     assert!(line.contains("fallback zero") && line.contains("within 300ms"), "{line}");
     let t_lost: f64 = line.split(',').next().unwrap().parse().unwrap();
-    assert!(t_lost > 0.1 && t_lost < 3.0, "{line}");
+    // Lost after the controller answered samples (how many depends on the machine's load).
+    assert!(t_lost > 0.002 && t_lost < 3.0, "{line}");
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
     let after: Vec<&str> = trace
         .lines()

@@ -335,8 +335,8 @@ pub fn run_compare(a: CompareArgs) -> Result<()> {
 
 #[derive(Debug, Args)]
 pub struct ReproduceArgs {
-    /// The chapter to reproduce (ch3).
-    #[arg(value_parser = ["ch3"])]
+    /// The chapter to reproduce: ch3 (the DFIG alone) or ch4 (the DFIG on the IEEE 34-bus feeder).
+    #[arg(value_parser = ["ch3", "ch4"])]
     chapter: String,
     /// Output directory (default out/reproduce_CHAPTER).
     #[arg(long)]
@@ -398,32 +398,39 @@ fn compare(scenario_name: &str, out: &Path, bags_on: bool) -> Result<String> {
         "P settling",
         "ISE",
     ];
-    let units =
-        ["[pu] ours|thesis", "[pu] ours|thesis", "[s] ours|thesis", "[s] ours|thesis", "[pu]", "[s]", "[pu2 s]"];
+    let units = [
+        "[pu] ours|thesis",
+        "[pu] ours|thesis",
+        "[s] ours|thesis",
+        "[s] ours|thesis",
+        "[pu]",
+        "[s] ours|thesis",
+        "[pu2 s]",
+    ];
     for h in [head, units] {
         table.push_str(&format!(
-            "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13}{:>13}{:>10}\n",
+            "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13}{:>17}{:>10}\n",
             "", h[0], h[1], h[2], h[3], h[4], h[5], h[6]
         ));
     }
-    let mut csv = String::from("controller,voltage_during_fault_pu,thesis_voltage_pu,dc_link_peak_pu,thesis_dc_link_peak_pu,stator_current_settling_s,thesis_stator_settling_s,rotor_current_settling_s,thesis_rotor_settling_s,rotor_current_peak_pu,power_settling_s,ise\n");
+    let mut csv = String::from("controller,voltage_during_fault_pu,thesis_voltage_pu,dc_link_peak_pu,thesis_dc_link_peak_pu,stator_current_settling_s,thesis_stator_settling_s,rotor_current_settling_s,thesis_rotor_settling_s,rotor_current_peak_pu,power_settling_s,thesis_power_settling_s,ise\n");
     let mut json = Vec::new();
     for (kind, m, _) in &rows {
         let t = thesis_values(&scenario.name, kind.name());
         let th = |i: usize| fmt(t[i]);
         table.push_str(&format!(
-            "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13.3}{:>13}{:>10.4}\n",
+            "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13.3}{:>17}{:>10.4}\n",
             kind.name(),
             format!("{}|{}", fmt(m.voltage_during_fault_pu), th(0)),
             format!("{:.3}|{}", m.dc_link_peak_pu, th(1)),
             format!("{}|{}", fmt(m.stator_current_settling_s), th(2)),
             format!("{}|{}", fmt(m.rotor_current_settling_s), th(3)),
             m.rotor_current_peak_pu,
-            fmt(m.power_settling_s),
+            format!("{}|{}", fmt(m.power_settling_s), th(4)),
             m.ise
         ));
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             kind.name(),
             fmt(m.voltage_during_fault_pu),
             th(0),
@@ -435,6 +442,7 @@ fn compare(scenario_name: &str, out: &Path, bags_on: bool) -> Result<String> {
             th(3),
             m.rotor_current_peak_pu,
             fmt(m.power_settling_s),
+            th(4),
             m.ise
         ));
         json.push(serde_json::json!({"controller": kind.name(), "metrics": m, "thesis": t}));

@@ -169,16 +169,23 @@ impl RideThroughCurve {
 /// the comparison table: voltage during the fault, DC link peak, stator and rotor current
 /// settling times. Table 3.4 for the three-phase fault, §3.5.1 for the remote sag; `None` where
 /// the thesis gives no number.
-pub fn thesis_values(scenario: &str, controller: &str) -> [Option<f64>; 4] {
+pub fn thesis_values(scenario: &str, controller: &str) -> [Option<f64>; 5] {
+    // Chapter 4 gives the DC link in kV over a 1.5 kV steady state (1.73 kV is 15.4 % above it)
+    // and the power oscillations' duration; "> 23 s" is entered as 23.
+    let ch4_dc = |kv: f64| Some(kv / 1.5);
     match (scenario, controller) {
-        ("ch3_three_phase_fault", "pi") => [Some(0.10), Some(1.342), Some(0.66), Some(0.76)],
-        ("ch3_three_phase_fault", "t1") => [Some(0.13), Some(1.341), Some(0.36), Some(0.46)],
-        ("ch3_three_phase_fault", "it2") => [Some(0.15), Some(1.340), Some(0.18), Some(0.26)],
-        ("ch3_remote_sag", "t1") => [Some(0.85), None, None, None],
-        ("ch3_remote_sag", "it2") => [Some(0.86), None, None, None],
-        ("ch3_slg_fault", "pi") => [None, Some(1.09), None, None],
-        ("ch3_slg_fault", "it2") => [None, Some(1.035), None, None],
-        _ => [None; 4],
+        ("ch3_three_phase_fault", "pi") => [Some(0.10), Some(1.342), Some(0.66), Some(0.76), None],
+        ("ch3_three_phase_fault", "t1") => [Some(0.13), Some(1.341), Some(0.36), Some(0.46), None],
+        ("ch3_three_phase_fault", "it2") => [Some(0.15), Some(1.340), Some(0.18), Some(0.26), None],
+        ("ch3_remote_sag", "t1") => [Some(0.85), None, None, None, None],
+        ("ch3_remote_sag", "it2") => [Some(0.86), None, None, None, None],
+        ("ch3_slg_fault", "pi") => [None, Some(1.09), None, None, None],
+        ("ch3_slg_fault", "it2") => [None, Some(1.035), None, None, None],
+        ("ch4_three_phase_fault", "t1") => [None, ch4_dc(1.73), None, None, Some(23.0)],
+        ("ch4_three_phase_fault", "it2") => [None, ch4_dc(1.65), None, None, Some(17.0)],
+        ("ch4_wind_step", "t1") => [None, None, None, None, Some(20.0)],
+        ("ch4_wind_step", "it2") => [None, None, None, None, Some(15.0)],
+        _ => [None; 5],
     }
 }
 

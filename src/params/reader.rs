@@ -53,6 +53,17 @@ impl<'a> ParamReader<'a> {
         self.error(key, ParamErrorKind::Missing { expected: expected.into() })
     }
 
+    /// A bool with a default (recorded as the node's declared value).
+    pub fn bool_or(&self, key: &str, default: bool) -> Result<bool, ParamError> {
+        let b = match self.value(key) {
+            None => default,
+            Some(ParamValue::Bool(b)) => *b,
+            Some(v) => return Err(self.wrong(key, "bool", v)),
+        };
+        self.defaulted(key, ParamValue::Bool(b));
+        Ok(b)
+    }
+
     /// An optional finite double.
     pub fn opt_f64(&self, key: &str) -> Result<Option<f64>, ParamError> {
         match self.value(key) {

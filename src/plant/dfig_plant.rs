@@ -10,11 +10,15 @@
 //! control is the PLL's (stator-voltage oriented).
 
 use super::components::{
-    abc_of, alpha_beta, dq_to_abc, expj, AveragedConverter, Breaker, Capacitor, Cplx, Dfig, DfigParams, DfigPu, Fault,
-    FaultClearing, FaultKind, SeriesRl, ThreePhaseSource,
+    abc_of, alpha_beta, dq_to_abc, expj, AveragedConverter, Breaker, Capacitor, CoupledRl, Cplx, Dfig, DfigParams,
+    DfigPu, Fault, FaultClearing, FaultKind, SeriesRl, ThreePhaseSource,
 };
 use super::drive_train::{DriveTrain, DriveTrainParams};
 use super::error::{check, PlantError, PlantErrorKind};
+use super::feeder::emt::FeederNetwork;
+use super::feeder::powerflow::{self, Injection};
+use super::feeder::{FeederCircuit, FeederData};
+use super::feeder_plant::FeederPlantParams;
 use super::network::{Handle, Network, NetworkBuilder, NodeId, SwitchId, GROUND};
 use super::pll::Pll;
 use super::turbine::{Mppt, PitchController, Turbine};
@@ -84,6 +88,11 @@ pub struct DfigPlantParams {
     /// The MATLAB study's 25 kV feeder with its load between the transformer and the grid
     /// (`None`: the transformer connects straight to the grid, as in `smib`).
     pub feeder: Option<FeederParams>,
+    /// The IEEE 34-bus feeder as the grid (chapter 4): the DFIG's transformer at one of its
+    /// buses, the feeder's source in place of the Thevenin grid.
+    pub ieee34: Option<Ieee34Connection>,
+    /// Mechanical power at the base wind speed on the MPPT curve [pu of the rating] (0.73).
+    pub power_at_base_wind_pu: f64,
     /// Drive train.
     pub drive_train: DriveTrainParams,
     /// Initial wind speed [m/s] (12).
@@ -122,6 +131,8 @@ impl Default for DfigPlantParams {
             chopper_off_pu: 1.05,
             chopper_r_ohm: 2.0,
             feeder: None,
+            ieee34: None,
+            power_at_base_wind_pu: 0.73,
             drive_train: DriveTrainParams::default(),
             wind_m_s: 12.0,
         }
@@ -150,6 +161,18 @@ pub struct FeederParams {
     pub hv_transformer_x_pu: f64,
     /// Grid transformer resistance [pu of the rating].
     pub hv_transformer_r_pu: f64,
+}
+
+/// Where the DFIG joins the IEEE 34-bus feeder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ieee34Connection {
+    /// The feeder (its data, taps, fault bus and resistance).
+    pub feeder: FeederPlantParams,
+    /// The bus the transformer's high side joins (`848`).
+    pub bus: String,
+    /// High-side rated voltage of the DFIG's transformer [V rms line to line] (24.9 kV): both
+    /// windings grounded wye, so the feeder sees no phase shift.
+    pub hv_v_rms_ll_v: f64,
 }
 
 /// Per-unit bases of the machine (peak phase quantities: `P = v_d i_d + v_q i_q` in pu).
@@ -214,6 +237,8 @@ pub struct DfigPlant {
     fault_slg: Handle<Fault>,
     /// The feeder load's breaker, when the system has a feeder.
     load_breaker: Option<SwitchId>,
+    /// The IEEE 34-bus feeder, when it is the grid.
+    ieee34: Option<FeederNetwork>,
     clearing: FaultClearing,
     crowbar: SwitchId,
     crowbar_since_s: Option<f64>,
@@ -262,40 +287,40 @@ impl DfigPlant {
         let w = TAU * p.frequency_hz;
         let bases = Bases { v, i, z: v / i, w, s: p.rating_va };
         let machine = DfigParams::from_pu(p.rating_va, p.v_rms_ll_v, p.frequency_hz, p.machine_pu);
-        let turbine = Turbine { base_speed_pu: p.rated_speed_pu, ..Turbine::default() };
+        let turbine = Turbine {
+            base_speed_pu: p.rated_speed_pu,
+            power_at_base_wind_pu: p.power_at_base_wind_pu,
+            ..Turbine::default()
+        };
         let mppt = Mppt {
             speeds_pu: [0.7, 0.71, p.rated_speed_pu, p.rated_speed_pu + 0.01],
             power_c_pu: turbine.power_at_base_wind_pu,
         };
         mppt.validate()?;
 
-        // Operating point: optimal speed for the wind, MPPT power, Q reference; stator at 1 pu.
+        // Operating point: optimal speed for the wind, MPPT power, Q reference.
         let speed = (p.rated_speed_pu * p.wind_m_s / turbine.base_wind_m_s).clamp(0.72, p.rated_speed_pu);
-        let p_total = mppt.power_pu(speed);
-        let slip = 1.0 - speed;
         let lp = &p.machine_pu;
-        let (ls, lr, lm) = (lp.lls + lp.lm, lp.llr + lp.lm, lp.lm);
-        let v_s = Cplx::new(1.0, 0.0);
-        let i_r = rotor_reference(lp, v_s, p_total / (1.0 - slip), p.q_ref_pu);
-        // Stator current from v_s = R_s i_s + j psi_s, psi_s = L_s i_s + L_m i_r (pu, w = 1).
-        let i_s = (v_s - Cplx::new(0.0, lm) * i_r) / Cplx::new(lp.rs, ls);
-        let psi_r = i_r * lr + i_s * lm;
-        let v_r = i_r * lp.rr + Cplx::new(0.0, slip) * psi_r;
-        let p_rotor = (v_r * i_r.conj()).re; // into the rotor
-                                             // Grid-side converter delivers what the rotor draws from the DC link (into the bus).
-        let i_g = Cplx::new(-p_rotor / v_s.re, 0.0);
-        // Walk from the stator bus to the grid with phasors (pu, currents towards the grid) to
-        // start every branch in the steady state and find the grid EMF.
+        let z_t = Cplx::new(p.transformer_r_pu, p.transformer_x_pu);
+        let op = |v_mag: f64| OperatingPoint::new(lp, &mppt, speed, v_mag, p.q_ref_pu, z_t);
+        // On a feeder the stator voltage is the network's: find the magnitude whose injection
+        // the feeder's power flow answers with the same voltage at the transformer, and the
+        // angle of that voltage (the whole DFIG side is started rotated by it).
+        let (o, rotation, feeder_start) = match &p.ieee34 {
+            None => (op(1.0), Cplx::new(1.0, 0.0), None),
+            Some(c) => {
+                let (o, rotation, circuit, pf) = feeder_operating_point(c, p.frequency_hz, p.rating_va, op)?;
+                (o, rotation, Some((c, circuit, pf)))
+            }
+        };
+        let OperatingPoint { v_s, i_r, i_s, v_r, i_g, i_gen, v_b } = o;
         let z_grid = 1.0 / p.short_circuit_ratio;
         let r_grid = z_grid / (1.0 + p.grid_x_over_r * p.grid_x_over_r).sqrt();
         let z_grid_pu = Cplx::new(r_grid, r_grid * p.grid_x_over_r);
-        let z_t = Cplx::new(p.transformer_r_pu, p.transformer_x_pu);
-        let i_gen = i_g - i_s;
-        let v_b = v_s - z_t * i_gen;
         let mut b = NetworkBuilder::new();
         b.damp_inductors(10.0);
         let stator_bus = b.bus3("stator");
-        let to_abc = |x: Cplx, base: f64| dq_to_abc(x * base, 0.0);
+        let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
         let series = |b: &mut NetworkBuilder, name: &str, from: [NodeId; 3], to: [NodeId; 3], z: Cplx, i: Cplx| {
             let (i0, u0) = (to_abc(i, bases.i), to_abc(z * i, bases.v));
             for k in 0..3 {
@@ -304,90 +329,113 @@ impl DfigPlant {
             }
             Ok::<(), PlantError>(())
         };
-        let bus_b = b.bus3("transformer_hv");
-        series(&mut b, "transformer", stator_bus, bus_b, z_t, i_gen)?;
         let mut load_breaker = None;
-        let (grid_bus, i_out, v_grid) = match &p.feeder {
-            None => (bus_b, i_gen, v_b),
-            Some(f) => {
-                let z_base_mv = f.v_rms_ll_v * f.v_rms_ll_v / p.rating_va;
-                let z_line = Cplx::new(f.line_r_ohm_per_km, w * f.line_l_h_per_km) * (f.length_km / z_base_mv);
-                let half_b = w * f.line_c_f_per_km * f.length_km * z_base_mv / 2.0;
-                let s_load = Cplx::new(f.load_p_w, f.load_q_var) / p.rating_va;
-                // Constant impedance drawing s_load at 1 pu: Z = |V|^2 / S*.
-                let z_load = Cplx::new(1.0, 0.0) / s_load.conj();
-                let i_load = v_b / z_load;
-                let i_cb = v_b * Cplx::new(0.0, half_b);
-                let i_line = i_gen - i_load - i_cb;
-                let bus_a = b.bus3("feeder_grid_end");
-                series(&mut b, "feeder", bus_b, bus_a, z_line, i_line)?;
-                let v_a = v_b - z_line * i_line;
-                let i_ca = v_a * Cplx::new(0.0, half_b);
-                let c_f = half_b / (w * bases.z);
-                let shunts = if c_f > 0.0 {
-                    [(bus_b, v_b, i_cb, "wind_farm"), (bus_a, v_a, i_ca, "grid")].to_vec()
-                } else {
-                    Vec::new()
-                };
-                for (bus, v, i, end) in shunts {
-                    let (v0, i0) = (to_abc(v, bases.v), to_abc(i, bases.i));
-                    for k in 0..3 {
-                        b.add(
-                            Capacitor::new(format!("feeder_c_{end}.{k}"), bus[k], GROUND, c_f)?
-                                .with_initial(v0[k], i0[k]),
-                        );
+        let (grid, ieee34, fault_bus) = if let Some((c, circuit, pf)) = feeder_start {
+            let feeder = FeederNetwork::add(&mut b, circuit, &pf, dt_s, c.feeder.taps)?;
+            let unknown = |what: &'static str, name: &str| {
+                PlantError::new(PlantErrorKind::UnknownName { what, name: name.into() })
+            };
+            let hv = feeder.bus3(&c.bus).ok_or_else(|| unknown("three-phase feeder bus", &c.bus))?;
+            let fault_bus = feeder
+                .bus3(&c.feeder.fault_bus)
+                .ok_or_else(|| unknown("three-phase feeder bus", &c.feeder.fault_bus))?;
+            // Ideal ratio and leakage referred to the machine side: u = v_hv / n - v_stator,
+            // its current into the stator bus (-i_gen).
+            let n = c.hv_v_rms_ll_v / p.v_rms_ll_v;
+            let ports = (0..3).map(|k| vec![(hv[k], 1.0 / n), (stator_bus[k], -1.0)]).collect();
+            let diag = |x: f64| [x, 0.0, 0.0, 0.0, x, 0.0, 0.0, 0.0, x];
+            let (u0, i0) = (to_abc(-z_t * i_gen, bases.v), to_abc(-i_gen, bases.i));
+            b.add(
+                CoupledRl::new("transformer", ports, &diag(z_t.re * bases.z), &diag(z_t.im * bases.z / w))?
+                    .damped()
+                    .with_initial(&u0, &i0),
+            );
+            (feeder.source(), Some(feeder), fault_bus)
+        } else {
+            let bus_b = b.bus3("transformer_hv");
+            series(&mut b, "transformer", stator_bus, bus_b, z_t, i_gen)?;
+            let (grid_bus, i_out, v_grid) = match &p.feeder {
+                None => (bus_b, i_gen, v_b),
+                Some(f) => {
+                    let z_base_mv = f.v_rms_ll_v * f.v_rms_ll_v / p.rating_va;
+                    let z_line = Cplx::new(f.line_r_ohm_per_km, w * f.line_l_h_per_km) * (f.length_km / z_base_mv);
+                    let half_b = w * f.line_c_f_per_km * f.length_km * z_base_mv / 2.0;
+                    let s_load = Cplx::new(f.load_p_w, f.load_q_var) / p.rating_va;
+                    // Constant impedance drawing s_load at 1 pu: Z = |V|^2 / S*.
+                    let z_load = Cplx::new(1.0, 0.0) / s_load.conj();
+                    let i_load = v_b / z_load;
+                    let i_cb = v_b * Cplx::new(0.0, half_b);
+                    let i_line = i_gen - i_load - i_cb;
+                    let bus_a = b.bus3("feeder_grid_end");
+                    series(&mut b, "feeder", bus_b, bus_a, z_line, i_line)?;
+                    let v_a = v_b - z_line * i_line;
+                    let i_ca = v_a * Cplx::new(0.0, half_b);
+                    let c_f = half_b / (w * bases.z);
+                    let shunts = if c_f > 0.0 {
+                        [(bus_b, v_b, i_cb, "wind_farm"), (bus_a, v_a, i_ca, "grid")].to_vec()
+                    } else {
+                        Vec::new()
+                    };
+                    for (bus, v, i, end) in shunts {
+                        let (v0, i0) = (to_abc(v, bases.v), to_abc(i, bases.i));
+                        for k in 0..3 {
+                            b.add(
+                                Capacitor::new(format!("feeder_c_{end}.{k}"), bus[k], GROUND, c_f)?
+                                    .with_initial(v0[k], i0[k]),
+                            );
+                        }
                     }
+                    let load_bus = b.bus3("load");
+                    let sw = b.switch("load_breaker", true);
+                    b.add(Breaker::new(
+                        "load_breaker",
+                        (0..3).map(|k| (bus_b[k], load_bus[k])).collect(),
+                        sw,
+                        1e-6 * bases.z,
+                        1e6 * bases.z,
+                    )?);
+                    let to_ground = [GROUND; 3];
+                    series(&mut b, "load", load_bus, to_ground, z_load, i_load)?;
+                    load_breaker = Some(sw);
+                    let i_hv = i_line - i_ca;
+                    let z_hv = Cplx::new(f.hv_transformer_r_pu, f.hv_transformer_x_pu);
+                    let grid_bus = b.bus3("grid");
+                    series(&mut b, "transformer_grid", bus_a, grid_bus, z_hv, i_hv)?;
+                    (grid_bus, i_hv, v_a - z_hv * i_hv)
                 }
-                let load_bus = b.bus3("load");
-                let sw = b.switch("load_breaker", true);
-                b.add(Breaker::new(
-                    "load_breaker",
-                    (0..3).map(|k| (bus_b[k], load_bus[k])).collect(),
-                    sw,
-                    1e-6 * bases.z,
-                    1e6 * bases.z,
-                )?);
-                let to_ground = [GROUND; 3];
-                series(&mut b, "load", load_bus, to_ground, z_load, i_load)?;
-                load_breaker = Some(sw);
-                let i_hv = i_line - i_ca;
-                let z_hv = Cplx::new(f.hv_transformer_r_pu, f.hv_transformer_x_pu);
-                let grid_bus = b.bus3("grid");
-                series(&mut b, "transformer_grid", bus_a, grid_bus, z_hv, i_hv)?;
-                (grid_bus, i_hv, v_a - z_hv * i_hv)
-            }
+            };
+            let emf = v_grid - z_grid_pu * i_out;
+            let mut source = ThreePhaseSource::new(
+                "grid",
+                grid_bus,
+                p.v_rms_ll_v * emf.norm(),
+                p.frequency_hz,
+                emf.arg(),
+                r_grid * bases.z,
+                r_grid * p.grid_x_over_r * bases.z / w,
+            )?;
+            // The source delivers -i_out into the grid bus, across its own impedance.
+            source.set_initial(to_abc(-i_out, bases.i), to_abc(-z_grid_pu * i_out, bases.v));
+            (b.add(source), None, stator_bus)
         };
-        let emf = v_grid - z_grid_pu * i_out;
-        let mut source = ThreePhaseSource::new(
-            "grid",
-            grid_bus,
-            p.v_rms_ll_v * emf.norm(),
-            p.frequency_hz,
-            emf.arg(),
-            r_grid * bases.z,
-            r_grid * p.grid_x_over_r * bases.z / w,
-        )?;
-        // The source delivers -i_out into the grid bus, across its own impedance.
-        source.set_initial(to_abc(-i_out, bases.i), to_abc(-z_grid_pu * i_out, bases.v));
-        let grid = b.add(source);
+        // The faults: at the DFIG's terminals, or at the feeder's fault bus.
+        let fault_r = p.ieee34.as_ref().map_or(p.fault_r_ohm, |c| c.feeder.fault_r_ohm);
         let switches_3ph = ["a", "b", "c"].map(|ph| b.switch(format!("fault_3ph.{ph}"), false));
-        let fault_3ph =
-            b.add(Fault::new("fault_3ph", stator_bus, FaultKind::ThreePhase, p.fault_r_ohm, &switches_3ph)?);
+        let fault_3ph = b.add(Fault::new("fault_3ph", fault_bus, FaultKind::ThreePhase, fault_r, &switches_3ph)?);
         let switch_slg = b.switch("fault_slg.a", false);
-        let fault_slg =
-            b.add(Fault::new("fault_slg", stator_bus, FaultKind::LineToGround(0), p.fault_r_ohm, &[switch_slg])?);
+        let fault_slg = b.add(Fault::new("fault_slg", fault_bus, FaultKind::LineToGround(0), fault_r, &[switch_slg])?);
         let crowbar = b.switch("crowbar", false);
         let mut m =
             Dfig::new("dfig", stator_bus, machine, speed * w)?.with_crowbar(crowbar, p.crowbar_r_pu * bases.z)?;
-        m.rotor_voltage = v_r * bases.v;
-        m.set_steady_state(v_s * bases.v);
+        m.rotor_voltage = v_r * rotation * bases.v;
+        m.set_steady_state(v_s * rotation * bases.v);
         let dfig = b.add(m);
         let conv_z = bases.z / p.converter_fraction;
         let mut conv =
             AveragedConverter::new("gsc", stator_bus, p.gsc_choke_r_pu * conv_z, p.gsc_choke_l_pu * conv_z / w)?;
         let z_choke = Cplx::new(p.gsc_choke_r_pu, p.gsc_choke_l_pu) / p.converter_fraction;
         let e_g = v_s + z_choke * i_g;
-        conv.set_initial(dq_to_abc(v_s * bases.v, 0.0), dq_to_abc(e_g * bases.v, 0.0), dq_to_abc(i_g * bases.i, 0.0));
+        conv.set_initial(to_abc(v_s, bases.v), to_abc(e_g, bases.v), to_abc(i_g, bases.i));
         let gsc = b.add(conv);
         let net = b.build(dt_s)?;
 
@@ -407,10 +455,11 @@ impl DfigPlant {
             fault_slg,
             clearing: FaultClearing::default(),
             load_breaker,
+            ieee34,
             crowbar,
             crowbar_since_s: None,
             chopper_on: false,
-            pll: Pll::new(p.frequency_hz, 0.0),
+            pll: Pll::new(p.frequency_hz, rotation.arg()),
             turbine,
             mppt,
             pitch: PitchController::new(3.0, 30.0, p.rated_speed_pu + 0.01, 45.0, 2.0),
@@ -469,13 +518,14 @@ impl DfigPlant {
         Ok(())
     }
 
-    /// Open or close a breaker of the system (`load_breaker`).
+    /// Open or close a breaker of the system (`load_breaker`; on the IEEE feeder `load.NAME`).
     pub fn set_breaker(&mut self, name: &str, closed: bool) -> Result<(), PlantError> {
-        match (name, self.load_breaker) {
-            ("load_breaker", Some(s)) => {
+        match (name, self.load_breaker, &self.ieee34) {
+            ("load_breaker", Some(s), _) => {
                 self.net.set_switch(s, closed);
                 Ok(())
             }
+            (_, _, Some(feeder)) => feeder.set_load(&mut self.net, name, closed),
             _ => Err(PlantError::new(PlantErrorKind::UnknownName { what: "breaker", name: name.into() })),
         }
     }
@@ -492,12 +542,18 @@ impl DfigPlant {
 
     /// Every breaker and fault of the system with its state (a fault is closed while any phase
     /// of it conducts).
-    pub fn breaker_states(&self) -> impl Iterator<Item = (&'static str, bool)> + '_ {
+    pub fn breaker_states(&self) -> impl Iterator<Item = (&str, bool)> + '_ {
         let state = self.net.switches();
         let fault = |h: Handle<Fault>| FaultClearing::applied(&self.net, h);
         [("fault_3ph", fault(self.fault_3ph)), ("fault_slg", fault(self.fault_slg))]
             .into_iter()
             .chain(self.load_breaker.map(|s| ("load_breaker", state.closed(s))))
+            .chain(self.ieee34.iter().flat_map(|f| f.load_states(&self.net)))
+    }
+
+    /// The IEEE feeder, when it is the grid (bus phasors, taps).
+    pub fn feeder_mut(&mut self) -> Option<&mut FeederNetwork> {
+        self.ieee34.as_mut()
     }
 
     /// Scale the grid EMF (1 nominal, 0.85 for a 0.15 pu sag).
@@ -551,6 +607,9 @@ impl DfigPlant {
     pub fn step(&mut self) -> Result<(), PlantError> {
         crate::timed!(crate::profiling::Stage::PlantControls, self.controls_before_step());
         self.net.step()?;
+        if let Some(feeder) = &mut self.ieee34 {
+            feeder.after_step(&mut self.net);
+        }
         crate::timed!(crate::profiling::Stage::PlantControls, self.controls_after_step())
     }
 
@@ -674,6 +733,82 @@ impl DfigPlant {
     pub fn stator_bus(&self) -> [NodeId; 3] {
         self.stator_bus
     }
+}
+
+/// The steady state the plant starts in, per unit in the PLL frame (stator voltage on the d
+/// axis), currents towards the grid where named `i_gen`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OperatingPoint {
+    v_s: Cplx,
+    i_r: Cplx,
+    i_s: Cplx,
+    v_r: Cplx,
+    /// Grid-side converter current into the stator bus.
+    i_g: Cplx,
+    /// Current from the stator bus towards the grid (through the transformer).
+    i_gen: Cplx,
+    /// Voltage behind the transformer's leakage (its grid side, referred).
+    v_b: Cplx,
+}
+
+impl OperatingPoint {
+    /// MPPT power at `speed_pu`, reactive power `q_ref_pu`, stator voltage `v_mag` on the d axis.
+    fn new(lp: &DfigPu, mppt: &Mppt, speed_pu: f64, v_mag: f64, q_ref_pu: f64, z_t: Cplx) -> Self {
+        let p_total = mppt.power_pu(speed_pu);
+        let slip = 1.0 - speed_pu;
+        let (ls, lr, lm) = (lp.lls + lp.lm, lp.llr + lp.lm, lp.lm);
+        let v_s = Cplx::new(v_mag, 0.0);
+        let i_r = rotor_reference(lp, v_s, p_total / (1.0 - slip), q_ref_pu);
+        // Stator current from v_s = R_s i_s + j psi_s, psi_s = L_s i_s + L_m i_r (pu, w = 1).
+        let i_s = (v_s - Cplx::new(0.0, lm) * i_r) / Cplx::new(lp.rs, ls);
+        let psi_r = i_r * lr + i_s * lm;
+        let v_r = i_r * lp.rr + Cplx::new(0.0, slip) * psi_r;
+        let p_rotor = (v_r * i_r.conj()).re; // into the rotor
+                                             // The grid-side converter delivers what the rotor draws from the DC link (into the bus).
+        let i_g = Cplx::new(-p_rotor / v_s.re, 0.0);
+        let i_gen = i_g - i_s;
+        Self { v_s, i_r, i_s, v_r, i_g, i_gen, v_b: v_s - z_t * i_gen }
+    }
+}
+
+/// The DFIG's operating point on the IEEE feeder and the feeder's power flow with it: the
+/// stator voltage magnitude is iterated until the power flow, with the DFIG's injection at its
+/// bus, gives the voltage the operating point assumed there; the rotation takes the PLL frame
+/// to the feeder's angle.
+fn feeder_operating_point(
+    c: &Ieee34Connection,
+    frequency_hz: f64,
+    rating_va: f64,
+    op: impl Fn(f64) -> OperatingPoint,
+) -> Result<(OperatingPoint, Cplx, FeederCircuit, powerflow::PowerFlow), PlantError> {
+    let fail = |e: &dyn std::fmt::Display| PlantError::new(PlantErrorKind::Feeder(e.to_string()));
+    let data = FeederData::load(&c.feeder.script).map_err(|e| fail(&e))?;
+    let mut circuit = FeederCircuit::new(&data, frequency_hz).map_err(|e| fail(&e))?;
+    let nodes: Vec<usize> = (1..=3).map(|ph| circuit.node(&c.bus, ph)).collect::<Option<_>>().ok_or_else(|| {
+        PlantError::new(PlantErrorKind::UnknownName { what: "three-phase feeder bus", name: c.bus.clone() })
+    })?;
+    let base = circuit.v_base_ln_v[nodes[0]];
+    let mut v_mag = 1.0;
+    for _ in 0..50 {
+        let o = op(v_mag);
+        // Power delivered into the feeder bus, per phase [VA].
+        let s_phase = o.v_b * o.i_gen.conj() * (rating_va / 3.0);
+        let injections: Vec<Injection> = nodes.iter().map(|&node| Injection { node, s_va: s_phase }).collect();
+        let taps = &c.feeder.taps;
+        let pf = if taps.settle {
+            powerflow::settle_taps(&mut circuit, &injections, taps.step_pu, taps.max_tap)
+        } else {
+            powerflow::solve_with(&circuit, &injections, 1e-10, 200)
+        }
+        .map_err(|e| fail(&e))?;
+        let v_bus_pu = pf.v[nodes[0]].norm() / base;
+        if (v_bus_pu - o.v_b.norm()).abs() < 1e-9 {
+            let rotation = Cplx::from_polar(1.0, pf.v[nodes[0]].arg() - o.v_b.arg());
+            return Ok((o, rotation, circuit, pf));
+        }
+        v_mag *= v_bus_pu / o.v_b.norm();
+    }
+    Err(fail(&format!("no steady state for the DFIG at bus {}: its voltage did not settle", c.bus)))
 }
 
 /// Rotor current references (eq 3.16 in per unit, stator-voltage orientation, motor-convention

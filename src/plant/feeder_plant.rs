@@ -43,8 +43,13 @@ impl FeederPlant {
     /// steady state.
     pub fn new(p: &FeederPlantParams, dt_s: f64) -> Result<Self, PlantError> {
         let data = FeederData::load(&p.script).map_err(feeder_error)?;
-        let circuit = FeederCircuit::new(&data, p.frequency_hz).map_err(feeder_error)?;
-        let power_flow = powerflow::solve(&circuit, 1e-10, 200).map_err(feeder_error)?;
+        let mut circuit = FeederCircuit::new(&data, p.frequency_hz).map_err(feeder_error)?;
+        let power_flow = if p.taps.settle {
+            powerflow::settle_taps(&mut circuit, &[], p.taps.step_pu, p.taps.max_tap)
+        } else {
+            powerflow::solve(&circuit, 1e-10, 200)
+        }
+        .map_err(feeder_error)?;
         let mut b = NetworkBuilder::new();
         let feeder = FeederNetwork::add(&mut b, circuit, &power_flow, dt_s, p.taps)?;
         let bus = feeder.bus3(&p.fault_bus).ok_or_else(|| {
@@ -77,12 +82,7 @@ impl FeederPlant {
         match name {
             "fault_3ph" => self.clearing.set(&mut self.net, self.fault_3ph, closed),
             "fault_slg" => self.clearing.set(&mut self.net, self.fault_slg, closed),
-            _ => {
-                let load = name.strip_prefix("load.").ok_or_else(|| {
-                    PlantError::new(PlantErrorKind::UnknownName { what: "breaker", name: name.into() })
-                })?;
-                self.feeder.set_load(&mut self.net, load, closed)?;
-            }
+            _ => self.feeder.set_load(&mut self.net, name, closed)?,
         }
         Ok(())
     }
@@ -91,7 +91,7 @@ impl FeederPlant {
     pub fn breaker_states(&self) -> Vec<(String, bool)> {
         let faults = [("fault_3ph", self.fault_3ph), ("fault_slg", self.fault_slg)]
             .map(|(n, h)| (n.to_string(), FaultClearing::applied(&self.net, h)));
-        faults.into_iter().chain(self.feeder.load_states(&self.net).map(|(n, c)| (format!("load.{n}"), c))).collect()
+        faults.into_iter().chain(self.feeder.load_states(&self.net).map(|(n, c)| (n.to_string(), c))).collect()
     }
 
     /// Fundamental phasors of every bus phase over the last cycle.

@@ -20,6 +20,8 @@ pub struct CycleWindow {
     times: Vec<f64>,
     head: usize,
     filled: usize,
+    dt_s: f64,
+    fit: Option<Fit>,
 }
 
 impl CycleWindow {
@@ -34,6 +36,8 @@ impl CycleWindow {
             times: vec![0.0; len],
             head: len - 1,
             filled: 0,
+            dt_s,
+            fit: None,
         }
     }
 
@@ -54,21 +58,58 @@ impl CycleWindow {
     }
 
     /// The RMS phasors `X` of every channel (`x(t) = sqrt 2 Re{X e^{jwt}}`), into `out`.
-    /// Before a whole cycle has been seen, the fit uses what there is.
-    pub fn phasors(&self, out: &mut [Cplx]) {
+    /// Before a whole cycle has been seen, the fit uses what there is. Samples are taken to be
+    /// one step apart, so the basis and its normal matrix depend only on the lag: computed once
+    /// per fill level and reused.
+    pub fn phasors(&mut self, out: &mut [Cplx]) {
+        for (ch, x) in out.iter_mut().enumerate().take(self.channels) {
+            *x = self.phasor(ch);
+        }
+    }
+
+    /// The RMS phasor of one channel (see [`CycleWindow::phasors`]).
+    pub fn phasor(&mut self, channel: usize) -> Cplx {
         let n = self.filled;
         if n < 3 {
-            out.iter_mut().for_each(|x| *x = Cplx::default());
-            return;
+            return Cplx::default();
         }
-        // Normal equations of the basis [cos, sin, 1] over the window (t relative to the newest
-        // sample, for conditioning; the phase is restored below).
+        if self.fit.as_ref().is_none_or(|f| f.samples != n) {
+            self.fit = Some(Fit::new(n, self.w * self.dt_s));
+        }
+        let Some(fit) = &self.fit else { return Cplx::default() };
+        // Lag k is row head - k: tau = -k dt relative to the newest sample.
+        let mut rhs = [0.0; 3];
+        for (k, b) in fit.basis.iter().enumerate() {
+            let r = if self.head >= k { self.head - k } else { self.head + self.len - k };
+            let v = self.data[r * self.channels + channel];
+            rhs[0] += b[0] * v;
+            rhs[1] += b[1] * v;
+            rhs[2] += b[2] * v;
+        }
+        let inv = &fit.inverse;
+        let a = inv[0][0] * rhs[0] + inv[0][1] * rhs[1] + inv[0][2] * rhs[2];
+        let b = inv[1][0] * rhs[0] + inv[1][1] * rhs[1] + inv[1][2] * rhs[2];
+        // a cos(w tau) + b sin(w tau) = sqrt2 Re{X' e^{j w tau}} with X' = (a - jb)/sqrt2,
+        // tau = t - t0: X = X' e^{-j w t0}.
         let t0 = self.times[self.head];
-        let rows: Vec<usize> = (0..n).map(|k| (self.head + self.len - k) % self.len).collect();
-        let basis: Vec<[f64; 3]> = rows
-            .iter()
-            .map(|&r| {
-                let (s, c) = (self.w * (self.times[r] - t0)).sin_cos();
+        Cplx::new(a, -b) / SQRT_2 * Cplx::from_polar(1.0, -self.w * t0)
+    }
+}
+
+/// The least-squares basis `[cos, sin, 1]` at lags `0, -dt, -2dt ...` and its normal matrix's
+/// inverse.
+#[derive(Debug, Clone)]
+struct Fit {
+    samples: usize,
+    basis: Vec<[f64; 3]>,
+    inverse: [[f64; 3]; 3],
+}
+
+impl Fit {
+    fn new(samples: usize, w_dt: f64) -> Self {
+        let basis: Vec<[f64; 3]> = (0..samples)
+            .map(|k| {
+                let (s, c) = (-(k as f64) * w_dt).sin_cos();
                 [c, s, 1.0]
             })
             .collect();
@@ -80,22 +121,7 @@ impl CycleWindow {
                 }
             }
         }
-        let inv = invert3(m);
-        let rotation = Cplx::from_polar(1.0, -self.w * t0);
-        for (ch, x) in out.iter_mut().enumerate().take(self.channels) {
-            let mut rhs = [0.0; 3];
-            for (b, &r) in basis.iter().zip(&rows) {
-                let v = self.data[r * self.channels + ch];
-                for i in 0..3 {
-                    rhs[i] += b[i] * v;
-                }
-            }
-            let a = inv[0][0] * rhs[0] + inv[0][1] * rhs[1] + inv[0][2] * rhs[2];
-            let b = inv[1][0] * rhs[0] + inv[1][1] * rhs[1] + inv[1][2] * rhs[2];
-            // a cos(w tau) + b sin(w tau) = sqrt2 Re{X' e^{j w tau}} with X' = (a - jb)/sqrt2,
-            // tau = t - t0: X = X' e^{-j w t0}.
-            *x = Cplx::new(a, -b) / SQRT_2 * rotation;
-        }
+        Self { samples, basis, inverse: invert3(m) }
     }
 }
 

@@ -2,7 +2,7 @@
 
 use crate::params::{ParamError, ParamErrorKind, ParamMap, ParamReader, ParamValue};
 use crate::plant::components::DfigPu;
-use crate::plant::dfig_plant::{DfigPlantParams, FeederParams};
+use crate::plant::dfig_plant::{DfigPlantParams, FeederParams, Ieee34Connection};
 use crate::plant::feeder::emt::TapSettings;
 use crate::plant::feeder_plant::FeederPlantParams;
 use std::path::{Path, PathBuf};
@@ -160,23 +160,14 @@ impl System {
     /// Validate the `plant` node's parameters.
     pub fn from_params(map: &ParamMap) -> Result<Self, ParamError> {
         let r = ParamReader::new(map);
-        let name = r.choice("system", None, &["smib", "windfarm_25kv", "ieee34"])?.to_string();
+        let name = r.choice("system", None, &["smib", "windfarm_25kv", "ieee34", "ieee34_dfig"])?.to_string();
         let step_s = r.f64_in("step_s", Some(50e-6), 1e-6, 1e-3)?;
         let control_period_s = r.f64_in("control_period_s", Some(100e-6), 1e-6, 0.1)?;
         multiple(&r, "control_period_s", control_period_s, step_s)?;
         let record_period_s = r.f64_in("record_period_s", Some(5e-4), 1e-6, 1.0)?;
         multiple(&r, "record_period_s", record_period_s, step_s)?;
         let command_delay_periods = r.usize_in("command_delay_periods", 1, 0, 100)?;
-        let hil_on = match r.value("hil.enabled") {
-            None => false,
-            Some(ParamValue::Bool(b)) => *b,
-            Some(v) => {
-                return Err(r.error(
-                    "hil.enabled",
-                    ParamErrorKind::WrongType { expected: "bool".into(), found: format!("{} {v}", v.type_name()) },
-                ))
-            }
-        };
+        let hil_on = r.bool_or("hil.enabled", false)?;
         let hil_channel = AnalogChannel {
             full_scale_pu: r.f64_in("hil.full_scale_pu", Some(10.0), 1e-3, 1e6)?,
             bits: r.usize_in("hil.bits", 16, 2, 32)? as u32,
@@ -192,7 +183,6 @@ impl System {
             "ieee34" => PlantParams::Feeder(feeder_params(&r)?),
             _ => PlantParams::Dfig(Box::new(dfig_params(&r, &name)?)),
         };
-        r.defaulted("hil.enabled", ParamValue::Bool(hil_on));
         let params = r.with_defaults();
         r.finish()?;
         Ok(Self {
@@ -249,16 +239,32 @@ fn dfig_params(r: &ParamReader<'_>, name: &str) -> Result<DfigPlantParams, Param
     if let Some(fd) = &feeder {
         r.ensure(fd.load_p_w > 0.0, "feeder.load_p_w", fd.load_p_w, "a positive load [W]")?;
     }
+    let ieee34 = if name == "ieee34_dfig" {
+        let bus = r.opt_string("dfig_bus")?.unwrap_or("848").to_ascii_lowercase();
+        r.defaulted("dfig_bus", ParamValue::String(bus.clone()));
+        Some(Ieee34Connection {
+            feeder: feeder_params(r)?,
+            bus,
+            hv_v_rms_ll_v: f("transformer.hv_v_rms_ll_v", 24.9e3, 1.0, 1e6)?,
+        })
+    } else {
+        None
+    };
+    // The transformer's leakage is given on its own rating; the plant works on the machine's.
+    let rating_va = f("rating_va", d.rating_va, 1e3, 1e9)?;
+    let transformer_base = rating_va / f("transformer.rating_va", rating_va, 1e3, 1e9)?;
     let plant = DfigPlantParams {
         feeder,
-        rating_va: f("rating_va", d.rating_va, 1e3, 1e9)?,
+        ieee34,
+        power_at_base_wind_pu: f("turbine.power_at_base_wind_pu", d.power_at_base_wind_pu, 0.05, 2.0)?,
+        rating_va,
         v_rms_ll_v: f("v_rms_ll_v", d.v_rms_ll_v, 1.0, 1e6)?,
         frequency_hz: f("frequency_hz", d.frequency_hz, 1.0, 1000.0)?,
         machine_pu,
         short_circuit_ratio: f("grid.short_circuit_ratio", d.short_circuit_ratio, 1.01, 1e6)?,
         grid_x_over_r: f("grid.x_over_r", d.grid_x_over_r, 0.1, 1e3)?,
-        transformer_x_pu: f("transformer.x_pu", d.transformer_x_pu, 1e-4, 1.0)?,
-        transformer_r_pu: f("transformer.r_pu", d.transformer_r_pu, 0.0, 1.0)?,
+        transformer_x_pu: f("transformer.x_pu", d.transformer_x_pu, 1e-4, 1.0)? * transformer_base,
+        transformer_r_pu: f("transformer.r_pu", d.transformer_r_pu, 0.0, 1.0)? * transformer_base,
         converter_fraction: f("converter.rating_fraction", d.converter_fraction, 0.05, 1.0)?,
         turns_ratio: f("converter.turns_ratio", d.turns_ratio, 0.01, 10.0)?,
         dc_link_v: f("dc_link.v_v", d.dc_link_v, 1.0, 1e5)?,
@@ -292,17 +298,8 @@ fn dfig_params(r: &ParamReader<'_>, name: &str) -> Result<DfigPlantParams, Param
 fn feeder_params(r: &ParamReader<'_>) -> Result<FeederPlantParams, ParamError> {
     let script = r.opt_string("feeder.script")?.unwrap_or("data/ieee34/opendss_34bus/Run_IEEE34Mod2.dss");
     r.defaulted("feeder.script", ParamValue::String(script.to_string()));
-    let hold = match r.value("feeder.hold_taps") {
-        None => false,
-        Some(ParamValue::Bool(b)) => *b,
-        Some(v) => {
-            return Err(r.error(
-                "feeder.hold_taps",
-                ParamErrorKind::WrongType { expected: "bool".into(), found: format!("{} {v}", v.type_name()) },
-            ))
-        }
-    };
-    r.defaulted("feeder.hold_taps", ParamValue::Bool(hold));
+    let hold = r.bool_or("feeder.hold_taps", false)?;
+    let settle = r.bool_or("feeder.settle_taps", false)?;
     let d = TapSettings::default();
     let fault_bus = r.opt_string("fault_bus")?.unwrap_or("890").to_ascii_lowercase();
     r.defaulted("fault_bus", ParamValue::String(fault_bus.clone()));
@@ -311,6 +308,7 @@ fn feeder_params(r: &ParamReader<'_>) -> Result<FeederPlantParams, ParamError> {
         frequency_hz: r.f64_in("frequency_hz", Some(60.0), 1.0, 1000.0)?,
         taps: TapSettings {
             hold,
+            settle,
             tap_delay_s: r.f64_in("feeder.tap_delay_s", Some(d.tap_delay_s), 0.0, 3600.0)?,
             step_pu: r.f64_in("feeder.tap_step_pu", Some(d.step_pu), 1e-4, 0.1)?,
             max_tap: r.usize_in("feeder.max_tap", d.max_tap as usize, 1, 64)? as i32,

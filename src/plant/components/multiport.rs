@@ -76,6 +76,10 @@ pub struct CoupledRl {
     l_h: Mat,
     g: Mat,
     k_minus_r: Mat,
+    /// Opted into the network's inductor damping ([`CoupledRl::damped`]).
+    damped: bool,
+    /// The damping conductance matrix `(dt / 2 alpha) L^-1` across the ports (0 without).
+    g_damping: Mat,
     u: [f64; MAX_PORTS],
     i: [f64; MAX_PORTS],
     h: [f64; MAX_PORTS],
@@ -96,7 +100,29 @@ impl CoupledRl {
         let l_h = to_mat(k, l_h, &name, "l_h")?;
         check((0..k).all(|p| l_h[p * k + p] > 0.0), &name, "l_h", l_h[0], "positive self inductances [H]")?;
         let zero = [0.0; MAX_PORTS];
-        Ok(Self { name, k, ports, r_ohm, l_h, g: [0.0; 9], k_minus_r: [0.0; 9], u: zero, i: zero, h: zero })
+        Ok(Self {
+            name,
+            k,
+            ports,
+            r_ohm,
+            l_h,
+            g: [0.0; 9],
+            k_minus_r: [0.0; 9],
+            damped: false,
+            g_damping: [0.0; 9],
+            u: zero,
+            i: zero,
+            h: zero,
+        })
+    }
+
+    /// Take the network's inductor damping (Dommel's parallel resistor, here the matrix
+    /// `(dt / 2 alpha) L^-1` across the ports) when the network asks for it: for a branch at a
+    /// node joined only by inductances (a machine's terminals). Lines in a feeder, whose nodes
+    /// carry charging capacitance, stay undamped and exact.
+    pub fn damped(mut self) -> Self {
+        self.damped = true;
+        self
     }
 
     /// Start at `t = 0` with port voltages `u_v` and port currents `i_a`.
@@ -140,6 +166,14 @@ impl Component for CoupledRl {
             z[e] = self.r_ohm[e] + 2.0 * self.l_h[e] / ctx.dt_s;
             self.k_minus_r[e] = 2.0 * self.l_h[e] / ctx.dt_s - self.r_ohm[e];
         }
+        if let (true, Some(alpha)) = (self.damped, ctx.inductor_damping) {
+            let l_inv = invert(k, &self.l_h).ok_or_else(|| {
+                crate::plant::error::check(false, &self.name, "l_h", self.l_h[0], "an invertible matrix").unwrap_err()
+            })?;
+            for e in 0..k * k {
+                self.g_damping[e] = ctx.dt_s / (2.0 * alpha) * l_inv[e];
+            }
+        }
         self.g = invert(k, &z).ok_or_else(|| {
             crate::plant::error::check(false, &self.name, "r_ohm + 2 l_h / dt", z[0], "an invertible matrix")
                 .unwrap_err()
@@ -151,7 +185,7 @@ impl Component for CoupledRl {
         let k = self.k;
         for (p, port_p) in self.ports.iter().enumerate() {
             for (q, port_q) in self.ports.iter().enumerate() {
-                let g = self.g[p * k + q];
+                let g = self.g[p * k + q] + self.g_damping[p * k + q];
                 for &(a, ca) in port_p {
                     for &(b, cb) in port_q {
                         st.entry(a, b, ca * g * cb);

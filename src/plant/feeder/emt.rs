@@ -20,6 +20,9 @@ use std::f64::consts::{SQRT_2, TAU};
 pub struct TapSettings {
     /// Hold every tap where it is (automatic control off).
     pub hold: bool,
+    /// Before the run, move the taps from the data's until every regulator is in its band
+    /// (the static control solution of the power flow the run starts from).
+    pub settle: bool,
     /// Delay between successive taps once the first has moved [s] (OpenDSS TapDelay, 2 s).
     pub tap_delay_s: f64,
     /// Voltage change per tap [pu] (0.00625: 32 steps over +-10 %).
@@ -30,7 +33,7 @@ pub struct TapSettings {
 
 impl Default for TapSettings {
     fn default() -> Self {
-        Self { hold: false, tap_delay_s: 2.0, step_pu: 0.00625, max_tap: 16 }
+        Self { hold: false, settle: false, tap_delay_s: 2.0, step_pu: 0.00625, max_tap: 16 }
     }
 }
 
@@ -140,11 +143,12 @@ impl FeederNetwork {
         }
         let mut load_switches: Vec<(String, SwitchId)> = Vec::new();
         for (k, l) in circuit.loads.iter().enumerate() {
-            let sw = match load_switches.iter().find(|(n, _)| *n == l.load) {
+            let breaker = format!("load.{}", l.load);
+            let sw = match load_switches.iter().find(|(n, _)| *n == breaker) {
                 Some((_, s)) => *s,
                 None => {
-                    let s = b.switch(format!("load.{}", l.load), true);
-                    load_switches.push((l.load.clone(), s));
+                    let s = b.switch(breaker.clone(), true);
+                    load_switches.push((breaker, s));
                     s
                 }
             };
@@ -216,14 +220,13 @@ impl FeederNetwork {
 
     fn run_tap_controls(&mut self, net: &mut Network) {
         let t = net.time_s();
-        self.voltages.phasors(&mut self.phasors);
         self.regulator_currents.phasors(&mut self.current_phasors);
         let s = self.settings;
         let mut changed = false;
         for (k, r) in self.regulators.iter_mut().enumerate() {
             let c = &r.control.settings;
             // OpenDSS RegControl: V/PT minus the line-drop compensator's (R + jX) I/CT [V].
-            let v = self.phasors[r.control.node] / c.pt_ratio;
+            let v = self.voltages.phasor(r.control.node) / c.pt_ratio;
             let v_comp = (v - Cplx::new(c.r_v, c.x_v) * (self.current_phasors[k] / c.ct_primary_a)).norm();
             let direction = if v_comp < c.vreg_v - c.band_v / 2.0 {
                 1
@@ -259,18 +262,18 @@ impl FeederNetwork {
         }
     }
 
-    /// Connect or disconnect a load (all its phases) by its data name (`s890`).
+    /// Connect or disconnect a load (all its phases) by its breaker's name (`load.s890`).
     pub fn set_load(&self, net: &mut Network, name: &str, connected: bool) -> Result<(), PlantError> {
         let (_, s) = self
             .load_switches
             .iter()
             .find(|(n, _)| n == name)
-            .ok_or_else(|| PlantError::new(PlantErrorKind::UnknownName { what: "load", name: name.into() }))?;
+            .ok_or_else(|| PlantError::new(PlantErrorKind::UnknownName { what: "breaker", name: name.into() }))?;
         net.set_switch(*s, connected);
         Ok(())
     }
 
-    /// Every load with its state.
+    /// Every load breaker (`load.s890`) with its state.
     pub fn load_states<'a>(&'a self, net: &'a Network) -> impl Iterator<Item = (&'a str, bool)> + 'a {
         let state = net.switches();
         self.load_switches.iter().map(move |(n, s)| (n.as_str(), state.closed(*s)))
@@ -280,6 +283,16 @@ impl FeederNetwork {
     pub fn bus_phasors(&mut self) -> Vec<BusPhasor> {
         self.voltages.phasors(&mut self.phasors);
         bus_phasors(&self.circuit, &self.phasors)
+    }
+
+    /// The fundamental voltage magnitudes of a bus's phases over the last cycle [pu of their
+    /// bases], phases the bus lacks as NaN; `None` for an unknown bus.
+    pub fn bus_voltage_pu(&mut self, bus: &str) -> Option<[f64; 3]> {
+        let nodes = [1, 2, 3].map(|p| self.circuit.node(bus, p));
+        if nodes.iter().all(Option::is_none) {
+            return None;
+        }
+        Some(nodes.map(|n| n.map_or(f64::NAN, |i| self.voltages.phasor(i).norm() / self.circuit.v_base_ln_v[i])))
     }
 
     /// The network nodes of a bus's phases 1, 2, 3 (`None` if it lacks one).
@@ -301,6 +314,11 @@ impl FeederNetwork {
     /// Every tap change so far.
     pub fn tap_changes(&self) -> &[TapChange] {
         &self.tap_changes
+    }
+
+    /// The feeder's source (to scale its EMF: a remote sag).
+    pub fn source(&self) -> Handle<ThreePhaseSource> {
+        self.source
     }
 
     /// Power the source delivers into its bus over the last cycle [VA] (fundamental).

@@ -100,6 +100,25 @@ impl Admittance {
 
 /// Solve the power flow; `tolerance_pu` is the largest voltage change [pu] of the last iteration.
 pub fn solve(circuit: &FeederCircuit, tolerance_pu: f64, max_iterations: usize) -> Result<PowerFlow, PowerFlowError> {
+    solve_with(circuit, &[], tolerance_pu, max_iterations)
+}
+
+/// A constant-power injection into a node (a generator's phase) [VA, delivered into the node].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Injection {
+    /// The node.
+    pub node: NodeIx,
+    /// Power delivered into it [VA].
+    pub s_va: Cplx,
+}
+
+/// [`solve`] with constant-power injections (a DFIG's stator and converter at its bus).
+pub fn solve_with(
+    circuit: &FeederCircuit,
+    injections: &[Injection],
+    tolerance_pu: f64,
+    max_iterations: usize,
+) -> Result<PowerFlow, PowerFlowError> {
     let n = circuit.nodes.len();
     let w = TAU * circuit.frequency_hz;
     let mut y = Admittance { n, y: vec![Cplx::default(); n * n] };
@@ -161,6 +180,11 @@ pub fn solve(circuit: &FeederCircuit, tolerance_pu: f64, max_iterations: usize) 
             rhs[n + i] += inj.im;
         }
         if iteration > 1 {
+            for inj in injections {
+                let i = (inj.s_va / v[inj.node]).conj();
+                rhs[inj.node] += i.re;
+                rhs[n + inj.node] += i.im;
+            }
             for l in &circuit.loads {
                 let u = element_voltage(l, &v);
                 let comp = l.y_eq_s * u * (1.0 - l.law.scale(u.norm() / l.v_base_v));
@@ -192,4 +216,49 @@ pub fn solve(circuit: &FeederCircuit, tolerance_pu: f64, max_iterations: usize) 
 pub fn load_current(l: &LoadPhase, v: &[Cplx]) -> Cplx {
     let u = element_voltage(l, v);
     l.y_eq_s * u * l.law.scale(u.norm() / l.v_base_v)
+}
+
+/// Move every regulator's tap until its compensated voltage is in its band, solving the power
+/// flow after each round (OpenDSS's static control mode): the taps a feeder settles at before
+/// a run. `step_pu` per tap, `max_tap` either way. Returns the last power flow.
+pub fn settle_taps(
+    circuit: &mut FeederCircuit,
+    injections: &[Injection],
+    step_pu: f64,
+    max_tap: i32,
+) -> Result<PowerFlow, PowerFlowError> {
+    let w = TAU * circuit.frequency_hz;
+    for _ in 0..100 {
+        let pf = solve_with(circuit, injections, 1e-10, 200)?;
+        let mut moved = false;
+        for r in circuit.regulators.clone() {
+            let c = &r.settings;
+            let t = &circuit.transformers[r.transformer];
+            let b = &circuit.branches[t.branch];
+            // The regulator's current into its output (port 0 of its leakage branch).
+            let u: Cplx = b.ports[0].iter().map(|&(i, k)| pf.v[i] * k).sum();
+            let z = Cplx::new(b.r_ohm[0], w * b.l_h[0]);
+            let v = pf.v[r.node] / c.pt_ratio;
+            let v_comp = (v - Cplx::new(c.r_v, c.x_v) * (u / z / c.ct_primary_a)).norm();
+            if (v_comp - c.vreg_v).abs() <= c.band_v / 2.0 {
+                continue;
+            }
+            // Taps to the band centre, one tap being step_pu of the PT-secondary voltage.
+            let tap = ((t.taps[1] - 1.0) / step_pu).round() as i32;
+            let delta = ((c.vreg_v - v_comp) / (step_pu * v.norm().max(1.0))).round() as i32;
+            let new = (tap + delta.signum() * delta.abs().max(1)).clamp(-max_tap, max_tap);
+            if new != tap {
+                let t = &mut circuit.transformers[r.transformer];
+                t.taps[1] = 1.0 + step_pu * new as f64;
+                let ports = t.ports();
+                let branch = t.branch;
+                circuit.branches[branch].ports = ports;
+                moved = true;
+            }
+        }
+        if !moved {
+            return Ok(pf);
+        }
+    }
+    Err(PowerFlowError::NoConvergence { iterations: 100, change_pu: f64::NAN })
 }
