@@ -6,7 +6,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use t2grid::control::DqController;
-use t2grid::metrics::{thesis_values, RunMetrics};
+use t2grid::metrics::{thesis_feeder_values, thesis_values, RunMetrics};
 use t2grid::params::ParamFile;
 use t2grid::plot::{time_series, Panel};
 use t2grid::ros::record::{run_in_process, RunBag};
@@ -446,6 +446,35 @@ fn compare(scenario_name: &str, out: &Path, bags_on: bool) -> Result<String> {
             m.ise
         ));
         json.push(serde_json::json!({"controller": kind.name(), "metrics": m, "thesis": t}));
+    }
+    // The feeder around the DFIG (chapter 4).
+    if rows.iter().any(|(_, m, _)| m.feeder.is_some()) {
+        let t = thesis_feeder_values(&scenario.name);
+        table.push_str(&format!(
+            "{:<6}{:>24}{:>22}{:>20}{:>20}\n{:<6}{:>24}{:>22}{:>20}{:>20}\n",
+            "feeder",
+            "bus 800 V fault|thesis",
+            "bus 890 V fault|end",
+            "grid P end|thesis",
+            "grid Q end|thesis",
+            "",
+            "[pu]",
+            "[pu] (thesis end)",
+            "[MW]",
+            "[Mvar]"
+        ));
+        for (kind, m, _) in &rows {
+            if let Some(f) = m.feeder {
+                table.push_str(&format!(
+                    "{:<6}{:>24}{:>22}{:>20}{:>20}\n",
+                    kind.name(),
+                    format!("{}|{}", fmt(f.substation_v_during_pu), fmt(t[0])),
+                    format!("{}|{:.3} ({})", fmt(f.fault_bus_v_during_pu), f.fault_bus_v_end_pu, fmt(t[1])),
+                    format!("{:.3}|{}", f.substation_p_end_mw, fmt(t[2])),
+                    format!("{:.3}|{}", f.substation_q_end_mvar, fmt(t[3])),
+                ));
+            }
+        }
     }
     // Ride-through against every grid-code curve (params/grid_codes/*.csv).
     let mut curves: Vec<PathBuf> = std::fs::read_dir("params/grid_codes")

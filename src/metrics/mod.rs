@@ -30,6 +30,27 @@ pub struct RunMetrics {
     pub power_settling_s: Option<f64>,
     /// Integral square error of the rotor-current errors [pu^2 s].
     pub ise: f64,
+    /// The feeder around the DFIG, when there is one.
+    pub feeder: Option<FeederMetrics>,
+}
+
+/// Metrics of the feeder around the DFIG (chapter 4): voltages at the substation bus (800) and
+/// the fault bus (890) during the fault (mean, as the stator's) and at the end (mean over the
+/// last 10 % of the run), and the power the grid delivers into the feeder at the end.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FeederMetrics {
+    /// Substation bus voltage during the fault [pu].
+    pub substation_v_during_pu: Option<f64>,
+    /// Substation bus voltage at the end [pu].
+    pub substation_v_end_pu: f64,
+    /// Fault bus voltage during the fault [pu].
+    pub fault_bus_v_during_pu: Option<f64>,
+    /// Fault bus voltage at the end [pu].
+    pub fault_bus_v_end_pu: f64,
+    /// Active power from the grid into the feeder at the end [MW].
+    pub substation_p_end_mw: f64,
+    /// Reactive power from the grid at the end [Mvar].
+    pub substation_q_end_mvar: f64,
 }
 
 /// Settling time of `value(row)` after `t_clear_s` (see the module docs).
@@ -65,7 +86,42 @@ impl RunMetrics {
             rotor_current_peak_pu: after.iter().map(|r| r.rotor_current_pu).fold(f64::NAN, f64::max),
             power_settling_s: settling_time(rows, off_s, |r| r.total_p_pu),
             ise: after.iter().map(|r| (r.error_d * r.error_d + r.error_q * r.error_q) * dt).sum(),
+            feeder: FeederMetrics::of(rows, on_s, off_s),
         }
+    }
+}
+
+impl FeederMetrics {
+    fn of(rows: &[TraceRow], on_s: f64, off_s: f64) -> Option<Self> {
+        if rows.is_empty() || rows.iter().any(|r| r.feeder.is_none()) {
+            return None;
+        }
+        type Field = fn(&crate::plant::dfig_plant::FeederMeasurements) -> f64;
+        let mean = |sel: &dyn Fn(&TraceRow) -> bool, value: Field| -> Option<f64> {
+            let v: Vec<f64> = rows.iter().filter(|r| sel(r)).filter_map(|r| r.feeder.as_ref().map(value)).collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        };
+        let during = |r: &TraceRow| r.t_s >= on_s + 0.01 && r.t_s <= off_s;
+        let t_end = rows[rows.len() - rows.len() / 10 - 1].t_s;
+        let end = |r: &TraceRow| r.t_s >= t_end;
+        Some(Self {
+            substation_v_during_pu: mean(&during, |r| r.substation_v_pu),
+            substation_v_end_pu: mean(&end, |r| r.substation_v_pu)?,
+            fault_bus_v_during_pu: mean(&during, |r| r.fault_bus_v_pu),
+            fault_bus_v_end_pu: mean(&end, |r| r.fault_bus_v_pu)?,
+            substation_p_end_mw: mean(&end, |r| r.substation_p_mw)?,
+            substation_q_end_mvar: mean(&end, |r| r.substation_q_mvar)?,
+        })
+    }
+}
+
+/// The thesis's chapter-4 feeder values where it gives them: substation (800) voltage during
+/// the fault, fault bus (890) voltage at the end, grid P [MW] and Q [Mvar] at the end.
+pub fn thesis_feeder_values(scenario: &str) -> [Option<f64>; 4] {
+    match scenario {
+        "ch4_three_phase_fault" => [Some(1.05), Some(0.91), None, None],
+        "ch4_load_loss" => [None, Some(0.9), Some(0.63), Some(0.1)],
+        _ => [None; 4],
     }
 }
 
@@ -210,6 +266,7 @@ mod tests {
             command_d: 0.0,
             command_q: 0.0,
             crowbar: false,
+            feeder: None,
         }
     }
 

@@ -223,6 +223,19 @@ pub struct DfigMeasurements {
     pub chopper_on: bool,
 }
 
+/// What the feeder around the DFIG shows, fundamental over the last cycle (IEEE feeder only).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FeederMeasurements {
+    /// Mean phase voltage of the substation bus (800) [pu].
+    pub substation_v_pu: f64,
+    /// Active power the grid delivers into the feeder [MW] (negative: the feeder exports).
+    pub substation_p_mw: f64,
+    /// Reactive power the grid delivers [Mvar].
+    pub substation_q_mvar: f64,
+    /// Mean phase voltage of the fault bus (890) [pu].
+    pub fault_bus_v_pu: f64,
+}
+
 /// The DFIG plant.
 pub struct DfigPlant {
     p: DfigPlantParams,
@@ -702,6 +715,20 @@ impl DfigPlant {
         } else if v_dc < p.chopper_off_pu {
             self.chopper_on = false;
         }
+    }
+
+    /// The feeder's measurements, when the grid is the IEEE feeder.
+    pub fn feeder_measurements(&self) -> Option<FeederMeasurements> {
+        let f = self.ieee34.as_ref()?;
+        let c = self.p.ieee34.as_ref()?;
+        let mean = |bus: &str| f.bus_voltage_pu(bus).map_or(f64::NAN, |v| v.iter().sum::<f64>() / 3.0);
+        let s = f.source_power_va();
+        Some(FeederMeasurements {
+            substation_v_pu: mean(f.substation_bus()),
+            substation_p_mw: s.re / 1e6,
+            substation_q_mvar: s.im / 1e6,
+            fault_bus_v_pu: mean(&c.feeder.fault_bus),
+        })
     }
 
     /// Measurements for telemetry and metrics.

@@ -100,7 +100,7 @@ impl FeederPlant {
     }
 
     /// Power the source delivers over the last cycle [VA].
-    pub fn source_power_va(&mut self) -> num_complex::Complex64 {
+    pub fn source_power_va(&self) -> num_complex::Complex64 {
         self.feeder.source_power_va()
     }
 

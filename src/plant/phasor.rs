@@ -21,7 +21,7 @@ pub struct CycleWindow {
     head: usize,
     filled: usize,
     dt_s: f64,
-    fit: Option<Fit>,
+    fit: Fit,
 }
 
 impl CycleWindow {
@@ -37,7 +37,7 @@ impl CycleWindow {
             head: len - 1,
             filled: 0,
             dt_s,
-            fit: None,
+            fit: Fit::new(len, TAU * frequency_hz * dt_s),
         }
     }
 
@@ -61,22 +61,26 @@ impl CycleWindow {
     /// Before a whole cycle has been seen, the fit uses what there is. Samples are taken to be
     /// one step apart, so the basis and its normal matrix depend only on the lag: computed once
     /// per fill level and reused.
-    pub fn phasors(&mut self, out: &mut [Cplx]) {
+    pub fn phasors(&self, out: &mut [Cplx]) {
         for (ch, x) in out.iter_mut().enumerate().take(self.channels) {
             *x = self.phasor(ch);
         }
     }
 
     /// The RMS phasor of one channel (see [`CycleWindow::phasors`]).
-    pub fn phasor(&mut self, channel: usize) -> Cplx {
+    pub fn phasor(&self, channel: usize) -> Cplx {
         let n = self.filled;
         if n < 3 {
             return Cplx::default();
         }
-        if self.fit.as_ref().is_none_or(|f| f.samples != n) {
-            self.fit = Some(Fit::new(n, self.w * self.dt_s));
-        }
-        let Some(fit) = &self.fit else { return Cplx::default() };
+        // The whole cycle's fit is kept; a partial one (the first cycle only) is made afresh.
+        let partial;
+        let fit = if n == self.len {
+            &self.fit
+        } else {
+            partial = Fit::new(n, self.w * self.dt_s);
+            &partial
+        };
         // Lag k is row head - k: tau = -k dt relative to the newest sample.
         let mut rhs = [0.0; 3];
         for (k, b) in fit.basis.iter().enumerate() {
@@ -100,7 +104,6 @@ impl CycleWindow {
 /// inverse.
 #[derive(Debug, Clone)]
 struct Fit {
-    samples: usize,
     basis: Vec<[f64; 3]>,
     inverse: [[f64; 3]; 3],
 }
@@ -121,7 +124,7 @@ impl Fit {
                 }
             }
         }
-        Self { samples, basis, inverse: invert3(m) }
+        Self { basis, inverse: invert3(m) }
     }
 }
 

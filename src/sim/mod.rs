@@ -303,6 +303,7 @@ impl Simulation {
             self.trace.push(TraceRow::new(
                 self.plant.time_s(),
                 &self.plant.measurements(),
+                self.plant.feeder_measurements(),
                 self.plant.wind_m_s,
                 self.command,
             ));

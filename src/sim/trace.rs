@@ -1,7 +1,7 @@
 //! The recorded trace of a run (CSV until the bag writer of the bags issue replaces it).
 
 use crate::control::Dq;
-use crate::plant::dfig_plant::DfigMeasurements;
+use crate::plant::dfig_plant::{DfigMeasurements, FeederMeasurements};
 use std::io::Write;
 
 /// One recorded instant, per unit unless named otherwise.
@@ -37,11 +37,13 @@ pub struct TraceRow {
     pub command_q: f64,
     /// Crowbar on.
     pub crowbar: bool,
+    /// The feeder around the DFIG, when the grid is a feeder (CSV: `nan` otherwise).
+    pub feeder: Option<FeederMeasurements>,
 }
 
 impl TraceRow {
     /// A row from the plant's measurements and the last control exchange.
-    pub fn new(t_s: f64, m: &DfigMeasurements, wind_m_s: f64, command: Dq) -> Self {
+    pub fn new(t_s: f64, m: &DfigMeasurements, feeder: Option<FeederMeasurements>, wind_m_s: f64, command: Dq) -> Self {
         Self {
             t_s,
             stator_voltage_pu: m.stator_voltage_pu,
@@ -58,6 +60,7 @@ impl TraceRow {
             command_d: command.d,
             command_q: command.q,
             crowbar: m.crowbar_on,
+            feeder,
         }
     }
 }
@@ -101,15 +104,18 @@ impl Trace {
     }
 
     /// The CSV header.
-    pub const HEADER: &'static str = "t_s,stator_voltage_pu,stator_p_pu,stator_q_pu,total_p_pu,dc_link_pu,rotor_current_pu,stator_current_pu,speed_pu,wind_m_s,error_d_pu,error_q_pu,command_d_pu,command_q_pu,crowbar";
+    pub const HEADER: &'static str = "t_s,stator_voltage_pu,stator_p_pu,stator_q_pu,total_p_pu,dc_link_pu,rotor_current_pu,stator_current_pu,speed_pu,wind_m_s,error_d_pu,error_q_pu,command_d_pu,command_q_pu,crowbar,substation_v_pu,substation_p_mw,substation_q_mvar,fault_bus_v_pu";
 
     /// Write as CSV.
     pub fn write_csv(&self, mut w: impl Write) -> std::io::Result<()> {
         writeln!(w, "{}", Self::HEADER)?;
         for r in &self.rows {
+            let f = r.feeder.map_or(["nan".to_string(), "nan".into(), "nan".into(), "nan".into()], |f| {
+                [f.substation_v_pu, f.substation_p_mw, f.substation_q_mvar, f.fault_bus_v_pu].map(|x| x.to_string())
+            });
             writeln!(
                 w,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 r.t_s,
                 r.stator_voltage_pu,
                 r.stator_p_pu,
@@ -124,7 +130,11 @@ impl Trace {
                 r.error_q,
                 r.command_d,
                 r.command_q,
-                r.crowbar as u8
+                r.crowbar as u8,
+                f[0],
+                f[1],
+                f[2],
+                f[3]
             )?;
         }
         Ok(())

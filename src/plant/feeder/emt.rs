@@ -287,7 +287,7 @@ impl FeederNetwork {
 
     /// The fundamental voltage magnitudes of a bus's phases over the last cycle [pu of their
     /// bases], phases the bus lacks as NaN; `None` for an unknown bus.
-    pub fn bus_voltage_pu(&mut self, bus: &str) -> Option<[f64; 3]> {
+    pub fn bus_voltage_pu(&self, bus: &str) -> Option<[f64; 3]> {
         let nodes = [1, 2, 3].map(|p| self.circuit.node(bus, p));
         if nodes.iter().all(Option::is_none) {
             return None;
@@ -322,10 +322,14 @@ impl FeederNetwork {
     }
 
     /// Power the source delivers into its bus over the last cycle [VA] (fundamental).
-    pub fn source_power_va(&mut self) -> Cplx {
-        self.voltages.phasors(&mut self.phasors);
+    pub fn source_power_va(&self) -> Cplx {
         let mut i = [Cplx::default(); 3];
         self.source_currents.phasors(&mut i);
-        self.circuit.source.nodes.iter().zip(i).map(|(&n, i)| self.phasors[n] * i.conj()).sum()
+        self.circuit.source.nodes.iter().zip(i).map(|(&n, i)| self.voltages.phasor(n) * i.conj()).sum()
+    }
+
+    /// The bus the angles are reported against and the source feeds (800).
+    pub fn substation_bus(&self) -> &str {
+        &self.circuit.nodes[self.circuit.reference_node].bus
     }
 }
