@@ -717,6 +717,11 @@ impl DfigPlant {
         }
     }
 
+    /// Every feeder bus phase's phasor over the last cycle, when the grid is the IEEE feeder.
+    pub fn bus_phasors(&self) -> Option<Vec<super::feeder::BusPhasor>> {
+        self.ieee34.as_ref().map(FeederNetwork::bus_phasors)
+    }
+
     /// The feeder's measurements, when the grid is the IEEE feeder.
     pub fn feeder_measurements(&self) -> Option<FeederMeasurements> {
         let f = self.ieee34.as_ref()?;

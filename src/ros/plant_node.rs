@@ -3,7 +3,7 @@
 //! system parameter a ROS 2 parameter (the live ones: `q_ref_pu`, `wind_m_s`,
 //! `telemetry_rate_hz`; the rest are fixed for the run and say so when set).
 
-use super::msgs::{type_names, BreakerState, Clock, DfigState, SetBreakerRequest, SetBreakerResponse};
+use super::msgs::{type_names, BreakerState, BusVoltages, Clock, DfigState, SetBreakerRequest, SetBreakerResponse};
 use super::params::{declare, Apply};
 use super::telemetry::{Telemetry, TelemetrySink};
 use super::topics::{service_qos, PlantTopics};
@@ -180,6 +180,9 @@ impl TelemetrySink for PlantTopics {
     // Telemetry must not stop the plant: a full queue loses a sample, nothing more.
     fn clock(&mut self, m: &Clock) {
         let _ = self.clock.publish(*m);
+    }
+    fn grid_buses(&mut self, m: &BusVoltages) {
+        let _ = self.grid_buses.publish(m.clone());
     }
     fn dfig_state(&mut self, m: &DfigState) {
         let _ = self.dfig_state.publish(m.clone());

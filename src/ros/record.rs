@@ -4,7 +4,9 @@
 //! message is logged at its own sim-time stamp (the header's, /clock's; others at the last
 //! /clock), so both paths give the same bag for the same run.
 
-use super::msgs::{type_names, BreakerState, Clock, DfigState, ErrorSignals, Header, StringMsg, Time, VoltageCommand};
+use super::msgs::{
+    type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Header, StringMsg, Time, VoltageCommand,
+};
 use super::telemetry::Telemetry;
 use super::telemetry::TelemetrySink;
 use crate::bag::{BagError, BagWriter, Metadata, TopicId};
@@ -18,7 +20,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Every topic a t2grid run records, `(name, (package, type))`; all are in every bag, with or
 /// without messages, so that bags of the same run list the same topics.
-pub const TOPICS: [(&str, (&str, &str)); 9] = [
+pub const TOPICS: [(&str, (&str, &str)); 10] = [
     ("/scenario/timeline", type_names::STRING),
     ("/clock", type_names::CLOCK),
     ("/plant/breakers", type_names::BREAKER_STATE),
@@ -28,6 +30,7 @@ pub const TOPICS: [(&str, (&str, &str)); 9] = [
     ("/dfig/rsc/loop_delay", type_names::FLOAT64),
     ("/dfig/wind_speed", type_names::FLOAT64),
     ("/parameter_events", ("rcl_interfaces", "ParameterEvent")),
+    ("/grid/buses", type_names::BUS_VOLTAGES),
 ];
 
 /// A topic of [`TOPICS`], by position.
@@ -43,6 +46,7 @@ pub enum RunTopic {
     LoopDelay,
     WindSpeed,
     ParameterEvents,
+    GridBuses,
 }
 
 /// Sim time [s] as log time [ns].
@@ -114,6 +118,9 @@ impl TelemetrySink for RunBag {
     }
     fn breakers(&mut self, m: &BreakerState) {
         self.write(RunTopic::Breakers, log_time_ns(m.header.stamp), m);
+    }
+    fn grid_buses(&mut self, m: &BusVoltages) {
+        self.write(RunTopic::GridBuses, log_time_ns(m.header.stamp), m);
     }
 }
 

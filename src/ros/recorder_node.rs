@@ -4,7 +4,9 @@
 //! (transient-local); a plant started with `recorder.wait` holds its first sample until then, so
 //! the bag holds the whole run from the handshake on.
 
-use super::msgs::{type_names, BreakerState, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand};
+use super::msgs::{
+    type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand,
+};
 use super::record::{log_time_ns, RunBag, RunTopic, TOPICS};
 use super::topics::{latched_qos, telemetry_qos, topic, wait_for_latched_string};
 use super::{spin, RosError};
@@ -34,6 +36,7 @@ pub struct RecorderNode {
     loop_delay: Subscription<Float64>,
     wind: Subscription<Float64>,
     parameter_events: Subscription<ParameterEvent>,
+    grid_buses: Subscription<BusVoltages>,
     ready: Publisher<StringMsg>,
     last_seq: [Option<u64>; 2],
     /// The run's end [s], once the timeline has arrived, and the last /clock [s].
@@ -82,6 +85,7 @@ impl RecorderNode {
             loop_delay: subscribe(n, RunTopic::LoopDelay).map_err(err)?,
             wind: subscribe(n, RunTopic::WindSpeed).map_err(err)?,
             parameter_events: subscribe(n, RunTopic::ParameterEvents).map_err(err)?,
+            grid_buses: subscribe(n, RunTopic::GridBuses).map_err(err)?,
             ready: {
                 let t = topic(n, READY.0, READY.1, type_names::STRING, &latched_qos()).map_err(err)?;
                 n.create_publisher(&t, None).map_err(|e| err(format!("/recorder/ready: {e:?}")))?
@@ -161,6 +165,7 @@ impl RecorderNode {
         n += take(&self.loop_delay, |m| bag.write_now(RunTopic::LoopDelay, &m));
         n += take(&self.wind, |m| bag.write_now(RunTopic::WindSpeed, &m));
         n += take(&self.parameter_events, |m| bag.write_now(RunTopic::ParameterEvents, &m));
+        n += take(&self.grid_buses, |m| bag.write(RunTopic::GridBuses, log_time_ns(m.header.stamp), &m));
         n
     }
 

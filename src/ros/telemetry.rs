@@ -1,9 +1,10 @@
 //! What the plant tells the world besides the control loop, and when: `/clock` and
-//! `/dfig/state` at the telemetry rate (in simulated time), `/plant/breakers` on every change.
+//! `/dfig/state` at the telemetry rate (in simulated time), `/plant/breakers` on every change,
+//! `/grid/buses` (every bus phase of a feeder, fundamental over the last cycle) once a cycle.
 //! One schedule for both outlets - the plant node's DDS publishers and the in-process bag - so
 //! that a run recorded either way holds the same messages.
 
-use super::msgs::{BreakerState, Clock, DfigState, Header, Time};
+use super::msgs::{BreakerState, BusVoltages, Clock, DfigState, Header, Time};
 use crate::sim::Simulation;
 
 /// Where telemetry goes.
@@ -14,6 +15,8 @@ pub trait TelemetrySink {
     fn dfig_state(&mut self, m: &DfigState);
     /// `/plant/breakers`.
     fn breakers(&mut self, m: &BreakerState);
+    /// `/grid/buses`.
+    fn grid_buses(&mut self, m: &BusVoltages);
 }
 
 /// The telemetry schedule of a run.
@@ -21,13 +24,16 @@ pub trait TelemetrySink {
 pub struct Telemetry {
     rate_hz: f64,
     next_s: f64,
-    breakers: Option<u32>,
+    /// Every breaker's state, one bit each (at most 64: each holds a switch of the network).
+    breakers: Option<u64>,
+    /// The next /grid/buses [s]: once a cycle of the grid frequency.
+    next_buses_s: f64,
 }
 
 impl Telemetry {
     /// Telemetry at `rate_hz` of simulated time, from t = 0.
     pub fn new(rate_hz: f64) -> Self {
-        Self { rate_hz, next_s: 0.0, breakers: None }
+        Self { rate_hz, next_s: 0.0, breakers: None, next_buses_s: 0.0 }
     }
 
     /// Change the rate (the `telemetry_rate_hz` parameter), from the next emission on.
@@ -42,13 +48,19 @@ impl Telemetry {
 
     /// Emit what is due: the breakers if they changed, then /clock and /dfig/state.
     pub fn emit(&mut self, sim: &Simulation, sink: &mut dyn TelemetrySink) {
-        let mask = sim.plant().breaker_states().enumerate().fold(0u32, |m, (i, (_, c))| m | (c as u32) << i);
+        let mask = sim.plant().breaker_states().enumerate().fold(0u64, |m, (i, (_, c))| m | (c as u64) << i);
         if self.breakers != Some(mask) {
             sink.breakers(&breaker_state(sim));
             self.breakers = Some(mask);
         }
         self.emit_state(sim, sink);
         self.next_s += 1.0 / self.rate_hz;
+        if sim.time_s() + 0.5 * sim.config().step_s >= self.next_buses_s {
+            if let Some(m) = grid_buses(sim) {
+                sink.grid_buses(&m);
+            }
+            self.next_buses_s += 1.0 / sim.plant().bases().w * std::f64::consts::TAU;
+        }
     }
 
     /// The last word at the end of a run: /clock and /dfig/state at the final time.
@@ -89,4 +101,18 @@ pub fn dfig_state(sim: &Simulation) -> DfigState {
         crowbar_on: m.crowbar_on,
         chopper_on: m.chopper_on,
     }
+}
+
+/// `/grid/buses` now, when the plant's grid is a feeder: every bus phase (`848.a`), its
+/// fundamental magnitude [pu] and angle against the substation bus's phase a [deg].
+pub fn grid_buses(sim: &Simulation) -> Option<BusVoltages> {
+    let rows = sim.plant().bus_phasors()?;
+    let mut m = BusVoltages { header: header(sim.time_s()), ..BusVoltages::default() };
+    for r in rows {
+        let phase = ["a", "b", "c"].get(usize::from(r.node).saturating_sub(1)).copied().unwrap_or("?");
+        m.names.push(format!("{}.{phase}", r.bus));
+        m.v_pu.push(r.v_pu);
+        m.angle_deg.push(r.angle_deg);
+    }
+    Some(m)
 }

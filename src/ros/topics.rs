@@ -1,7 +1,9 @@
 //! Every topic in one place: its name, ROS type and QoS (DESIGN.md §3), so that none of them
 //! can be chosen apart from the others.
 
-use super::msgs::{type_names, BreakerState, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand};
+use super::msgs::{
+    type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand,
+};
 use ros2_client::dds::rustdds::Topic;
 use ros2_client::dds::{Node, Publisher, Subscription};
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
@@ -82,6 +84,9 @@ pub struct PlantTopics {
     pub dfig_state: Publisher<DfigState>,
     /// `/plant/breakers` (transient-local).
     pub breakers: Publisher<BreakerState>,
+    /// `/grid/buses` (published when the grid is a feeder; always offered, so that every run
+    /// has the same graph).
+    pub grid_buses: Publisher<BusVoltages>,
     /// `/dfig/wind_speed` (std_msgs/Float64, m/s), an input a user may publish by hand.
     pub wind_speed: Subscription<Float64>,
 }
@@ -94,6 +99,7 @@ impl PlantTopics {
             clock: publisher(node, "/", "clock", type_names::CLOCK, control_qos())?,
             dfig_state: publisher(node, "/dfig", "state", type_names::DFIG_STATE, telemetry_qos())?,
             breakers: publisher(node, "/plant", "breakers", type_names::BREAKER_STATE, latched_qos())?,
+            grid_buses: publisher(node, "/grid", "buses", type_names::BUS_VOLTAGES, telemetry_qos())?,
             wind_speed: node
                 .create_subscription(&wind, None)
                 .map_err(|e| format!("subscription /dfig/wind_speed: {e:?}"))?,

@@ -29,6 +29,7 @@ TOPICS = {
     "/dfig/rsc/loop_delay": "std_msgs/msg/Float64",
     "/dfig/wind_speed": "std_msgs/msg/Float64",
     "/parameter_events": "rcl_interfaces/msg/ParameterEvent",
+    "/grid/buses": "t2grid_msgs/msg/BusVoltages",
 }
 
 
@@ -201,3 +202,28 @@ def test_replay_reaches_rclpy_and_cyclonedds_with_the_recorded_spacing(sim_bags,
         assert abs(frac - (recorded[mid] - recorded[0]) / recorded_span) < 0.1, name
     stamps = [m.clock.sec + m.clock.nanosec * 1e-9 for _, m in clock_arrivals]
     assert stamps == sorted(stamps) and stamps[-1] == pytest.approx(expected["/clock"][-1], abs=1e-6)
+
+
+def test_grid_buses_of_the_feeder_run_decode_with_rosbags(tmp_path):
+    """The DFIG on the IEEE 34-bus feeder: /grid/buses once a cycle, every bus phase, decoded by
+    rosbags from the bag's own schemas; the 890 fault shows at 890 and not at the substation."""
+    scenario = tmp_path / "f.yaml"
+    scenario.write_text(
+        "name: f\nsystem: ieee34_dfig\nduration_s: 1.0\nevents:\n"
+        "  - {at_s: 0.5, fault: fault_3ph, on: true}\n  - {at_s: 0.58, fault: fault_3ph, on: false}\n"
+    )
+    bag = tmp_path / "bag"
+    t2grid_run("sim", scenario, "--controller", "it2", "--bag", bag, "--out", tmp_path / "out")
+    frames = []
+    with AnyReader([bag], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        conns = [c for c in reader.connections if c.topic == "/grid/buses"]
+        assert conns and conns[0].msgtype == "t2grid_msgs/msg/BusVoltages"
+        for conn, t, raw in reader.messages(connections=conns):
+            m = reader.deserialize(raw, conn.msgtype)
+            frames.append((t * 1e-9, dict(zip(m.names, m.v_pu)), dict(zip(m.names, m.angle_deg))))
+    assert 55 <= len(frames) <= 62, len(frames)  # 60 Hz over 1 s
+    t, v, a = frames[-1]
+    assert len(v) == 138 and {"800.a", "848.c", "890.b", "sourcebus.a"} <= set(v)
+    assert abs(v["800.a"] - 1.05) < 2e-3 and abs(a["800.a"]) < 1e-6
+    during = [f for f in frames if 0.53 < f[0] < 0.58]
+    assert during and all(f[1]["890.a"] < 0.05 and abs(f[1]["800.a"] - 1.05) < 0.01 for f in during)

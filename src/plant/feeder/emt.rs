@@ -74,7 +74,6 @@ pub struct FeederNetwork {
     source_currents: CycleWindow,
     steps_per_cycle: usize,
     steps: usize,
-    phasors: Vec<Cplx>,
     current_phasors: Vec<Cplx>,
     tap_changes: Vec<TapChange>,
 }
@@ -192,7 +191,6 @@ impl FeederNetwork {
             source_currents,
             steps_per_cycle,
             steps: 0,
-            phasors: vec![Cplx::default(); n],
             current_phasors: vec![Cplx::default(); nreg],
             tap_changes: Vec::new(),
         })
@@ -280,9 +278,10 @@ impl FeederNetwork {
     }
 
     /// The fundamental phasor of every bus phase over the last cycle.
-    pub fn bus_phasors(&mut self) -> Vec<BusPhasor> {
-        self.voltages.phasors(&mut self.phasors);
-        bus_phasors(&self.circuit, &self.phasors)
+    pub fn bus_phasors(&self) -> Vec<BusPhasor> {
+        let mut v = vec![Cplx::default(); self.nodes.len()];
+        self.voltages.phasors(&mut v);
+        bus_phasors(&self.circuit, &v)
     }
 
     /// The fundamental voltage magnitudes of a bus's phases over the last cycle [pu of their
