@@ -252,6 +252,7 @@ pub struct DfigPlant {
     load_breaker: Option<SwitchId>,
     /// The IEEE 34-bus feeder, when it is the grid.
     ieee34: Option<FeederNetwork>,
+    feeder_measurements: Option<FeederMeasurements>,
     clearing: FaultClearing,
     crowbar: SwitchId,
     crowbar_since_s: Option<f64>,
@@ -469,6 +470,7 @@ impl DfigPlant {
             clearing: FaultClearing::default(),
             load_breaker,
             ieee34,
+            feeder_measurements: None,
             crowbar,
             crowbar_since_s: None,
             chopper_on: false,
@@ -489,6 +491,7 @@ impl DfigPlant {
         })
         .map(|mut plant| {
             plant.rotor_command = v_r - plant.decoupling(i_r, i_s, v_s);
+            plant.feeder_measurements = plant.measure_feeder();
             plant
         })
     }
@@ -621,7 +624,9 @@ impl DfigPlant {
         crate::timed!(crate::profiling::Stage::PlantControls, self.controls_before_step());
         self.net.step()?;
         if let Some(feeder) = &mut self.ieee34 {
-            feeder.after_step(&mut self.net);
+            if feeder.after_step(&mut self.net) {
+                self.feeder_measurements = self.measure_feeder();
+            }
         }
         crate::timed!(crate::profiling::Stage::PlantControls, self.controls_after_step())
     }
@@ -722,8 +727,13 @@ impl DfigPlant {
         self.ieee34.as_ref().map(FeederNetwork::bus_phasors)
     }
 
-    /// The feeder's measurements, when the grid is the IEEE feeder.
+    /// The feeder's measurements, when the grid is the IEEE feeder: taken at the end of each
+    /// cycle (they are fundamentals over a cycle), held in between.
     pub fn feeder_measurements(&self) -> Option<FeederMeasurements> {
+        self.feeder_measurements
+    }
+
+    fn measure_feeder(&self) -> Option<FeederMeasurements> {
         let f = self.ieee34.as_ref()?;
         let c = self.p.ieee34.as_ref()?;
         let mean = |bus: &str| f.bus_voltage_pu(bus).map_or(f64::NAN, |v| v.iter().sum::<f64>() / 3.0);

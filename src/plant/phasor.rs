@@ -52,6 +52,18 @@ impl CycleWindow {
         self.filled = (self.filled + 1).min(self.len);
     }
 
+    /// Fill the window with the last cycle of a sinusoidal steady state ending at t = 0: the
+    /// RMS phasors `x` of every channel (a run that starts in steady state has a valid fit
+    /// from its first step).
+    pub fn fill_steady(&mut self, x: &[Cplx]) {
+        let dt = self.dt_s;
+        for k in (0..self.len).rev() {
+            let t = -(k as f64) * dt;
+            let rot = Cplx::from_polar(SQRT_2, self.w * t);
+            self.push(t, x.iter().map(|p| (p * rot).re));
+        }
+    }
+
     /// Has a whole cycle been seen?
     pub fn full(&self) -> bool {
         self.filled == self.len

@@ -58,12 +58,32 @@ fn to_mat(k: usize, v: &[f64], name: &str, what: &str) -> Result<Mat, PlantError
     Ok(m)
 }
 
+#[inline(always)]
 fn mat_vec(k: usize, m: &Mat, x: &[f64; MAX_PORTS]) -> [f64; MAX_PORTS] {
-    let mut y = [0.0; MAX_PORTS];
-    for (r, yr) in y.iter_mut().enumerate().take(k) {
-        *yr = (0..k).map(|c| m[r * k + c] * x[c]).sum();
+    // The two sizes of every feeder element, unrolled: this runs for every branch every step.
+    match k {
+        1 => [m[0] * x[0], 0.0, 0.0],
+        3 => [
+            m[0] * x[0] + m[1] * x[1] + m[2] * x[2],
+            m[3] * x[0] + m[4] * x[1] + m[5] * x[2],
+            m[6] * x[0] + m[7] * x[1] + m[8] * x[2],
+        ],
+        _ => {
+            let mut y = [0.0; MAX_PORTS];
+            for (r, yr) in y.iter_mut().enumerate().take(k) {
+                *yr = (0..k).map(|c| m[r * k + c] * x[c]).sum();
+            }
+            y
+        }
     }
-    y
+}
+
+fn flat_terms(ports: &[Vec<(NodeId, f64)>]) -> Vec<(usize, NodeId, f64)> {
+    let mut terms = Vec::new();
+    for (p, port) in ports.iter().enumerate() {
+        terms.extend(port.iter().filter(|(n, _)| n.index().is_some()).map(|&(n, c)| (p, n, c)));
+    }
+    terms
 }
 
 /// A coupled series R-L multiport (see the module docs).
@@ -72,6 +92,8 @@ pub struct CoupledRl {
     name: String,
     k: usize,
     ports: Vec<Vec<(NodeId, f64)>>,
+    /// The ports' terms flattened for the step: (port, node, coefficient), ground left out.
+    terms: Vec<(usize, NodeId, f64)>,
     r_ohm: Mat,
     l_h: Mat,
     g: Mat,
@@ -103,6 +125,7 @@ impl CoupledRl {
         Ok(Self {
             name,
             k,
+            terms: flat_terms(&ports),
             ports,
             r_ohm,
             l_h,
@@ -142,6 +165,7 @@ impl CoupledRl {
     /// is kept: the tap change is a discontinuity of the circuit as it is of the device.
     pub fn set_ports(&mut self, ports: Vec<Vec<(NodeId, f64)>>) {
         debug_assert_eq!(ports.len(), self.k);
+        self.terms = flat_terms(&ports);
         self.ports = ports;
     }
 
@@ -195,15 +219,14 @@ impl Component for CoupledRl {
         }
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
-        for (port, h) in self.ports.iter().zip(self.h) {
-            for &(node, c) in port {
-                rhs.current(node, crate::plant::network::GROUND, c * h);
-            }
+        for &(p, node, c) in &self.terms {
+            rhs.current(node, crate::plant::network::GROUND, c * self.h[p]);
         }
     }
     fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
-        for (u, port) in self.u.iter_mut().zip(&self.ports) {
-            *u = port.iter().map(|&(n, c)| c * sol.v(n)).sum();
+        self.u = [0.0; MAX_PORTS];
+        for &(p, node, c) in &self.terms {
+            self.u[p] += c * sol.v(node);
         }
         let gu = mat_vec(self.k, &self.g, &self.u);
         for p in 0..self.k {

@@ -118,6 +118,10 @@ impl FeederNetwork {
         source.set_initial(i0, u0);
         let source = b.add(source);
 
+        let source_i: Vec<Cplx> = (0..3)
+            .map(|p| (src.emf_v * Cplx::from_polar(1.0, -(p as f64) * TAU / 3.0) - v[src.nodes[p]]) / z_src)
+            .collect();
+        let mut branch_i: Vec<Cplx> = Vec::new();
         let mut branches = Vec::new();
         for br in &circuit.branches {
             let k = br.ports.len();
@@ -126,7 +130,9 @@ impl FeederNetwork {
             let y = invert(k, &z).ok_or_else(|| {
                 PlantError::new(PlantErrorKind::UnknownName { what: "invertible branch", name: br.name.clone() })
             })?;
-            let i: Vec<f64> = (0..k).map(|p| at_zero((0..k).map(|q| y[p * k + q] * u[q]).sum())).collect();
+            let i_phasor: Vec<Cplx> = (0..k).map(|p| (0..k).map(|q| y[p * k + q] * u[q]).sum()).collect();
+            branch_i.push(i_phasor[0]);
+            let i: Vec<f64> = i_phasor.iter().copied().map(at_zero).collect();
             let u0: Vec<f64> = u.iter().copied().map(at_zero).collect();
             let ports = br.ports.iter().map(map).collect();
             branches.push(b.add(CoupledRl::new(&br.name, ports, &br.r_ohm, &br.l_h)?.with_initial(&u0, &i)));
@@ -173,9 +179,15 @@ impl FeederNetwork {
             })
             .collect::<Vec<_>>();
         let n = nodes.len();
-        let voltages = CycleWindow::new(n, circuit.frequency_hz, dt_s);
-        let regulator_currents = CycleWindow::new(regulators.len(), circuit.frequency_hz, dt_s);
-        let source_currents = CycleWindow::new(3, circuit.frequency_hz, dt_s);
+        // The windows start holding the steady state's last cycle.
+        let mut voltages = CycleWindow::new(n, circuit.frequency_hz, dt_s);
+        voltages.fill_steady(v);
+        let mut regulator_currents = CycleWindow::new(regulators.len(), circuit.frequency_hz, dt_s);
+        let reg_i: Vec<Cplx> =
+            regulators.iter().map(|r| branch_i[circuit.transformers[r.control.transformer].branch]).collect();
+        regulator_currents.fill_steady(&reg_i);
+        let mut source_currents = CycleWindow::new(3, circuit.frequency_hz, dt_s);
+        source_currents.fill_steady(&source_i);
         let steps_per_cycle = ((1.0 / (circuit.frequency_hz * dt_s)).round() as usize).max(1);
         let nreg = regulators.len();
         Ok(Self {
@@ -197,8 +209,9 @@ impl FeederNetwork {
     }
 
     /// After each network step: sample the phasor windows; once a cycle, run the tap controls.
-    /// A tap change re-forms the regulator's ports and refactorizes the network.
-    pub fn after_step(&mut self, net: &mut Network) {
+    /// A tap change re-forms the regulator's ports and refactorizes the network. True at the
+    /// end of each cycle (when phasor-based measurements are worth taking).
+    pub fn after_step(&mut self, net: &mut Network) -> bool {
         let t = net.time_s();
         self.voltages.push(t, self.nodes.iter().map(|&n| net.voltage(n)));
         let branches = &self.branches;
@@ -211,9 +224,11 @@ impl FeederNetwork {
         );
         self.source_currents.push(t, net.get(self.source).currents());
         self.steps += 1;
-        if self.steps.is_multiple_of(self.steps_per_cycle) && !self.settings.hold && self.voltages.full() {
+        let cycle = self.steps.is_multiple_of(self.steps_per_cycle);
+        if cycle && !self.settings.hold && self.voltages.full() {
             self.run_tap_controls(net);
         }
+        cycle
     }
 
     fn run_tap_controls(&mut self, net: &mut Network) {
