@@ -25,3 +25,4 @@ pub mod profiling;
 pub mod ros;
 pub mod scenario;
 pub mod sim;
+pub mod tune;

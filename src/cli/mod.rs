@@ -5,6 +5,7 @@ mod bag;
 mod flc;
 mod ros;
 mod sim;
+mod tune;
 
 use anyhow::{Context as _, Result};
 use clap::{Parser, Subcommand};
@@ -39,6 +40,8 @@ enum Command {
     /// Read bags back: info, CSV export, recovery of a killed recording.
     #[command(subcommand)]
     Bag(bag::BagCommand),
+    /// Tune a controller's parameters with the genetic algorithm of THESIS.md §3.6.
+    Tune(tune::TuneArgs),
 }
 
 /// Run the parsed command.
@@ -51,6 +54,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => ros::run_run(a),
         Command::Node(c) => ros::run_node(c),
         Command::Bag(c) => bag::run(c),
+        Command::Tune(a) => tune::run_tune(a),
     }
 }
 

@@ -157,6 +157,42 @@ impl ParamMap {
         Ok(())
     }
 
+    /// The map as a ROS 2 parameter file for `node` (`node: ros__parameters: ...`, dotted names
+    /// nested again; doubles always with a decimal point, so that ROS 2 reads them as doubles).
+    pub fn to_yaml(&self, node: &str) -> String {
+        fn double(v: f64) -> String {
+            let s = format!("{v:?}");
+            match s.find('e') {
+                Some(i) if !s[..i].contains('.') => format!("{}.0{}", &s[..i], &s[i..]),
+                _ => s,
+            }
+        }
+        fn value(v: &ParamValue) -> String {
+            let list = |items: Vec<String>| format!("[{}]", items.join(", "));
+            match v {
+                ParamValue::Double(x) => double(*x),
+                ParamValue::DoubleArray(a) => list(a.iter().map(|x| double(*x)).collect()),
+                ParamValue::String(s) => format!("{s:?}"),
+                ParamValue::StringArray(a) => list(a.iter().map(|s| format!("{s:?}")).collect()),
+                other => other.to_string(),
+            }
+        }
+        let mut out = format!("{node}:\n  ros__parameters:\n");
+        let mut open: Vec<&str> = Vec::new();
+        for (key, v) in &self.values {
+            let parts: Vec<&str> = key.split('.').collect();
+            let (path, leaf) = parts.split_at(parts.len() - 1);
+            let common = open.iter().zip(path).take_while(|(a, b)| a == b).count();
+            open.truncate(common);
+            for p in &path[common..] {
+                out.push_str(&format!("{}{p}:\n", "  ".repeat(open.len() + 2)));
+                open.push(p);
+            }
+            out.push_str(&format!("{}{}: {}\n", "  ".repeat(open.len() + 2), leaf[0], value(v)));
+        }
+        out
+    }
+
     /// All parameters, sorted by name.
     pub fn iter(&self) -> impl Iterator<Item = (&str, &ParamValue)> {
         self.values.iter().map(|(k, v)| (k.as_str(), v))
@@ -315,6 +351,15 @@ fn flatten(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn writes_a_file_that_reads_back_the_same() {
+        let text = "n:\n  ros__parameters:\n    ku: 40.0\n    small: 1.0e-5\n    fls:\n      e:\n        terms: [NL, ZR]\n        NL: {shape: gaussian, mean: [-1.0, -0.9]}\n      t_norm: min\n    kind: it2flc\n";
+        let m = ParamMap::from_yaml_str(text, Path::new("t.yaml"), "n").unwrap();
+        let back = ParamMap::from_yaml_str(&m.to_yaml("n"), Path::new("t.yaml"), "n").unwrap();
+        assert_eq!(m.values, back.values, "{}", m.to_yaml("n"));
+        assert!(m.to_yaml("n").contains("ku: 40.0") && m.to_yaml("n").contains("small: 1.0e-5"));
+    }
 
     #[test]
     fn flattens_nested_maps_and_merges_wildcards() {
