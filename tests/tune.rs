@@ -99,3 +99,51 @@ fn tune_lowers_the_ise_of_a_detuned_flc_and_the_tuned_file_runs() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// A sweep split into two shards and merged gives the CSV of the whole sweep, byte for byte;
+/// the plots are written.
+#[test]
+fn sharded_sweep_merges_into_the_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("sweep.yaml");
+    std::fs::write(
+        &config,
+        "scenario: ch3_three_phase_fault\nwindow_s: [1.15, 1.5]\ncontrollers: [pi, it2]\nsamples: {monte_carlo: 2, seed: 5}\nperturb:\n  - {name: machine.rs_pu, scale: [0.8, 1.2]}\n  - {name: grid.short_circuit_ratio, values: [10.0, 20.0]}\nfou_widths: [0.0, 0.08]\n",
+    )
+    .unwrap();
+    let run = |args: &[&str]| {
+        let o = t2grid(args);
+        assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let p = |s: &str| dir.path().join(s).to_str().unwrap().to_string();
+    let whole = run(&["sweep", config.to_str().unwrap(), "--out", &p("whole")]);
+    assert!(whole.contains("6 runs in all"), "{whole}");
+    for i in ["0/2", "1/2"] {
+        run(&["sweep", config.to_str().unwrap(), "--shard", i, "--out", &p("parts")]);
+    }
+    run(&[
+        "sweep-merge",
+        &p("parts/sweep_shard_0_of_2.csv"),
+        &p("parts/sweep_shard_1_of_2.csv"),
+        "--out",
+        &p("merged"),
+    ]);
+    let a = std::fs::read_to_string(dir.path().join("whole/sweep.csv")).unwrap();
+    let b = std::fs::read_to_string(dir.path().join("merged/sweep.csv")).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.lines().count(), 7, "{a}");
+    assert!(a.lines().next().unwrap().contains("machine.rs_pu,grid.short_circuit_ratio,ise"), "{a}");
+    for png in ["whole/distributions.png", "whole/fou_width.png", "merged/fou_width.png"] {
+        assert!(dir.path().join(png).exists(), "{png}");
+    }
+    // A parameter the system does not have is named.
+    std::fs::write(
+        &config,
+        "scenario: ch3_three_phase_fault\nperturb:\n  - {name: machine.xx_pu, scale: [0.8, 1.2]}\n",
+    )
+    .unwrap();
+    let o = t2grid(&["sweep", config.to_str().unwrap(), "--out", &p("bad")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("machine.xx_pu"), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -5,6 +5,7 @@ mod bag;
 mod flc;
 mod ros;
 mod sim;
+mod sweep;
 mod tune;
 
 use anyhow::{Context as _, Result};
@@ -42,6 +43,10 @@ enum Command {
     Bag(bag::BagCommand),
     /// Tune a controller's parameters with the genetic algorithm of THESIS.md §3.6.
     Tune(tune::TuneArgs),
+    /// Run a scenario over perturbed plants and FOU widths for PI, type-1 and type-2.
+    Sweep(sweep::SweepArgs),
+    /// Join the CSVs of a sharded sweep and plot them.
+    SweepMerge(sweep::MergeArgs),
 }
 
 /// Run the parsed command.
@@ -55,6 +60,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Node(c) => ros::run_node(c),
         Command::Bag(c) => bag::run(c),
         Command::Tune(a) => tune::run_tune(a),
+        Command::Sweep(a) => sweep::run_sweep(a),
+        Command::SweepMerge(a) => sweep::run_merge(a),
     }
 }
 

@@ -19,6 +19,7 @@
 //! negated value to a second parameter (symmetric sets stay symmetric).
 
 pub mod ga;
+pub mod sweep;
 
 use crate::control::DqController;
 use crate::params::{ParamError, ParamFile, ParamMap, ParamValue};
