@@ -147,3 +147,24 @@ fn sharded_sweep_merges_into_the_whole() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("machine.xx_pu"), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// The linearized inverter model as the fitness (the thesis's): the GA lowers the ISE of the
+/// rotor-current step, never above the starting file's (it is in the first generation).
+#[test]
+fn tunes_on_the_linearized_rotor_current_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("lin.yaml");
+    std::fs::write(
+        &config,
+        "controller: params/controllers/ch3_rt_it2flc.yaml\nscenario: ch3_three_phase_fault\nfitness: {model: linear, step_pu: 0.2, duration_s: 0.2}\ngenes:\n  - {name: ku, min: 10.0, max: 120.0}\n  - {name: ke, min: 0.2, max: 1.0}\nga: {population: 10, subpopulations: 2, generations: 8, seed: 2}\n",
+    )
+    .unwrap();
+    let c = t2grid::tune::TuneConfig::load(&config).unwrap();
+    let start = c.ise(&c.start()).unwrap();
+    let r = t2grid::tune::tune(&c, |_| {}).unwrap();
+    assert!(r.best_fitness < start, "{start} -> {}", r.best_fitness);
+    // A bad model is named.
+    std::fs::write(&config, "controller: params/controllers/ch3_rt_it2flc.yaml\nscenario: ch3_three_phase_fault\nfitness: {model: cubic}\ngenes:\n  - {name: ku, min: 10.0, max: 120.0}\n").unwrap();
+    let e = t2grid::tune::TuneConfig::load(&config).unwrap_err().to_string();
+    assert!(e.contains("cubic") && e.contains("linear"), "{e}");
+}

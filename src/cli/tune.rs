@@ -38,11 +38,15 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         bail!("{}: the starting controller's run of {} fails", config.controller.display(), config.scenario.name);
     };
     let g = &config.ga;
+    let what = match config.fitness {
+        t2grid::tune::Fitness::Scenario => format!("{} (ISE over {:?} s)", config.scenario.name, config.window_s),
+        t2grid::tune::Fitness::Linear { step_pu, duration_s } => {
+            format!("the linearized rotor current loop (ISE of a {step_pu} pu step over {duration_s} s)")
+        }
+    };
     println!(
-        "tuning {} on {} (ISE over {:?} s): {} genes, population {} in {} subpopulations, {} generations ({} evaluations), seed {}",
+        "tuning {} on {what}: {} genes, population {} in {} subpopulations, {} generations ({} evaluations), seed {}",
         config.controller.display(),
-        config.scenario.name,
-        config.window_s,
         config.genes.len(),
         g.population,
         g.subpopulations,
@@ -64,11 +68,9 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
     let wall = started.elapsed().as_secs_f64();
     let tuned = config.params_with(&result.best).map_err(anyhow::Error::msg)?;
     let header = format!(
-        "# Tuned by `t2grid tune {}` from {} on {} (ISE over {:?} s): {before:.6} -> {:.6}.\n# Genes: {}\n",
+        "# Tuned by `t2grid tune {}` from {} on {what}: {before:.6} -> {:.6}.\n# Genes: {}\n",
         a.config.display(),
         config.controller.display(),
-        config.scenario.name,
-        config.window_s,
         result.best_fitness,
         config
             .genes

@@ -14,6 +14,11 @@
 //!   - {name: fls.u.ZR.fou, min: 0.0, max: 0.1}        # FOU half-width of an uncertain mean
 //! ga: {population: 20, subpopulations: 2, generations: 100, seed: 1}   # Table 3.2 defaults
 //! ```
+//! `fitness: {model: linear, step_pu: 0.2, duration_s: 0.3}` instead scores the ISE of a rotor
+//! current step on the linearized inverter model the thesis tuned on: the decoupled rotor
+//! circuit `v = R_r i + (sigma L_r / w_b) di/dt` per axis (the machine of the scenario's system),
+//! sampled at its control period with a zero-order hold.
+//!
 //! `NAME.centre` moves a Gaussian MF's mean (both ends of an uncertain mean, keeping its FOU);
 //! `NAME.fou` sets an uncertain mean's half-width around its centre; `mirror` applies the
 //! negated value to a second parameter (symmetric sets stay symmetric).
@@ -81,6 +86,31 @@ struct GaConfig {
     seed: Option<u64>,
 }
 
+/// What the GA minimizes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fitness {
+    /// The ISE over `window_s` of the scenario on the full nonlinear plant (the default).
+    Scenario,
+    /// The ISE of a rotor-current step on the linearized inverter model.
+    Linear {
+        /// Reference step on both axes [pu].
+        step_pu: f64,
+        /// Length of the response scored [s].
+        duration_s: f64,
+    },
+}
+
+/// `fitness: {model: scenario}` or `{model: linear, step_pu: 0.2, duration_s: 0.3}`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FitnessConfig {
+    model: String,
+    #[serde(default)]
+    step_pu: Option<f64>,
+    #[serde(default)]
+    duration_s: Option<f64>,
+}
+
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ConfigFile {
@@ -88,6 +118,8 @@ struct ConfigFile {
     scenario: String,
     #[serde(default)]
     window_s: Option<[f64; 2]>,
+    #[serde(default)]
+    fitness: Option<FitnessConfig>,
     genes: Vec<Gene>,
     #[serde(default)]
     ga: GaConfig,
@@ -112,6 +144,8 @@ pub struct TuneConfig {
     pub genes: Vec<Gene>,
     /// GA settings.
     pub ga: GaSettings,
+    /// What is minimized.
+    pub fitness: Fitness,
 }
 
 impl TuneConfig {
@@ -152,7 +186,27 @@ impl TuneConfig {
             migration_fraction: g.migration_fraction.unwrap_or(d.migration_fraction),
             seed: g.seed.unwrap_or(d.seed),
         };
-        Ok(Self { node, params, controller: c.controller, scenario, system, window_s, genes: c.genes, ga })
+        let fitness = match c.fitness {
+            None => Fitness::Scenario,
+            Some(f) => match (f.model.as_str(), f.step_pu, f.duration_s) {
+                ("scenario", None, None) => Fitness::Scenario,
+                ("linear", step, duration) => {
+                    Fitness::Linear { step_pu: step.unwrap_or(0.2), duration_s: duration.unwrap_or(0.3) }
+                }
+                _ => {
+                    return Err(err(format!(
+                        "fitness model `{}`: expected `scenario` or `linear` (with step_pu, duration_s)",
+                        f.model
+                    )))
+                }
+            },
+        };
+        if let Fitness::Linear { step_pu, duration_s } = fitness {
+            if !(step_pu.is_finite() && step_pu != 0.0 && duration_s > 0.0 && duration_s.is_finite()) {
+                return Err(err(format!("fitness linear: step_pu {step_pu} / duration_s {duration_s}: expected a non-zero step and a positive time")));
+            }
+        }
+        Ok(Self { node, params, controller: c.controller, scenario, system, window_s, genes: c.genes, ga, fitness })
     }
 
     /// The bounds of the genes.
@@ -170,11 +224,39 @@ impl TuneConfig {
     pub fn ise(&self, genes: &[f64]) -> Option<f64> {
         let map = apply(&self.params, &self.genes, genes).ok()?;
         let mut c = DqController::from_params(map).ok()?;
+        if let Fitness::Linear { step_pu, duration_s } = self.fitness {
+            return self.linear_ise(&mut c, step_pu, duration_s);
+        }
         let mut scenario = self.scenario.clone();
         scenario.duration_s = self.window_s[1];
         scenario.events.retain(|e| e.at_s <= self.window_s[1]);
         let trace = sim::run(&self.system, &scenario, &mut c, |_| {}).ok()?;
         Some(window_ise(&trace, self.window_s))
+    }
+
+    /// The step response of the linearized rotor current loop (see the module docs).
+    fn linear_ise(&self, c: &mut DqController, step_pu: f64, duration_s: f64) -> Option<f64> {
+        use crate::control::{Controller, Dq};
+        let m = self.system.dfig().ok()?.machine_pu;
+        let w_b = std::f64::consts::TAU * self.system.dfig().ok()?.frequency_hz;
+        let (ls, lr) = (m.lls + m.lm, m.llr + m.lm);
+        let sigma_lr = (1.0 - m.lm * m.lm / (ls * lr)) * lr;
+        let dt = self.system.config.control_period_s;
+        // Exact discretization of di/dt = (w_b / sigma L_r)(v - R_r i) over one sample.
+        let a = (-m.rr * w_b / sigma_lr * dt).exp();
+        let b = (1.0 - a) / m.rr;
+        c.initialize(Dq::default());
+        let (mut i, mut ise) = (Dq::default(), 0.0);
+        for _ in 0..(duration_s / dt).round() as usize {
+            let e = Dq { d: step_pu - i.d, q: step_pu - i.q };
+            ise += (e.d * e.d + e.q * e.q) * dt;
+            let v = c.step(e, dt).ok()?;
+            i = Dq { d: a * i.d + b * v.d, q: a * i.q + b * v.q };
+            if !(i.d.is_finite() && i.q.is_finite()) || i.d.abs() > 1e6 {
+                return None;
+            }
+        }
+        Some(ise)
     }
 
     /// The parameters with these gene values.
