@@ -84,3 +84,23 @@ def test_plot_bag_overlays_three_controllers(tmp_path):
 
     w, h = Image.open(png).size
     assert w > 800 and h > 900 and png.stat().st_size > 50_000, (w, h)
+
+
+def test_plot_bag_adds_bus_panels_for_a_feeder_run(tmp_path):
+    scenario = tmp_path / "f.yaml"
+    scenario.write_text("name: f\nsystem: ieee34_dfig\nduration_s: 0.5\nevents:\n"
+                        "  - {at_s: 0.2, fault: fault_3ph, on: true}\n  - {at_s: 0.28, fault: fault_3ph, on: false}\n")
+    bag = tmp_path / "bag"
+    subprocess.run([str(ROOT / "target/release/t2grid"), "sim", str(scenario), "--controller", "it2",
+                    "--bag", str(bag), "--out", str(tmp_path / "out")], cwd=ROOT, check=True, capture_output=True)
+    png = tmp_path / "fig.png"
+    p = script("plot_bag", bag, "--buses", "800.a", "890.a", "--out", png, domain=0)
+    out, _ = p.communicate(timeout=120)
+    assert p.returncode == 0, out
+    from PIL import Image
+
+    w, h = Image.open(png).size
+    assert h > 1200, (w, h)  # five DFIG panels and two bus panels
+    p = script("plot_bag", bag, "--buses", "999.a", "--out", tmp_path / "bad.png", domain=0)
+    out, _ = p.communicate(timeout=120)
+    assert p.returncode != 0 and "999.a" in out, out

@@ -1,8 +1,9 @@
-"""plot_bag.py BAG [BAG ...] [--out PNG] [--labels A B ...]
+"""plot_bag.py BAG [BAG ...] [--out PNG] [--labels A B ...] [--buses 800.a 890.a ...]
 
 The thesis's figure layout from t2grid bags - stator voltage, active and reactive power, DC link
-voltage, rotor current; and, for the feeder cases, the bus voltages of /grid/buses - with several
-bags (PI / type-1 / type-2 of one scenario) overlaid. Without --out the figure opens in a window."""
+voltage, rotor current; and, for the feeder cases, one panel per bus phase of --buses (default
+800.a, 848.a, 890.a) from /grid/buses - with several bags (PI / type-1 / type-2 of one
+scenario) overlaid. Without --out the figure opens in a window."""
 
 import argparse
 import math
@@ -24,6 +25,7 @@ def main(argv=None):
     ap.add_argument("bags", nargs="+", type=Path)
     ap.add_argument("--out", type=Path, help="write a PNG instead of opening a window")
     ap.add_argument("--labels", nargs="+", help="legend labels, one per bag (default: the bag names)")
+    ap.add_argument("--buses", nargs="+", default=["800.a", "848.a", "890.a"], help="bus phases of /grid/buses to plot")
     a = ap.parse_args(argv)
     if a.labels and len(a.labels) != len(a.bags):
         ap.error(f"--labels: {len(a.labels)} labels for {len(a.bags)} bags")
@@ -35,18 +37,21 @@ def main(argv=None):
 
     data = [read_topics(b, ["/dfig/state", "/grid/buses"]) for b in a.bags]
     has_buses = any(d["/grid/buses"] for d in data)
-    panels = PANELS + ([("bus voltages [pu]", None)] if has_buses else [])
+    panels = PANELS + ([(f"bus {b} voltage [pu]", b) for b in a.buses] if has_buses else [])
     fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(9, 2.0 * len(panels)))
     for i, (title, f) in enumerate(panels):
         ax = axes[i]
         for bag, label, d in zip(a.bags, a.labels or [b.name for b in a.bags], data):
-            if f is not None:
+            if callable(f):
                 if not d["/dfig/state"]:
                     raise SystemExit(f"{bag}: no /dfig/state messages")
                 ax.plot([t for t, _ in d["/dfig/state"]], [f(m) for _, m in d["/dfig/state"]], label=label, lw=0.9)
-            else:
-                for t, m in d["/grid/buses"][-1:]:
-                    ax.plot(range(len(m.v_pu)), m.v_pu, ".", label=f"{label} at {t:.2f} s")
+            elif d["/grid/buses"]:
+                names = list(d["/grid/buses"][0][1].names)
+                if f not in names:
+                    raise SystemExit(f"{bag}: /grid/buses has no {f} (it has {', '.join(names[:6])} ...)")
+                k = names.index(f)
+                ax.plot([t for t, _ in d["/grid/buses"]], [m.v_pu[k] for _, m in d["/grid/buses"]], label=label, lw=0.9)
         ax.set_ylabel(title, fontsize=8)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8, loc="lower right")
