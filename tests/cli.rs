@@ -424,3 +424,17 @@ fn a_controller_scenario_on_the_feeder_alone_is_refused() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("wind speed 10 m/s"), "{}", stderr(&o));
 }
+
+#[test]
+fn bad_feeder_settings_are_bad_input_and_named() {
+    let dir = tempfile::tempdir().unwrap();
+    for (over, expect) in
+        [("feeder: {script: data/nope.dss}", "data/nope.dss"), ("fault_bus: \"999\"", "no three-phase bus named `999`")]
+    {
+        let scen = dir.path().join("s.yaml");
+        std::fs::write(&scen, format!("name: s\nsystem: ieee34\nsystem_params:\n  {over}\nduration_s: 0.1\n")).unwrap();
+        let o = t2grid(&["sim", scen.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(expect) && stderr(&o).contains("building the plant"), "{}", stderr(&o));
+    }
+}

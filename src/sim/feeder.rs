@@ -45,9 +45,14 @@ impl FeederTrace {
     }
 }
 
+/// An event the feeder cannot take: a breaker or fault it lacks, or a DFIG input.
 fn wrong_action(t: f64, action: &Action) -> SimError {
-    let source = PlantError::new(PlantErrorKind::UnknownName { what: "feeder input", name: action.to_string() });
-    SimError::BadScenario { time_s: t, source }
+    let kind = match action {
+        Action::Fault { fault, .. } => PlantErrorKind::UnknownName { what: "fault", name: fault.clone() },
+        Action::Breaker { breaker, .. } => PlantErrorKind::UnknownName { what: "breaker", name: breaker.clone() },
+        other => PlantErrorKind::Feeder(format!("`{other}` needs a DFIG, and this system is the feeder alone")),
+    };
+    SimError::BadScenario { time_s: t, source: PlantError::new(kind) }
 }
 
 /// Run `scenario` on the feeder of `system`; `progress` gets the simulated time now and then.
@@ -61,7 +66,7 @@ pub fn run_feeder(
     };
     let cfg = system.config;
     let dt = cfg.step_s;
-    let mut plant = FeederPlant::new(params, dt)?;
+    let mut plant = FeederPlant::new(params, dt).map_err(SimError::Setup)?;
     // Every event must name something the feeder has, before anything runs.
     let names: Vec<String> = plant.breaker_states().into_iter().map(|(n, _)| n).collect();
     for e in &scenario.events {

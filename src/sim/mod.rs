@@ -22,9 +22,12 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum SimError {
-    /// The plant failed (diverged, singular network ...).
-    #[error("plant: {0}")]
+    /// The plant failed while running (diverged, singular network ...).
+    #[error("plant")]
     Plant(#[from] PlantError),
+    /// The plant could not be built from its parameters (bad input, before anything ran).
+    #[error("building the plant")]
+    Setup(#[source] PlantError),
     /// The link to the controller failed (timeout, transport).
     #[error("controller link at t = {time_s:.6} s: {message}")]
     Link {
@@ -70,7 +73,7 @@ pub enum SimError {
 impl SimError {
     /// True when the run never started because its input was wrong (not a failure of a run).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Self::BadScenario { .. } | Self::WrongPlant { .. })
+        matches!(self, Self::BadScenario { .. } | Self::WrongPlant { .. } | Self::Setup(_))
     }
 }
 
@@ -152,7 +155,7 @@ fn check_events(plant: &DfigPlant, scenario: &Scenario) -> Result<(), SimError> 
 /// Check that `scenario` fits `system` (the breakers and faults its events name), without
 /// running it: what [`Simulation::new`] checks first.
 pub fn check_scenario(system: &System, scenario: &Scenario) -> Result<(), SimError> {
-    check_events(&DfigPlant::new(system.dfig()?.clone(), system.config.step_s)?, scenario)
+    check_events(&DfigPlant::new(system.dfig()?.clone(), system.config.step_s).map_err(SimError::Setup)?, scenario)
 }
 
 /// A run in progress, one network step at a time, so that a caller (the ROS 2 plant node) can
@@ -178,7 +181,7 @@ impl Simulation {
     /// initialized for a bumpless start.
     pub fn new(system: &System, scenario: &Scenario, link: &mut dyn ControlLink) -> Result<Self, SimError> {
         let cfg = system.config;
-        let plant = DfigPlant::new(system.dfig()?.clone(), cfg.step_s)?;
+        let plant = DfigPlant::new(system.dfig()?.clone(), cfg.step_s).map_err(SimError::Setup)?;
         check_events(&plant, scenario)?;
         let steady = plant.steady_rotor_command();
         link.initialize(steady)?;
