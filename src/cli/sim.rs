@@ -507,13 +507,33 @@ fn compare(scenario_name: &str, out: &Path, bags_on: bool) -> Result<String> {
     let series = |f: fn(&t2grid::sim::TraceRow) -> f64| -> Vec<(&str, Vec<(f64, f64)>)> {
         rows.iter().map(|(k, _, tr)| (k.name(), tr.rows.iter().map(|r| (r.t_s, f(r))).collect())).collect()
     };
-    let panels = [
+    let mut panels = vec![
         Panel { title: "stator voltage", y_label: "pu", series: series(|r| r.stator_voltage_pu) },
         Panel { title: "active power to the grid", y_label: "pu", series: series(|r| r.total_p_pu) },
         Panel { title: "stator reactive power", y_label: "pu", series: series(|r| r.stator_q_pu) },
         Panel { title: "DC link voltage", y_label: "pu", series: series(|r| r.dc_link_pu) },
         Panel { title: "rotor current", y_label: "pu", series: series(|r| r.rotor_current_pu) },
     ];
+    // On a feeder (chapter 4): the substation and fault buses and the grid's power.
+    if rows.iter().all(|(_, m, _)| m.feeder.is_some()) {
+        panels.extend([
+            Panel {
+                title: "substation bus (800) voltage",
+                y_label: "pu",
+                series: series(|r| r.feeder.map_or(f64::NAN, |f| f.substation_v_pu)),
+            },
+            Panel {
+                title: "fault bus (890) voltage",
+                y_label: "pu",
+                series: series(|r| r.feeder.map_or(f64::NAN, |f| f.fault_bus_v_pu)),
+            },
+            Panel {
+                title: "active power from the grid",
+                y_label: "MW",
+                series: series(|r| r.feeder.map_or(f64::NAN, |f| f.substation_p_mw)),
+            },
+        ]);
+    }
     time_series(&out.join("responses.png"), &panels)?;
     table.push_str(&format!("wrote {}/comparison.csv, comparison.json, responses.png and the traces\n", out.display()));
     let bags: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
