@@ -438,3 +438,33 @@ fn bad_feeder_settings_are_bad_input_and_named() {
         assert!(stderr(&o).contains(expect) && stderr(&o).contains("building the plant"), "{}", stderr(&o));
     }
 }
+
+/// A feeder-only run's bag: /grid/buses once a cycle, the load breaker's change, /clock.
+#[test]
+fn a_feeder_run_leaves_a_bag_with_its_buses() {
+    let dir = tempfile::tempdir().unwrap();
+    let scen = dir.path().join("s.yaml");
+    std::fs::write(
+        &scen,
+        "name: s\nsystem: ieee34\nduration_s: 0.5\nevents:\n  - {at_s: 0.25, breaker: load.s890, closed: false}\n",
+    )
+    .unwrap();
+    let bag = dir.path().join("bag");
+    let o = t2grid(&[
+        "sim",
+        scen.to_str().unwrap(),
+        "--bag",
+        bag.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info = stdout(&t2grid(&["bag", "info", bag.to_str().unwrap()]));
+    let count = |topic: &str| -> u64 {
+        let line = info.lines().find(|l| l.contains(&format!("Topic: {topic} "))).unwrap_or_else(|| panic!("{info}"));
+        line.split("Count: ").nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap()
+    };
+    assert_eq!(count("/grid/buses"), 31, "{info}"); // t = 0 and 30 cycles
+    assert_eq!(count("/plant/breakers"), 2, "{info}");
+    assert_eq!(count("/clock"), 501, "{info}");
+}

@@ -9,7 +9,7 @@ use t2grid::control::DqController;
 use t2grid::metrics::{thesis_feeder_values, thesis_values, RunMetrics};
 use t2grid::params::ParamFile;
 use t2grid::plot::{time_series, Panel};
-use t2grid::ros::record::{run_in_process, RunBag};
+use t2grid::ros::record::{run_in_process, FeederRecorder, RunBag};
 use t2grid::scenario::Scenario;
 use t2grid::sim::{self, System, Trace};
 
@@ -228,9 +228,6 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
 /// A feeder run: no controller, the bus voltages and events into `out`, the final phasors into
 /// `--buses-csv`.
 fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<()> {
-    if a.bag.bag.is_some() {
-        bail!("--bag: feeder-only runs write no bag yet (their CSV goes to --out)");
-    }
     let started = std::time::Instant::now();
     let bar = ProgressBar::new((scenario.duration_s * 10.0).round() as u64);
     bar.set_style(
@@ -238,9 +235,28 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
             .unwrap_or(ProgressStyle::default_bar()),
     );
     bar.set_message(scenario.name.clone());
-    let trace = sim::feeder::run_feeder(system, scenario, |t| bar.set_position((t * 10.0) as u64))
-        .with_context(|| format!("running {}", scenario.name))?;
+    let progress = |t: f64| bar.set_position((t * 10.0) as u64);
+    let context = || format!("running {}", scenario.name);
+    let bag_dir = a.bag.dir(&scenario.name, "feeder");
+    let trace = match &bag_dir {
+        Some(dir) => {
+            let mut bag = RunBag::create(dir)?;
+            bag.timeline(&scenario_text(&a.scenario)?);
+            let f = system.params.get("frequency_hz").and_then(|v| v.as_f64()).unwrap_or(60.0);
+            let result = {
+                let mut recorder = FeederRecorder::new(&mut bag, system.node.telemetry_rate_hz, f);
+                sim::feeder::run_feeder(system, scenario, &mut recorder, progress)
+            };
+            // The bag is closed whatever happened: what was recorded is kept.
+            bag.finish().with_context(|| format!("closing the bag {}", dir.display()))?;
+            result.with_context(context)?
+        }
+        None => sim::feeder::run_feeder(system, scenario, &mut (), progress).with_context(context)?,
+    };
     bar.finish_and_clear();
+    if let Some(dir) = &bag_dir {
+        println!("bag: {}", dir.display());
+    }
     let wall = started.elapsed().as_secs_f64();
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}", scenario.name)));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;

@@ -95,7 +95,7 @@ impl FeederPlant {
     }
 
     /// Fundamental phasors of every bus phase over the last cycle.
-    pub fn bus_phasors(&mut self) -> Vec<BusPhasor> {
+    pub fn bus_phasors(&self) -> Vec<BusPhasor> {
         self.feeder.bus_phasors()
     }
 

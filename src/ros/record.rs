@@ -198,3 +198,52 @@ pub fn run_in_process(
     telemetry.emit_state(&sim, &mut *link.bag);
     Ok(sim.into_trace())
 }
+
+/// Records a feeder-only run (system `ieee34`) into a [`RunBag`] as a plant node would publish
+/// it: /clock at the telemetry rate, /plant/breakers on every change, /grid/buses once a cycle.
+pub struct FeederRecorder<'a> {
+    /// The bag.
+    pub bag: &'a mut RunBag,
+    clock_period_s: f64,
+    cycle_s: f64,
+    next_clock_s: f64,
+    next_buses_s: f64,
+    breakers: Option<Vec<bool>>,
+}
+
+impl<'a> FeederRecorder<'a> {
+    /// Record into `bag`, /clock at `telemetry_rate_hz`, /grid/buses at `frequency_hz`.
+    pub fn new(bag: &'a mut RunBag, telemetry_rate_hz: f64, frequency_hz: f64) -> Self {
+        Self {
+            bag,
+            clock_period_s: 1.0 / telemetry_rate_hz,
+            cycle_s: 1.0 / frequency_hz,
+            next_clock_s: 0.0,
+            next_buses_s: 0.0,
+            breakers: None,
+        }
+    }
+}
+
+impl crate::sim::feeder::FeederObserver for FeederRecorder<'_> {
+    fn observe(&mut self, plant: &crate::plant::feeder_plant::FeederPlant) {
+        let t = plant.time_s();
+        let eps = 1e-9;
+        if t + eps >= self.next_clock_s {
+            self.bag.clock(&Clock { clock: Time::from_secs(t) });
+            self.next_clock_s += self.clock_period_s;
+        }
+        let states = plant.breaker_states();
+        let closed: Vec<bool> = states.iter().map(|(_, c)| *c).collect();
+        if self.breakers.as_ref() != Some(&closed) {
+            let header = Header { stamp: Time::from_secs(t), frame_id: String::new() };
+            let names = states.into_iter().map(|(n, _)| n).collect();
+            self.bag.breakers(&BreakerState { header, names, closed: closed.clone() });
+            self.breakers = Some(closed);
+        }
+        if t + eps >= self.next_buses_s {
+            self.bag.grid_buses(&super::telemetry::bus_voltages(t, plant.bus_phasors()));
+            self.next_buses_s += self.cycle_s;
+        }
+    }
+}

@@ -106,13 +106,17 @@ pub fn dfig_state(sim: &Simulation) -> DfigState {
 /// `/grid/buses` now, when the plant's grid is a feeder: every bus phase (`848.a`), its
 /// fundamental magnitude [pu] and angle against the substation bus's phase a [deg].
 pub fn grid_buses(sim: &Simulation) -> Option<BusVoltages> {
-    let rows = sim.plant().bus_phasors()?;
-    let mut m = BusVoltages { header: header(sim.time_s()), ..BusVoltages::default() };
+    Some(bus_voltages(sim.time_s(), sim.plant().bus_phasors()?))
+}
+
+/// `/grid/buses` from bus phasors at `t_s`.
+pub fn bus_voltages(t_s: f64, rows: Vec<crate::plant::feeder::BusPhasor>) -> BusVoltages {
+    let mut m = BusVoltages { header: header(t_s), ..BusVoltages::default() };
     for r in rows {
         let phase = ["a", "b", "c"].get(usize::from(r.node).saturating_sub(1)).copied().unwrap_or("?");
         m.names.push(format!("{}.{phase}", r.bus));
         m.v_pu.push(r.v_pu);
         m.angle_deg.push(r.angle_deg);
     }
-    Some(m)
+    m
 }

@@ -55,10 +55,23 @@ fn wrong_action(t: f64, action: &Action) -> SimError {
     SimError::BadScenario { time_s: t, source: PlantError::new(kind) }
 }
 
-/// Run `scenario` on the feeder of `system`; `progress` gets the simulated time now and then.
+/// Something that watches a feeder run after each step (a bag recorder).
+pub trait FeederObserver {
+    /// After the step that ended at `plant.time_s()` (and once before the first).
+    fn observe(&mut self, plant: &FeederPlant);
+}
+
+/// No observer.
+impl FeederObserver for () {
+    fn observe(&mut self, _: &FeederPlant) {}
+}
+
+/// Run `scenario` on the feeder of `system`; `progress` gets the simulated time now and then,
+/// `observer` sees the plant after every step.
 pub fn run_feeder(
     system: &System,
     scenario: &Scenario,
+    observer: &mut dyn FeederObserver,
     mut progress: impl FnMut(f64),
 ) -> Result<FeederTrace, SimError> {
     let super::PlantParams::Feeder(params) = &system.plant else {
@@ -79,6 +92,7 @@ pub fn run_feeder(
             return Err(wrong_action(e.at_s, &e.action));
         }
     }
+    observer.observe(&plant);
     let mut events = scenario.events.clone();
     events.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
     let mut trace = FeederTrace {
@@ -105,6 +119,7 @@ pub fn run_feeder(
             progress(t);
         }
         plant.step()?;
+        observer.observe(&plant);
         for c in &plant.feeder().tap_changes()[taps_seen..] {
             let what = format!("tap: {} to {} ({:.2} V compensated)", c.regulator, c.tap, c.v_compensated_v);
             trace.events.push(RunEvent { t_s: c.t_s, what });
