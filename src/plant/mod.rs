@@ -4,7 +4,11 @@
 //!   conductance matrix is factorized once per switch state and cached. It knows nothing of what
 //!   a component is, only the [`network::Component`] contract (stamp the matrix, stamp the
 //!   right-hand side, post-step).
-//! - [`components`]: passive branches, sources, breakers and faults.
+//! - [`components`]: passive and coupled branches, loads, sources, breakers and faults.
+//! - [`feeder`]: distribution feeders from their OpenDSS data (the IEEE 34-bus feeder): circuit,
+//!   power flow, EMT part; [`phasor`]: fundamentals over the last cycle.
+//! - the plants: [`dfig_plant`] (a DFIG on a Thevenin grid, the 25 kV feeder or the IEEE feeder)
+//!   and [`feeder_plant`] (a feeder alone).
 //!
 //! Derivations: `docs/models/emt_network.md`.
 

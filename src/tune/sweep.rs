@@ -314,7 +314,7 @@ impl Sweep {
         }
     }
 
-    /// The CSV header of [`write_csv`].
+    /// The CSV header of [`Sweep::write_csv`].
     pub fn header(&self) -> String {
         let mut h = vec!["index".to_string(), "controller".into(), "fou_width".into()];
         h.extend(self.parameters.iter().cloned());

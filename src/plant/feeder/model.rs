@@ -1,6 +1,6 @@
 //! The IEEE 34-bus feeder as typed data, in SI units, from the OpenDSS model (Mod2: each
 //! distributed load at a mid-segment bus) read at run time from data/ieee34/opendss_34bus.
-//! The network built from it comes next (THESIS.md chapter 4; issue: the IEEE 34-bus feeder).
+//! [`super::circuit`] turns it into circuit elements (THESIS.md chapter 4).
 
 use super::dss::{matrix, DssCircuit, DssError, DssObject};
 use std::path::{Path, PathBuf};
