@@ -83,20 +83,7 @@ pub struct CompareArgs {
 }
 
 fn controller_file(scenario: &Scenario, kind: Kind) -> PathBuf {
-    let c = &scenario.controllers;
-    let chosen = match kind {
-        Kind::Pi => c.pi.clone(),
-        Kind::T1 => c.t1.clone(),
-        Kind::It2 => c.it2.clone(),
-    };
-    chosen.unwrap_or_else(|| {
-        let stem = match kind {
-            Kind::Pi => "ch3_rt_pi",
-            Kind::T1 => "ch3_rt_t1flc",
-            Kind::It2 => "ch3_rt_it2flc",
-        };
-        PathBuf::from(format!("params/controllers/{stem}.yaml"))
-    })
+    scenario.controllers.file(kind.name()).unwrap_or_default()
 }
 
 /// Where a run's bag goes, and whether there is one.

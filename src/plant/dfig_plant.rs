@@ -15,9 +15,9 @@ use super::components::{
 };
 use super::drive_train::{DriveTrain, DriveTrainParams};
 use super::error::{check, PlantError, PlantErrorKind};
-use super::feeder::emt::FeederNetwork;
+use super::feeder::emt::{load_circuit, starting_point, FeederNetwork};
 use super::feeder::powerflow::{self, Injection};
-use super::feeder::{FeederCircuit, FeederData};
+use super::feeder::FeederCircuit;
 use super::feeder_plant::FeederPlantParams;
 use super::network::{Handle, Network, NetworkBuilder, NodeId, SwitchId, GROUND};
 use super::pll::Pll;
@@ -823,9 +823,7 @@ fn feeder_operating_point(
     rating_va: f64,
     op: impl Fn(f64) -> OperatingPoint,
 ) -> Result<(OperatingPoint, Cplx, FeederCircuit, powerflow::PowerFlow), PlantError> {
-    let fail = |e: &dyn std::fmt::Display| PlantError::new(PlantErrorKind::Feeder(e.to_string()));
-    let data = FeederData::load(&c.feeder.script).map_err(|e| fail(&e))?;
-    let mut circuit = FeederCircuit::new(&data, frequency_hz).map_err(|e| fail(&e))?;
+    let mut circuit = load_circuit(&c.feeder.script, frequency_hz)?;
     let nodes: Vec<usize> = (1..=3).map(|ph| circuit.node(&c.bus, ph)).collect::<Option<_>>().ok_or_else(|| {
         PlantError::new(PlantErrorKind::UnknownName { what: "three-phase feeder bus", name: c.bus.clone() })
     })?;
@@ -836,13 +834,7 @@ fn feeder_operating_point(
         // Power delivered into the feeder bus, per phase [VA].
         let s_phase = o.v_b * o.i_gen.conj() * (rating_va / 3.0);
         let injections: Vec<Injection> = nodes.iter().map(|&node| Injection { node, s_va: s_phase }).collect();
-        let taps = &c.feeder.taps;
-        let pf = if taps.settle {
-            powerflow::settle_taps(&mut circuit, &injections, taps.step_pu, taps.max_tap)
-        } else {
-            powerflow::solve_with(&circuit, &injections, 1e-10, 200)
-        }
-        .map_err(|e| fail(&e))?;
+        let pf = starting_point(&mut circuit, &injections, &c.feeder.taps)?;
         let v_bus_pu = pf.v[nodes[0]].norm() / base;
         if (v_bus_pu - o.v_b.norm()).abs() < 1e-9 {
             let rotation = Cplx::from_polar(1.0, pf.v[nodes[0]].arg() - o.v_b.arg());
@@ -850,7 +842,8 @@ fn feeder_operating_point(
         }
         v_mag *= v_bus_pu / o.v_b.norm();
     }
-    Err(fail(&format!("no steady state for the DFIG at bus {}: its voltage did not settle", c.bus)))
+    let message = format!("no steady state for the DFIG at bus {}: its voltage did not settle", c.bus);
+    Err(PlantError::new(PlantErrorKind::Feeder(message)))
 }
 
 /// Rotor current references (eq 3.16 in per unit, stator-voltage orientation, motor-convention

@@ -4,8 +4,8 @@
 
 use super::components::{Fault, FaultClearing, FaultKind};
 use super::error::{PlantError, PlantErrorKind};
-use super::feeder::emt::{FeederNetwork, TapSettings};
-use super::feeder::{powerflow, BusPhasor, FeederCircuit, FeederData, PowerFlow};
+use super::feeder::emt::{load_circuit, starting_point, FeederNetwork, TapSettings};
+use super::feeder::{BusPhasor, PowerFlow};
 use super::network::{Handle, Network, NetworkBuilder};
 use std::path::PathBuf;
 
@@ -34,22 +34,12 @@ pub struct FeederPlant {
     power_flow: PowerFlow,
 }
 
-fn feeder_error(e: impl std::fmt::Display) -> PlantError {
-    PlantError::new(PlantErrorKind::Feeder(e.to_string()))
-}
-
 impl FeederPlant {
     /// Read the feeder, solve its power flow, and build its network at step `dt_s` in that
     /// steady state.
     pub fn new(p: &FeederPlantParams, dt_s: f64) -> Result<Self, PlantError> {
-        let data = FeederData::load(&p.script).map_err(feeder_error)?;
-        let mut circuit = FeederCircuit::new(&data, p.frequency_hz).map_err(feeder_error)?;
-        let power_flow = if p.taps.settle {
-            powerflow::settle_taps(&mut circuit, &[], p.taps.step_pu, p.taps.max_tap)
-        } else {
-            powerflow::solve(&circuit, 1e-10, 200)
-        }
-        .map_err(feeder_error)?;
+        let mut circuit = load_circuit(&p.script, p.frequency_hz)?;
+        let power_flow = starting_point(&mut circuit, &[], &p.taps)?;
         let mut b = NetworkBuilder::new();
         let feeder = FeederNetwork::add(&mut b, circuit, &power_flow, dt_s, p.taps)?;
         let bus = feeder.bus3(&p.fault_bus).ok_or_else(|| {

@@ -208,7 +208,9 @@ pub struct FeederRecorder<'a> {
     cycle_s: f64,
     next_clock_s: f64,
     next_buses_s: f64,
-    breakers: Option<Vec<bool>>,
+    /// The switch state last seen: the breakers are looked at only when it changes.
+    switches: Option<crate::plant::network::SwitchState>,
+    closed: Option<Vec<bool>>,
 }
 
 impl<'a> FeederRecorder<'a> {
@@ -220,7 +222,8 @@ impl<'a> FeederRecorder<'a> {
             cycle_s: 1.0 / frequency_hz,
             next_clock_s: 0.0,
             next_buses_s: 0.0,
-            breakers: None,
+            switches: None,
+            closed: None,
         }
     }
 }
@@ -233,13 +236,15 @@ impl crate::sim::feeder::FeederObserver for FeederRecorder<'_> {
             self.bag.clock(&Clock { clock: Time::from_secs(t) });
             self.next_clock_s += self.clock_period_s;
         }
-        let states = plant.breaker_states();
-        let closed: Vec<bool> = states.iter().map(|(_, c)| *c).collect();
-        if self.breakers.as_ref() != Some(&closed) {
-            let header = Header { stamp: Time::from_secs(t), frame_id: String::new() };
-            let names = states.into_iter().map(|(n, _)| n).collect();
-            self.bag.breakers(&BreakerState { header, names, closed: closed.clone() });
-            self.breakers = Some(closed);
+        let switches = plant.network().switches();
+        if self.switches != Some(switches) {
+            self.switches = Some(switches);
+            let (names, closed): (Vec<String>, Vec<bool>) = plant.breaker_states().into_iter().unzip();
+            if self.closed.as_ref() != Some(&closed) {
+                let header = Header { stamp: Time::from_secs(t), frame_id: String::new() };
+                self.bag.breakers(&BreakerState { header, names, closed: closed.clone() });
+                self.closed = Some(closed);
+            }
         }
         if t + eps >= self.next_buses_s {
             self.bag.grid_buses(&super::telemetry::bus_voltages(t, plant.bus_phasors()));

@@ -97,6 +97,20 @@ pub struct ControllerFiles {
     pub it2: Option<PathBuf>,
 }
 
+impl ControllerFiles {
+    /// The file of controller kind `pi`, `t1` or `it2`: the scenario's, or the chapter-3
+    /// real-time one; `None` for another kind.
+    pub fn file(&self, kind: &str) -> Option<PathBuf> {
+        let (chosen, stem) = match kind {
+            "pi" => (&self.pi, "ch3_rt_pi"),
+            "t1" => (&self.t1, "ch3_rt_t1flc"),
+            "it2" => (&self.it2, "ch3_rt_it2flc"),
+            _ => return None,
+        };
+        Some(chosen.clone().unwrap_or_else(|| PathBuf::from(format!("params/controllers/{stem}.yaml"))))
+    }
+}
+
 /// A scenario.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -157,13 +157,7 @@ impl TuneConfig {
         let (scenario, _) = Scenario::load(&c.scenario, Path::new(".")).map_err(|e| err(e.to_string()))?;
         let system = System::of_scenario(&scenario, Path::new("."))?;
         let (node, params) = ParamFile::load(&c.controller)?.only_node()?;
-        let window_s = c.window_s.unwrap_or([0.0, scenario.duration_s]);
-        if !(window_s[0] >= 0.0 && window_s[0] < window_s[1] && window_s[1] <= scenario.duration_s) {
-            return Err(err(format!(
-                "window_s = {window_s:?}: expected [start, end] within the scenario's {} s",
-                scenario.duration_s
-            )));
-        }
+        let window_s = ise_window(c.window_s, &scenario).map_err(err)?;
         if c.genes.is_empty() {
             return Err(err("no genes: list the parameters to tune under `genes`".into()));
         }
@@ -262,6 +256,16 @@ impl TuneConfig {
     /// The parameters with these gene values.
     pub fn params_with(&self, genes: &[f64]) -> Result<ParamMap, String> {
         apply(&self.params, &self.genes, genes)
+    }
+}
+
+/// The ISE window a config gives, checked against its scenario (default: the whole run).
+fn ise_window(window_s: Option<[f64; 2]>, scenario: &Scenario) -> Result<[f64; 2], String> {
+    let w = window_s.unwrap_or([0.0, scenario.duration_s]);
+    if w[0] >= 0.0 && w[0] < w[1] && w[1] <= scenario.duration_s {
+        Ok(w)
+    } else {
+        Err(format!("window_s = {w:?}: expected [start, end] within the scenario's {} s", scenario.duration_s))
     }
 }
 

@@ -140,22 +140,8 @@ impl Sweep {
         let c: ConfigFile = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
         let (scenario, _) = Scenario::load(&c.scenario, Path::new(".")).map_err(|e| err(e.to_string()))?;
         let system = System::of_scenario(&scenario, Path::new(".")).map_err(|e| err(e.to_string()))?;
-        let window_s = c.window_s.unwrap_or([0.0, scenario.duration_s]);
-        if !(window_s[0] >= 0.0 && window_s[0] < window_s[1] && window_s[1] <= scenario.duration_s) {
-            return Err(err(format!(
-                "window_s = {window_s:?}: expected [start, end] within {} s",
-                scenario.duration_s
-            )));
-        }
-        let files = &scenario.controllers;
-        let default_file = |kind: &str| -> Option<PathBuf> {
-            match kind {
-                "pi" => Some(files.pi.clone().unwrap_or("params/controllers/ch3_rt_pi.yaml".into())),
-                "t1" => Some(files.t1.clone().unwrap_or("params/controllers/ch3_rt_t1flc.yaml".into())),
-                "it2" => Some(files.it2.clone().unwrap_or("params/controllers/ch3_rt_it2flc.yaml".into())),
-                _ => None,
-            }
-        };
+        let window_s = super::ise_window(c.window_s, &scenario).map_err(err)?;
+        let default_file = |kind: &str| scenario.controllers.file(kind);
         let chosen: Vec<(String, PathBuf)> = match c.controllers {
             None => ["pi", "t1", "it2"].iter().map(|k| (k.to_string(), default_file(k).unwrap_or_default())).collect(),
             Some(ControllerList::Kinds(k)) => k

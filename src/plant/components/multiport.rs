@@ -12,43 +12,21 @@
 
 use super::any_component;
 use crate::plant::error::{check, PlantError};
-use crate::plant::network::{Component, InitContext, NodeId, Rhs, Solution, Stamper, StepContext, SwitchState};
+use crate::plant::network::{
+    Component, DenseInverse, InitContext, LinearSolver, NodeId, Rhs, Solution, Stamper, StepContext, SwitchState,
+};
 
 /// Most ports of one element (three phases).
 pub const MAX_PORTS: usize = 3;
 
 type Mat = [f64; MAX_PORTS * MAX_PORTS];
 
-/// Invert the leading `k x k` block of `m` (Gauss-Jordan, partial pivoting); `None` if singular.
+/// Invert the leading `k x k` block of `m`; `None` if singular.
 fn invert(k: usize, m: &Mat) -> Option<Mat> {
-    let mut a = *m;
-    let mut inv = [0.0; MAX_PORTS * MAX_PORTS];
-    for i in 0..k {
-        inv[i * k + i] = 1.0;
-    }
-    for c in 0..k {
-        let p = (c..k).max_by(|&x, &y| a[x * k + c].abs().total_cmp(&a[y * k + c].abs()))?;
-        if a[p * k + c].abs() < 1e-300 {
-            return None;
-        }
-        for j in 0..k {
-            a.swap(c * k + j, p * k + j);
-            inv.swap(c * k + j, p * k + j);
-        }
-        let d = a[c * k + c];
-        for j in 0..k {
-            a[c * k + j] /= d;
-            inv[c * k + j] /= d;
-        }
-        for r in (0..k).filter(|&r| r != c) {
-            let f = a[r * k + c];
-            for j in 0..k {
-                a[r * k + j] -= f * a[c * k + j];
-                inv[r * k + j] -= f * inv[c * k + j];
-            }
-        }
-    }
-    Some(inv)
+    let inv = DenseInverse::factorize(k, &m[..k * k]).ok()?;
+    let mut out = [0.0; MAX_PORTS * MAX_PORTS];
+    out[..k * k].copy_from_slice(inv.matrix());
+    Some(out)
 }
 
 fn to_mat(k: usize, v: &[f64], name: &str, what: &str) -> Result<Mat, PlantError> {

@@ -131,6 +131,11 @@ impl TransformerPorts {
         self.winding_v[0] * self.taps[0] / (self.winding_v[1] * self.taps[1])
     }
 
+    /// Winding 2's tap at `position` steps of `step_pu` (a regulator's tap).
+    pub fn set_tap(&mut self, position: i32, step_pu: f64) {
+        self.taps[1] = 1.0 + step_pu * position as f64;
+    }
+
     /// The ports for the present taps: `u = v_hv / n - v_lv`.
     pub fn ports(&self) -> Vec<PortTerms> {
         let n = self.ratio();
@@ -154,6 +159,28 @@ pub struct RegulatorControl {
     /// Band centre and width [V on the PT secondary], PT ratio, CT primary [A], line-drop
     /// compensator R and X [V], time delay [s].
     pub settings: super::model::Regulator,
+}
+
+impl RegulatorControl {
+    /// OpenDSS RegControl's compensated voltage [V on the PT secondary]: the controlled node's
+    /// voltage over the PT ratio minus the line-drop compensator's `(R + jX) I / CT`, from the
+    /// node voltage and the regulator's output current (phasors).
+    pub fn compensated_v(&self, v_node: Cplx, i_out: Cplx) -> f64 {
+        let c = &self.settings;
+        (v_node / c.pt_ratio - Cplx::new(c.r_v, c.x_v) * (i_out / c.ct_primary_a)).norm()
+    }
+
+    /// Which way the tap must move for a compensated voltage: 1 up, -1 down, 0 in the band.
+    pub fn direction(&self, v_compensated_v: f64) -> i32 {
+        let c = &self.settings;
+        if v_compensated_v < c.vreg_v - c.band_v / 2.0 {
+            1
+        } else if v_compensated_v > c.vreg_v + c.band_v / 2.0 {
+            -1
+        } else {
+            0
+        }
+    }
 }
 
 /// A bus phase.

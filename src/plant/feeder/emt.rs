@@ -37,6 +37,28 @@ impl Default for TapSettings {
     }
 }
 
+/// Read a feeder's data into its circuit at `frequency_hz` (a plant error naming the file).
+pub fn load_circuit(script: &std::path::Path, frequency_hz: f64) -> Result<FeederCircuit, PlantError> {
+    let fail = |e: &dyn std::fmt::Display| PlantError::new(PlantErrorKind::Feeder(e.to_string()));
+    let data = super::FeederData::load(script).map_err(|e| fail(&e))?;
+    FeederCircuit::new(&data, frequency_hz).map_err(|e| fail(&e))
+}
+
+/// The steady state a run starts from: the power flow with `injections`, the regulator taps
+/// first settled by their static control when `taps.settle` asks for it.
+pub fn starting_point(
+    circuit: &mut FeederCircuit,
+    injections: &[super::powerflow::Injection],
+    taps: &TapSettings,
+) -> Result<PowerFlow, PlantError> {
+    let pf = if taps.settle {
+        super::powerflow::settle_taps(circuit, injections, taps.step_pu, taps.max_tap)
+    } else {
+        super::powerflow::solve_with(circuit, injections, 1e-10, 200)
+    };
+    pf.map_err(|e| PlantError::new(PlantErrorKind::Feeder(e.to_string())))
+}
+
 /// A tap change the regulators made.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TapChange {
@@ -237,28 +259,22 @@ impl FeederNetwork {
         let s = self.settings;
         let mut changed = false;
         for (k, r) in self.regulators.iter_mut().enumerate() {
-            let c = &r.control.settings;
-            // OpenDSS RegControl: V/PT minus the line-drop compensator's (R + jX) I/CT [V].
-            let v = self.voltages.phasor(r.control.node) / c.pt_ratio;
-            let v_comp = (v - Cplx::new(c.r_v, c.x_v) * (self.current_phasors[k] / c.ct_primary_a)).norm();
-            let direction = if v_comp < c.vreg_v - c.band_v / 2.0 {
-                1
-            } else if v_comp > c.vreg_v + c.band_v / 2.0 {
-                -1
-            } else {
+            let v_comp = r.control.compensated_v(self.voltages.phasor(r.control.node), self.current_phasors[k]);
+            let direction = r.control.direction(v_comp);
+            if direction == 0 {
                 r.timer_s = None;
                 r.moved = false;
                 continue;
-            };
+            }
             let since = *r.timer_s.get_or_insert(t);
-            let wait = if r.moved { s.tap_delay_s } else { c.delay_s };
+            let wait = if r.moved { s.tap_delay_s } else { r.control.settings.delay_s };
             let next = (r.tap + direction).clamp(-s.max_tap, s.max_tap);
             if t - since >= wait - 1e-9 && next != r.tap {
                 r.tap = next;
                 r.moved = true;
                 r.timer_s = Some(t);
                 let tr = &mut self.circuit.transformers[r.control.transformer];
-                tr.taps[1] = 1.0 + s.step_pu * r.tap as f64;
+                tr.set_tap(r.tap, s.step_pu);
                 let ports = tr.ports().iter().map(|p| p.iter().map(|&(i, c)| (self.nodes[i], c)).collect()).collect();
                 net.get_mut(self.branches[tr.branch]).set_ports(ports);
                 self.tap_changes.push(TapChange {

@@ -5,7 +5,7 @@
 //! steady state and is checked against the OpenDSS solutions in tests/ieee34_powerflow.rs.
 
 use super::circuit::{FeederCircuit, LoadPhase, NodeIx};
-use crate::plant::network::{DenseLu, LinearSolver};
+use crate::plant::network::{DenseInverse, DenseLu, LinearSolver};
 use num_complex::Complex64 as Cplx;
 use std::f64::consts::TAU;
 use thiserror::Error;
@@ -40,35 +40,21 @@ pub struct PowerFlow {
     pub source_power_va: Cplx,
 }
 
-/// Invert a small complex matrix (row-major, `k x k`) by Gauss-Jordan with partial pivoting.
+/// Invert a small complex matrix (row-major, `k x k`) through its real form
+/// `[Re -Im; Im Re]`, whose inverse is `[A -B; B A]` with `A + jB` the complex inverse.
 pub fn invert(k: usize, m: &[Cplx]) -> Option<Vec<Cplx>> {
-    let mut a = m.to_vec();
-    let mut inv: Vec<Cplx> =
-        (0..k * k).map(|i| if i % (k + 1) == 0 { Cplx::new(1.0, 0.0) } else { Cplx::default() }).collect();
-    for c in 0..k {
-        let p = (c..k).max_by(|&x, &y| a[x * k + c].norm().total_cmp(&a[y * k + c].norm()))?;
-        if a[p * k + c].norm() == 0.0 {
-            return None;
-        }
+    let n = 2 * k;
+    let mut real = vec![0.0; n * n];
+    for i in 0..k {
         for j in 0..k {
-            a.swap(c * k + j, p * k + j);
-            inv.swap(c * k + j, p * k + j);
-        }
-        let d = a[c * k + c];
-        for j in 0..k {
-            a[c * k + j] /= d;
-            inv[c * k + j] /= d;
-        }
-        for r in (0..k).filter(|&r| r != c) {
-            let f = a[r * k + c];
-            for j in 0..k {
-                let (ac, ic) = (a[c * k + j], inv[c * k + j]);
-                a[r * k + j] -= f * ac;
-                inv[r * k + j] -= f * ic;
-            }
+            let z = m[i * k + j];
+            (real[i * n + j], real[i * n + k + j]) = (z.re, -z.im);
+            (real[(k + i) * n + j], real[(k + i) * n + k + j]) = (z.im, z.re);
         }
     }
-    Some(inv)
+    let inv = DenseInverse::factorize(n, &real).ok()?;
+    let r = inv.matrix();
+    Some((0..k * k).map(|e| Cplx::new(r[(e / k) * n + e % k], r[(k + e / k) * n + e % k])).collect())
 }
 
 /// The load element's voltage `V_a - V_b`.
@@ -232,24 +218,23 @@ pub fn settle_taps(
         let pf = solve_with(circuit, injections, 1e-10, 200)?;
         let mut moved = false;
         for r in circuit.regulators.clone() {
-            let c = &r.settings;
             let t = &circuit.transformers[r.transformer];
             let b = &circuit.branches[t.branch];
             // The regulator's current into its output (port 0 of its leakage branch).
             let u: Cplx = b.ports[0].iter().map(|&(i, k)| pf.v[i] * k).sum();
             let z = Cplx::new(b.r_ohm[0], w * b.l_h[0]);
-            let v = pf.v[r.node] / c.pt_ratio;
-            let v_comp = (v - Cplx::new(c.r_v, c.x_v) * (u / z / c.ct_primary_a)).norm();
-            if (v_comp - c.vreg_v).abs() <= c.band_v / 2.0 {
+            let v_comp = r.compensated_v(pf.v[r.node], u / z);
+            if r.direction(v_comp) == 0 {
                 continue;
             }
             // Taps to the band centre, one tap being step_pu of the PT-secondary voltage.
             let tap = ((t.taps[1] - 1.0) / step_pu).round() as i32;
-            let delta = ((c.vreg_v - v_comp) / (step_pu * v.norm().max(1.0))).round() as i32;
+            let v_pt = (pf.v[r.node] / r.settings.pt_ratio).norm();
+            let delta = ((r.settings.vreg_v - v_comp) / (step_pu * v_pt.max(1.0))).round() as i32;
             let new = (tap + delta.signum() * delta.abs().max(1)).clamp(-max_tap, max_tap);
             if new != tap {
                 let t = &mut circuit.transformers[r.transformer];
-                t.taps[1] = 1.0 + step_pu * new as f64;
+                t.set_tap(new, step_pu);
                 let ports = t.ports();
                 let branch = t.branch;
                 circuit.branches[branch].ports = ports;

@@ -78,6 +78,13 @@ pub struct DenseInverse {
     inv: Vec<f64>,
 }
 
+impl DenseInverse {
+    /// The inverse, row-major.
+    pub fn matrix(&self) -> &[f64] {
+        &self.inv
+    }
+}
+
 impl LinearSolver for DenseInverse {
     fn factorize(n: usize, matrix: &[f64]) -> Result<Self, usize> {
         let lu = DenseLu::factorize(n, matrix)?;
