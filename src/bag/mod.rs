@@ -1,15 +1,18 @@
 //! rosbag2 bags (DESIGN.md §8): a directory with `metadata.yaml` and an MCAP file that
 //! `ros2 bag`, rosbags, the mcap readers, Foxglove and PlotJuggler open. [`BagWriter`] is the one
-//! writer (the `/recorder` node and `t2grid sim` both use it); [`reader`] reads bags back for
+//! writer (the `/recorder` node and `t2grid sim` both use it, on its own thread through
+//! [`BackgroundWriter`]); [`reader`] reads bags back for
 //! `t2grid bag info / export / replay / recover`. No DDS here: messages arrive as CDR bytes or
 //! serde values.
 
+mod background;
 pub mod cdr;
 pub mod metadata;
 pub mod reader;
 pub mod schemas;
 mod writer;
 
+pub use background::BackgroundWriter;
 pub use metadata::{Metadata, TopicMetadata};
 pub use writer::{serialize_into, BagWriter, TopicId, CHUNK_BYTES};
 

@@ -40,6 +40,7 @@ pub struct BagWriter {
     topics: Vec<Topic>,
     bounds_ns: Option<(u64, u64)>,
     buffer: Vec<u8>,
+    written: u64,
     last_flush: Instant,
 }
 
@@ -77,6 +78,7 @@ impl BagWriter {
             topics: Vec::new(),
             bounds_ns: None,
             buffer: Vec::with_capacity(512),
+            written: 0,
             last_flush: Instant::now(),
         })
     }
@@ -142,11 +144,14 @@ impl BagWriter {
             None => (log_time_ns, log_time_ns),
             Some((a, b)) => (a.min(log_time_ns), b.max(log_time_ns)),
         });
-        let path = self.path();
-        let mcap = self.mcap.as_mut().expect("the MCAP writer lives until finish");
-        mcap.write_to_known_channel(&header, cdr).map_err(|e| BagError::mcap(&path, e))?;
-        if self.last_flush.elapsed() > Duration::from_secs(1) {
-            mcap.flush().map_err(|e| BagError::mcap(&path, e))?;
+        let Self { mcap, dir, file_name, .. } = self;
+        let mcap = mcap.as_mut().expect("the MCAP writer lives until finish");
+        let failed = |e| BagError::mcap(&dir.join(&*file_name), e);
+        mcap.write_to_known_channel(&header, cdr).map_err(failed)?;
+        // Reading the clock costs as much as writing a small message: look every 64 messages.
+        self.written += 1;
+        if self.written.is_multiple_of(64) && self.last_flush.elapsed() > Duration::from_secs(1) {
+            mcap.flush().map_err(failed)?;
             self.last_flush = Instant::now();
         }
         Ok(())

@@ -275,10 +275,8 @@ pub struct Fls {
     gaussians: Option<GaussianBank>,
     /// Flat membership indices of the antecedents, `n_inputs` per rule.
     antecedents: Vec<usize>,
-    /// Rule indices grouped by consequent term (rule order within a group), and where each
-    /// term's group starts (`n_terms + 1` entries).
-    by_consequent: Vec<usize>,
-    by_consequent_start: Vec<usize>,
+    /// Consequent term index of every rule, in rule order.
+    consequent_of: Vec<usize>,
     /// Number of second-input terms when the rules are the full two-input table, row-major.
     table: Option<usize>,
     /// Weight of every rule; `None` when all are 1 (the multiplication is skipped).
@@ -367,18 +365,19 @@ fn fire(
     }
 }
 
-/// Per-consequent aggregation of the firing intervals with `join`, over rules grouped by
-/// consequent (`groups`: rule indices, and each group's start).
+/// Per-consequent aggregation of the firing intervals with `join`: one pass in rule order that
+/// accumulates each rule into its consequent's slot. (Folding rule groups one consequent at a
+/// time costs a mispredicted loop exit per group, more than the whole sum.)
 #[inline(always)]
 fn aggregate(
     out: &mut [Interval],
     firing: &[Interval],
-    groups: (&[usize], &[usize]),
+    consequent_of: &[usize],
     join: impl Fn(Interval, Interval) -> Interval,
 ) {
-    let (rules, start) = groups;
-    for (c, acc) in out.iter_mut().enumerate() {
-        *acc = rules[start[c]..start[c + 1]].iter().fold(Interval::ZERO, |a, &r| join(a, firing[r]));
+    out.fill(Interval::ZERO);
+    for (f, &c) in firing.iter().zip(consequent_of) {
+        out[c] = join(out[c], *f);
     }
 }
 
@@ -411,10 +410,7 @@ impl Fls {
             rules.len() == inputs[0].terms.len() * cols
                 && rules.iter().enumerate().all(|(r, rule)| rule.antecedents == [r / cols, r % cols])
         });
-        let mut by_consequent: Vec<usize> = (0..rules.len()).collect();
-        by_consequent.sort_by_key(|&r| rules[r].consequent);
-        let by_consequent_start =
-            (0..=output.terms.len()).map(|c| by_consequent.partition_point(|&r| rules[r].consequent < c)).collect();
+        let consequent_of = rules.iter().map(|r| r.consequent).collect();
         let weights = rules.iter().any(|r| r.weight != 1.0).then(|| rules.iter().map(|r| r.weight).collect());
         let [ymin, ymax] = output.range;
         let step = (ymax - ymin) / (domain_points - 1) as f64;
@@ -448,8 +444,7 @@ impl Fls {
             gaussians,
             term_offset,
             antecedents,
-            by_consequent,
-            by_consequent_start,
+            consequent_of,
             table,
             weights,
             grid,
@@ -526,10 +521,11 @@ impl Fls {
         if let Some(w) = &self.weights {
             ws.firing.iter_mut().zip(w).for_each(|(f, &w)| *f = f.scale(w));
         }
-        let groups = (&self.by_consequent[..], &self.by_consequent_start[..]);
         match self.reduction {
-            TypeReduction::Centroid => aggregate(&mut ws.consequents, &ws.firing, groups, Interval::join_max),
-            _ => aggregate(&mut ws.consequents, &ws.firing, groups, Interval::sum),
+            TypeReduction::Centroid => {
+                aggregate(&mut ws.consequents, &ws.firing, &self.consequent_of, Interval::join_max)
+            }
+            _ => aggregate(&mut ws.consequents, &ws.firing, &self.consequent_of, Interval::sum),
         }
         // 3. Type-reduce.
         let reduced = match self.reduction {

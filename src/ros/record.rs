@@ -9,7 +9,7 @@ use super::msgs::{
 };
 use super::telemetry::Telemetry;
 use super::telemetry::TelemetrySink;
-use crate::bag::{BagError, BagWriter, Metadata, TopicId};
+use crate::bag::{BackgroundWriter, BagError, BagWriter, Metadata, TopicId};
 use crate::control::Controller;
 use crate::control::Dq;
 use crate::scenario::Scenario;
@@ -54,9 +54,9 @@ pub fn log_time_ns(t: Time) -> u64 {
     t.sec.max(0) as u64 * 1_000_000_000 + t.nanosec as u64
 }
 
-/// The bag of one run.
+/// The bag of one run, written on its own thread (the run only serializes).
 pub struct RunBag {
-    writer: BagWriter,
+    writer: BackgroundWriter,
     ids: Vec<TopicId>,
     last_clock_ns: u64,
     /// The first write error (telemetry sinks cannot fail; [`RunBag::finish`] reports it).
@@ -71,7 +71,7 @@ impl RunBag {
             .iter()
             .map(|(name, (pkg, ty))| writer.add_topic(name, &format!("{pkg}/msg/{ty}")))
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self { writer, ids, last_clock_ns: 0, error: None })
+        Ok(Self { writer: BackgroundWriter::new(writer)?, ids, last_clock_ns: 0, error: None })
     }
 
     /// The bag directory.
