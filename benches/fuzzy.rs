@@ -10,6 +10,8 @@ use t2grid::fuzzy::reduction::{reduce, Points};
 use t2grid::fuzzy::{Algorithm, Fls, Mf};
 use t2grid::params::{ParamFile, ParamValue};
 
+const INPUTS: usize = 64;
+
 fn controller(file: &str) -> DqController {
     let (_, map) = ParamFile::load(format!("params/controllers/{file}").as_ref()).unwrap().only_node().unwrap();
     DqController::from_params(map).unwrap()
@@ -21,9 +23,10 @@ fn with(file: &str, key: &str, value: &str) -> DqController {
     c
 }
 
-/// Inputs sweeping the universe so that every branch of the MFs and of type reduction is hit.
+/// Inputs sweeping the universe so that every branch of the MFs and of type reduction is hit;
+/// [`INPUTS`] of them, a power of two so that cycling through them is a mask, not a division.
 fn inputs() -> Vec<[f64; 2]> {
-    (0..64)
+    (0..INPUTS)
         .map(|k| {
             let t = k as f64 / 64.0 * std::f64::consts::TAU;
             [0.9 * t.sin(), 0.7 * (2.0 * t).cos()]
@@ -37,7 +40,7 @@ fn bench_fls(c: &mut Criterion, name: &str, fls: &Fls) {
     let mut k = 0;
     c.bench_function(name, |b| {
         b.iter(|| {
-            k = (k + 1) % xs.len();
+            k = (k + 1) & (INPUTS - 1);
             black_box(fls.eval(black_box(&xs[k]), &mut ws).unwrap())
         })
     });
@@ -84,7 +87,7 @@ fn fuzzy(c: &mut Criterion) {
     let mut k = 0;
     c.bench_function("it2flc_dq_controller_step", |b| {
         b.iter(|| {
-            k = (k + 1) % xs.len();
+            k = (k + 1) & (INPUTS - 1);
             black_box(ctl.step(Dq { d: 0.2 * xs[k][0], q: 0.2 * xs[k][1] }, 100e-6).unwrap())
         })
     });

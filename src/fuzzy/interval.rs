@@ -10,6 +10,27 @@ pub struct Interval {
     pub hi: f64,
 }
 
+/// `min(a, b)` for NaN-free operands (grades: the evaluation rejects NaN inputs) as one compare
+/// and select, without `f64::min`'s NaN handling.
+#[inline(always)]
+pub(crate) fn min(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `max(a, b)` for NaN-free operands, as [`min`].
+#[inline(always)]
+pub(crate) fn max(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
 impl Interval {
     /// `[lo, hi]`; the caller guarantees `lo <= hi`.
     pub const fn new(lo: f64, hi: f64) -> Self {
@@ -25,8 +46,10 @@ impl Interval {
     pub const ZERO: Self = Self { lo: 0.0, hi: 0.0 };
 
     /// IT2 meet with the minimum t-norm (THESIS.md eq 2.22): `[min(lo), min(hi)]`.
+    /// Operands are NaN-free grades.
+    #[inline(always)]
     pub fn meet_min(self, other: Self) -> Self {
-        Self::new(self.lo.min(other.lo), self.hi.min(other.hi))
+        Self::new(min(self.lo, other.lo), min(self.hi, other.hi))
     }
 
     /// IT2 meet with the product t-norm: `[lo * lo', hi * hi']`.
@@ -35,8 +58,10 @@ impl Interval {
     }
 
     /// IT2 join with the maximum s-norm (THESIS.md eq 2.21): `[max(lo), max(hi)]`.
+    /// Operands are NaN-free grades.
+    #[inline(always)]
     pub fn join_max(self, other: Self) -> Self {
-        Self::new(self.lo.max(other.lo), self.hi.max(other.hi))
+        Self::new(max(self.lo, other.lo), max(self.hi, other.hi))
     }
 
     /// Sum of both ends (aggregation in center-of-sets and height type reduction).

@@ -31,6 +31,7 @@
 //! ```
 
 mod error;
+mod exp;
 mod interval;
 mod membership;
 pub mod reduction;

@@ -129,11 +129,13 @@ pub enum End {
 /// NaN when that embedding has zero total weight.
 #[inline]
 pub fn endpoint(p: Points<'_>, k: usize, end: End) -> f64 {
+    let n = p.len();
+    let (x, lo, hi) = (&p.x[..n], &p.lo[..n], &p.hi[..n]);
     let (mut num, mut den) = (0.0, 0.0);
-    for i in 0..p.len() {
+    for i in 0..n {
         let upper = (i < k) == (end == End::Left);
-        let w = if upper { p.hi[i] } else { p.lo[i] };
-        num += p.x[i] * w;
+        let w = if upper { hi[i] } else { lo[i] };
+        num += x[i] * w;
         den += w;
     }
     num / den
@@ -233,6 +235,7 @@ fn ekm(p: Points<'_>, end: End) -> usize {
 #[inline]
 fn eiasc(p: Points<'_>, end: End) -> usize {
     let n = p.len();
+    let p = Points { x: &p.x[..n], lo: &p.lo[..n], hi: &p.hi[..n] };
     let (mut a, mut b) = (0.0, 0.0);
     for i in 0..n {
         a += p.x[i] * p.lo[i];
@@ -272,7 +275,7 @@ fn eiasc(p: Points<'_>, end: End) -> usize {
 ///
 /// # Panics
 /// If `alg` is not exact (see [`Algorithm::is_exact`]).
-#[inline]
+#[inline(always)]
 pub fn exact_end(alg: Algorithm, p: Points<'_>, end: End) -> f64 {
     let k = match alg {
         Algorithm::Exhaustive => exhaustive(p, end),
@@ -337,6 +340,7 @@ pub fn wu_mendel_bounds(left: Points<'_>, right: Points<'_>) -> Option<WuMendelB
 /// Type-reduce: `[yl, yr]` from `left` (positions for `yl`) and `right` (positions for `yr`),
 /// which carry the same weights in their own sort orders; for centroid and height type reduction
 /// they are the same points. `None` when no weight is positive (see the module docs).
+#[inline]
 pub fn reduce(alg: Algorithm, left: Points<'_>, right: Points<'_>) -> Option<Interval> {
     if left.len() == 0 || !left.hi.iter().any(|&w| w > 0.0) {
         return None;

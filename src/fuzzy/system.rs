@@ -1,6 +1,7 @@
 //! A fuzzy logic system: variables, rules, inference and type reduction, evaluated without
 //! allocating into a caller-owned [`Workspace`].
 
+use super::interval::{max, min};
 use super::reduction::{self, Algorithm, Points};
 use super::{BuildError, EvalError, Interval, Mf};
 
@@ -204,6 +205,8 @@ struct GaussianBank {
     k_lower: Vec<f64>,
     k_upper: Vec<f64>,
     lower_height: Vec<f64>,
+    /// Every lower height is 1 (the multiplication is skipped).
+    unit_heights: bool,
 }
 
 impl GaussianBank {
@@ -216,6 +219,7 @@ impl GaussianBank {
             k_lower: vec![],
             k_upper: vec![],
             lower_height: vec![],
+            unit_heights: false,
         };
         for (i, v) in inputs.iter().enumerate() {
             for (_, mf) in &v.terms {
@@ -229,6 +233,7 @@ impl GaussianBank {
                 b.lower_height.push(lower_height);
             }
         }
+        b.unit_heights = b.lower_height.iter().all(|&h| h == 1.0);
         Some(b)
     }
 
@@ -236,27 +241,31 @@ impl GaussianBank {
     fn fuzzify(&self, x: &[f64], ws: &mut Workspace) {
         let n = self.m1.len();
         let (a_lo, a_hi) = (&mut ws.mu_lo[..n], &mut ws.mu_hi[..n]);
+        let (input, m1, m2, mid) = (&self.input[..n], &self.m1[..n], &self.m2[..n], &self.mid[..n]);
+        let (k_lower, k_upper) = (&self.k_lower[..n], &self.k_upper[..n]);
         for j in 0..n {
-            let xj = x[self.input[j]];
-            let du = xj - xj.max(self.m1[j]).min(self.m2[j]);
-            a_hi[j] = self.k_upper[j] * du * du;
-            let far = if xj <= self.mid[j] { self.m2[j] } else { self.m1[j] };
+            let xj = x[input[j]];
+            // x is finite (checked by `eval`): plain compares instead of f64::max/min.
+            let du = xj - min(max(xj, m1[j]), m2[j]);
+            a_hi[j] = k_upper[j] * du * du;
+            let far = if xj <= mid[j] { m2[j] } else { m1[j] };
             let dl = xj - far;
-            a_lo[j] = self.k_lower[j] * dl * dl;
+            a_lo[j] = k_lower[j] * dl * dl;
         }
         exp_in_place(a_lo, a_hi);
-        for (lo, h) in a_lo.iter_mut().zip(&self.lower_height) {
-            *lo *= h;
+        if !self.unit_heights {
+            for (lo, h) in a_lo.iter_mut().zip(&self.lower_height) {
+                *lo *= h;
+            }
         }
     }
 }
 
-/// `e^a` of every element of both slices (all `<= 0`): a branch-free loop the compiler
-/// vectorizes.
+/// `e^a` of every element of both slices (all `<= 0`, equally long).
 fn exp_in_place(a: &mut [f64], b: &mut [f64]) {
     for (x, y) in a.iter_mut().zip(b.iter_mut()) {
-        *x = super::membership::exp_nonpositive(*x);
-        *y = super::membership::exp_nonpositive(*y);
+        *x = super::exp::exp_nonpositive(*x);
+        *y = super::exp::exp_nonpositive(*y);
     }
 }
 
@@ -348,10 +357,12 @@ fn fire(
     let mu = |k: usize| Interval::new(lo[k], hi[k]);
     if let Some(cols) = table {
         let rows = lo.len() - cols;
-        for (i, row) in firing.chunks_exact_mut(cols).enumerate().take(rows) {
-            let a = mu(i);
-            for (j, f) in row.iter_mut().enumerate() {
-                *f = meet(a, mu(rows + j));
+        let (row_lo, col_lo) = lo.split_at(rows);
+        let (row_hi, col_hi) = hi.split_at(rows);
+        for ((row, &a_lo), &a_hi) in firing.chunks_exact_mut(cols).zip(row_lo).zip(row_hi) {
+            let a = Interval::new(a_lo, a_hi);
+            for ((f, &b_lo), &b_hi) in row.iter_mut().zip(col_lo).zip(col_hi) {
+                *f = meet(a, Interval::new(b_lo, b_hi));
             }
         }
     } else if n_in == 2 {
