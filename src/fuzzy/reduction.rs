@@ -229,18 +229,27 @@ fn ekm(p: Points<'_>, end: End) -> usize {
     k
 }
 
-/// EIASC (Wu and Nie 2011): from the all-lower embedding, move upper weights in from the outside
+/// `sum x lo` and `sum lo`: the all-lower embedding EIASC starts from at both ends.
+#[inline]
+fn all_lower_sums(p: Points<'_>) -> (f64, f64) {
+    let n = p.len();
+    let (x, lo) = (&p.x[..n], &p.lo[..n]);
+    let (mut a, mut b) = (0.0, 0.0);
+    for i in 0..n {
+        a += x[i] * lo[i];
+        b += lo[i];
+    }
+    (a, b)
+}
+
+/// EIASC (Wu and Nie 2011): from the all-lower embedding (its sums `all_lower`), move upper weights in from the outside
 /// one point at a time until the next point lies beyond the running end point (compared as
 /// `a <= x b`, without dividing).
 #[inline]
-fn eiasc(p: Points<'_>, end: End) -> usize {
+fn eiasc(p: Points<'_>, end: End, all_lower: (f64, f64)) -> usize {
     let n = p.len();
     let p = Points { x: &p.x[..n], lo: &p.lo[..n], hi: &p.hi[..n] };
-    let (mut a, mut b) = (0.0, 0.0);
-    for i in 0..n {
-        a += p.x[i] * p.lo[i];
-        b += p.lo[i];
-    }
+    let (mut a, mut b) = all_lower;
     match end {
         End::Left => {
             let mut k = 0;
@@ -281,7 +290,7 @@ pub fn exact_end(alg: Algorithm, p: Points<'_>, end: End) -> f64 {
         Algorithm::Exhaustive => exhaustive(p, end),
         Algorithm::Km => km(p, end),
         Algorithm::Ekm => ekm(p, end),
-        Algorithm::Eiasc => eiasc(p, end),
+        Algorithm::Eiasc => eiasc(p, end, all_lower_sums(p)),
         Algorithm::NieTan | Algorithm::WuMendel => panic!("{alg:?} is not an exact algorithm"),
     };
     endpoint(p, k, end)
@@ -361,6 +370,13 @@ pub fn reduce(alg: Algorithm, left: Points<'_>, right: Points<'_>) -> Option<Int
             Some(b) => Some(b.interval()),
             None => reduce(Algorithm::Ekm, left, right),
         },
+        Algorithm::Eiasc => {
+            // Both ends start from the same sums when they share the points (centroid, height).
+            let from_left = all_lower_sums(left);
+            let from_right = if std::ptr::eq(left.x, right.x) { from_left } else { all_lower_sums(right) };
+            let (kl, kr) = (eiasc(left, End::Left, from_left), eiasc(right, End::Right, from_right));
+            Some(Interval::new(endpoint(left, kl, End::Left), endpoint(right, kr, End::Right)))
+        }
         exact => Some(Interval::new(exact_end(exact, left, End::Left), exact_end(exact, right, End::Right))),
     }
 }

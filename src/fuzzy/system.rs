@@ -240,7 +240,8 @@ impl GaussianBank {
     /// The grades of every term at the inputs `x`, the same arithmetic as [`Mf::eval`].
     fn fuzzify(&self, x: &[f64], ws: &mut Workspace) {
         let n = self.m1.len();
-        let (a_lo, a_hi) = (&mut ws.mu_lo[..n], &mut ws.mu_hi[..n]);
+        let (a_lo, a_hi) = ws.mu.split_at_mut(n);
+        let (a_lo, a_hi) = (&mut a_lo[..n], &mut a_hi[..n]);
         let (input, m1, m2, mid) = (&self.input[..n], &self.m1[..n], &self.m2[..n], &self.mid[..n]);
         let (k_lower, k_upper) = (&self.k_lower[..n], &self.k_upper[..n]);
         for j in 0..n {
@@ -252,7 +253,8 @@ impl GaussianBank {
             let dl = xj - far;
             a_lo[j] = k_lower[j] * dl * dl;
         }
-        exp_in_place(a_lo, a_hi);
+        exp_in_place(&mut ws.mu[..2 * n]);
+        let a_lo = &mut ws.mu[..n];
         if !self.unit_heights {
             for (lo, h) in a_lo.iter_mut().zip(&self.lower_height) {
                 *lo *= h;
@@ -261,11 +263,10 @@ impl GaussianBank {
     }
 }
 
-/// `e^a` of every element of both slices (all `<= 0`, equally long).
-fn exp_in_place(a: &mut [f64], b: &mut [f64]) {
-    for (x, y) in a.iter_mut().zip(b.iter_mut()) {
+/// `e^a` of every element (all `<= 0`): one straight loop.
+fn exp_in_place(a: &mut [f64]) {
+    for x in a {
         *x = super::exp::exp_nonpositive(*x);
-        *y = super::exp::exp_nonpositive(*y);
     }
 }
 
@@ -301,15 +302,22 @@ pub struct Fls {
     left_x: Vec<f64>,
     /// True when both ends use one order (height; center of sets with monotone centroids).
     same_order: bool,
+    /// True when both ends use the same positions too (height).
+    same_points: bool,
     right_order: Vec<usize>,
     right_x: Vec<f64>,
+}
+
+/// The two halves of the grade array: lower grades, upper grades.
+fn halves(mu: &[f64]) -> (&[f64], &[f64]) {
+    mu.split_at(mu.len() / 2)
 }
 
 /// Scratch memory of one evaluation, made by [`Fls::workspace`].
 #[derive(Debug, Clone)]
 pub struct Workspace {
-    mu_lo: Vec<f64>,
-    mu_hi: Vec<f64>,
+    /// Every term's lower grade, then every term's upper grade.
+    mu: Vec<f64>,
     firing: Vec<Interval>,
     consequents: Vec<Interval>,
     lo_l: Vec<f64>,
@@ -319,6 +327,11 @@ pub struct Workspace {
 }
 
 impl Workspace {
+    /// Lower and upper grades of every term.
+    fn grades(&self) -> (&[f64], &[f64]) {
+        halves(&self.mu)
+    }
+
     /// Firing interval of every rule of the last evaluation, in rule order.
     pub fn firing(&self) -> &[Interval] {
         &self.firing
@@ -326,7 +339,8 @@ impl Workspace {
 
     /// Membership intervals of the last evaluation, input by input, term by term.
     pub fn memberships(&self) -> impl Iterator<Item = Interval> + '_ {
-        self.mu_lo.iter().zip(&self.mu_hi).map(|(&lo, &hi)| Interval::new(lo, hi))
+        let (lo, hi) = self.grades();
+        lo.iter().zip(hi).map(|(&lo, &hi)| Interval::new(lo, hi))
     }
 }
 
@@ -462,6 +476,7 @@ impl Fls {
             grid_grades,
             centroids,
             same_order: left_order == right_order,
+            same_points: left_order == right_order && left_x == right_x,
             left_order,
             left_x,
             right_order,
@@ -471,11 +486,10 @@ impl Fls {
 
     /// Scratch memory for [`Fls::eval`]; make one per thread and reuse it.
     pub fn workspace(&self) -> Workspace {
-        let n_mu = self.inputs.iter().map(|v| v.terms.len()).sum();
+        let n_mu: usize = self.inputs.iter().map(|v| v.terms.len()).sum();
         let n_points = self.grid.len().max(self.output.terms.len());
         Workspace {
-            mu_lo: vec![0.0; n_mu],
-            mu_hi: vec![0.0; n_mu],
+            mu: vec![0.0; 2 * n_mu],
             firing: vec![Interval::ZERO; self.rules.len()],
             consequents: vec![Interval::ZERO; self.output.terms.len()],
             lo_l: vec![0.0; n_points],
@@ -507,8 +521,9 @@ impl Fls {
             for ((v, &off), &xi) in self.inputs.iter().zip(&self.term_offset).zip(x) {
                 for (t, (_, mf)) in v.terms.iter().enumerate() {
                     let g = mf.eval(xi);
-                    ws.mu_lo[off + t] = g.lo;
-                    ws.mu_hi[off + t] = g.hi;
+                    let n_mu = ws.mu.len() / 2;
+                    ws.mu[off + t] = g.lo;
+                    ws.mu[n_mu + off + t] = g.hi;
                 }
             }
         }
@@ -517,17 +532,10 @@ impl Fls {
         //    output set. Each operator choice is its own monomorphized loop.
         let n_in = self.inputs.len();
         match self.t_norm {
-            TNorm::Min => {
-                fire(&mut ws.firing, &self.antecedents, n_in, self.table, (&ws.mu_lo, &ws.mu_hi), Interval::meet_min)
+            TNorm::Min => fire(&mut ws.firing, &self.antecedents, n_in, self.table, halves(&ws.mu), Interval::meet_min),
+            TNorm::Product => {
+                fire(&mut ws.firing, &self.antecedents, n_in, self.table, halves(&ws.mu), Interval::meet_product)
             }
-            TNorm::Product => fire(
-                &mut ws.firing,
-                &self.antecedents,
-                n_in,
-                self.table,
-                (&ws.mu_lo, &ws.mu_hi),
-                Interval::meet_product,
-            ),
         }
         if let Some(w) = &self.weights {
             ws.firing.iter_mut().zip(w).for_each(|(f, &w)| *f = f.scale(w));
@@ -547,8 +555,11 @@ impl Fls {
                     ws.hi_l[slot] = ws.consequents[c].hi;
                 }
                 let left = Points::new(&self.left_x, &ws.lo_l[..nc], &ws.hi_l[..nc]);
-                if self.same_order {
-                    // Same order (height; center of sets with monotone centroids): one gather.
+                if self.same_points {
+                    // Height: both ends on the consequents' peaks.
+                    reduction::reduce(self.algorithm, left, left)
+                } else if self.same_order {
+                    // Center of sets with monotone centroids: one gather.
                     reduction::reduce(self.algorithm, left, Points::new(&self.right_x, left.lo, left.hi))
                 } else {
                     for (slot, &c) in self.right_order.iter().enumerate() {
