@@ -1,8 +1,8 @@
 //! The one writer of rosbag2 bag directories: `metadata.yaml` (version 8) beside one MCAP file
 //! (profile `ros2`, `ros2msg` schemas with their dependencies, `cdr` channels, 768 KiB chunks,
 //! statistics and message indexes - rosbag2's defaults; ../ROS2.md). The chunk in progress is
-//! flushed to disk at least every second, so a killed recorder leaves a bag readable up to its
-//! last written chunk (`t2grid bag recover` then rebuilds the summary and metadata.yaml).
+//! flushed to disk about every second (the clock is read every 64 messages), so a killed
+//! recorder leaves a bag readable up to its last written chunk (`t2grid bag recover` then rebuilds the summary and metadata.yaml).
 
 use super::metadata::{Metadata, TopicMetadata};
 use super::schemas::schema_text;
