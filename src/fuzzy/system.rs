@@ -287,6 +287,14 @@ pub struct Fls {
     antecedents: Vec<usize>,
     /// Consequent term index of every rule, in rule order.
     consequent_of: Vec<usize>,
+    /// Center of sets and height: each rule's consequent as a slot of the left-end order, and
+    /// whether the rule is the first (in rule order) of that consequent, which then sets the
+    /// slot instead of adding to it (slots of consequents without rules stay 0 from
+    /// [`Fls::workspace`]). The rules sum straight into the order type reduction reads.
+    left_slot: Vec<usize>,
+    first_of_slot: Vec<bool>,
+    /// For each slot of the right-end order, the left-end slot of the same consequent.
+    right_from_left: Vec<usize>,
     /// Number of second-input terms when the rules are the full two-input table, row-major.
     table: Option<usize>,
     /// Weight of every rule; `None` when all are 1 (the multiplication is skipped).
@@ -297,14 +305,14 @@ pub struct Fls {
     grid_grades: Vec<Interval>,
     /// Centroid interval of every consequent term.
     centroids: Vec<Interval>,
-    /// Consequent term order for the left (right) end, and the positions in that order.
+    /// Consequent term order for the left end, and the positions in that order.
     left_order: Vec<usize>,
     left_x: Vec<f64>,
     /// True when both ends use one order (height; center of sets with monotone centroids).
     same_order: bool,
     /// True when both ends use the same positions too (height).
     same_points: bool,
-    right_order: Vec<usize>,
+    /// The positions of the right end, in its own order (see `right_from_left`).
     right_x: Vec<f64>,
 }
 
@@ -457,6 +465,10 @@ impl Fls {
         };
         let left_order = sorted_order(&left_keys);
         let right_order = sorted_order(&right_keys);
+        let slot_of = |order: &[usize], c: usize| order.iter().position(|&o| o == c).unwrap_or(0);
+        let left_slot: Vec<usize> = rules.iter().map(|r| slot_of(&left_order, r.consequent)).collect();
+        let first_of_slot = (0..rules.len()).map(|r| !left_slot[..r].contains(&left_slot[r])).collect();
+        let right_from_left = right_order.iter().map(|&c| slot_of(&left_order, c)).collect();
         let left_x = left_order.iter().map(|&i| left_keys[i]).collect();
         let right_x = right_order.iter().map(|&i| right_keys[i]).collect();
         Ok(Self {
@@ -470,6 +482,9 @@ impl Fls {
             term_offset,
             antecedents,
             consequent_of,
+            left_slot,
+            first_of_slot,
+            right_from_left,
             table,
             weights,
             grid,
@@ -479,7 +494,6 @@ impl Fls {
             same_points: left_order == right_order && left_x == right_x,
             left_order,
             left_x,
-            right_order,
             right_x,
         })
     }
@@ -527,9 +541,9 @@ impl Fls {
                 }
             }
         }
-        // 2. Fire: t-norm of the antecedents, times the rule weight; then aggregate per
-        //    consequent: sum for center-of-sets / height, max-join for the centroid of the
-        //    output set. Each operator choice is its own monomorphized loop.
+        // 2. Fire: t-norm of the antecedents, times the rule weight (each operator choice its
+        //    own monomorphized loop). Type reduction aggregates per consequent: the sum for
+        //    center of sets and height, the max-join for the centroid of the output set.
         let n_in = self.inputs.len();
         match self.t_norm {
             TNorm::Min => fire(&mut ws.firing, &self.antecedents, n_in, self.table, halves(&ws.mu), Interval::meet_min),
@@ -540,19 +554,16 @@ impl Fls {
         if let Some(w) = &self.weights {
             ws.firing.iter_mut().zip(w).for_each(|(f, &w)| *f = f.scale(w));
         }
-        match self.reduction {
-            TypeReduction::Centroid => {
-                aggregate(&mut ws.consequents, &ws.firing, &self.consequent_of, Interval::join_max)
-            }
-            _ => aggregate(&mut ws.consequents, &ws.firing, &self.consequent_of, Interval::sum),
-        }
         // 3. Type-reduce.
         let reduced = match self.reduction {
             TypeReduction::CenterOfSets | TypeReduction::Height => {
                 let nc = self.left_order.len();
-                for (slot, &c) in self.left_order.iter().enumerate() {
-                    ws.lo_l[slot] = ws.consequents[c].lo;
-                    ws.hi_l[slot] = ws.consequents[c].hi;
+                let (lo_l, hi_l) = (&mut ws.lo_l[..nc], &mut ws.hi_l[..nc]);
+                let rules = ws.firing.iter().zip(&self.left_slot).zip(&self.first_of_slot);
+                for ((f, &slot), &first) in rules {
+                    // The same sums, in the same order, as adding every rule to a zero.
+                    lo_l[slot] = if first { f.lo } else { lo_l[slot] + f.lo };
+                    hi_l[slot] = if first { f.hi } else { hi_l[slot] + f.hi };
                 }
                 let left = Points::new(&self.left_x, &ws.lo_l[..nc], &ws.hi_l[..nc]);
                 if self.same_points {
@@ -562,14 +573,15 @@ impl Fls {
                     // Center of sets with monotone centroids: one gather.
                     reduction::reduce(self.algorithm, left, Points::new(&self.right_x, left.lo, left.hi))
                 } else {
-                    for (slot, &c) in self.right_order.iter().enumerate() {
-                        ws.lo_r[slot] = ws.consequents[c].lo;
-                        ws.hi_r[slot] = ws.consequents[c].hi;
+                    for (slot, &from) in self.right_from_left.iter().enumerate() {
+                        ws.lo_r[slot] = ws.lo_l[from];
+                        ws.hi_r[slot] = ws.hi_l[from];
                     }
                     reduction::reduce(self.algorithm, left, Points::new(&self.right_x, &ws.lo_r[..nc], &ws.hi_r[..nc]))
                 }
             }
             TypeReduction::Centroid => {
+                aggregate(&mut ws.consequents, &ws.firing, &self.consequent_of, Interval::join_max);
                 let nc = ws.consequents.len();
                 let ng = self.grid.len();
                 for j in 0..ng {
@@ -655,6 +667,51 @@ mod tests {
         .type_reduction(reduction)
         .build()
         .unwrap()
+    }
+
+    /// Center of sets whose consequent centroids sort differently at the two ends (a wide-FOU
+    /// term inside two narrow ones), with two rules on one consequent: against the vertex
+    /// enumeration of the per-consequent weight box.
+    #[test]
+    fn center_of_sets_with_ends_in_different_orders() {
+        let g = |m: f64, s: [f64; 2]| Mf::gaussian([m, m], s, 1.0).unwrap();
+        let fls = FlsBuilder::new(
+            vec![Variable::new(
+                "x",
+                [-1.0, 1.0],
+                vec![("N", g(-0.6, [0.3, 0.45])), ("Z", g(0.0, [0.3, 0.45])), ("P", g(0.6, [0.3, 0.45]))],
+            )],
+            Variable::new(
+                "y",
+                [-1.0, 1.0],
+                vec![("A", g(0.0, [0.05, 0.6])), ("B", g(0.1, [0.05, 0.05])), ("C", g(-0.5, [0.05, 0.05]))],
+            ),
+        )
+        .rule(&["N"], "C", 1.0)
+        .rule(&["Z"], "A", 1.0)
+        .rule(&["P"], "B", 1.0)
+        .rule(&["P"], "A", 0.5)
+        .type_reduction(TypeReduction::CenterOfSets)
+        .algorithm(Algorithm::Eiasc)
+        .build()
+        .unwrap();
+        let c = fls.consequent_centroids().to_vec();
+        assert!(c[2].lo < c[0].lo && c[0].lo < c[1].lo && c[1].hi < c[0].hi, "orders differ: {c:?}");
+        let mut ws = fls.workspace();
+        for k in 0..=40 {
+            let x = -1.0 + 0.05 * k as f64;
+            let out = fls.eval(&[x], &mut ws).unwrap();
+            let f = ws.firing();
+            let w = [f[1].sum(f[3]), f[2], f[0]];
+            let (mut yl, mut yr) = (f64::INFINITY, f64::NEG_INFINITY);
+            for vertex in 0..8 {
+                let pick = |i: usize| if vertex >> i & 1 == 1 { w[i].hi } else { w[i].lo };
+                let den: f64 = (0..3).map(pick).sum();
+                yl = yl.min((0..3).map(|i| c[i].lo * pick(i)).sum::<f64>() / den);
+                yr = yr.max((0..3).map(|i| c[i].hi * pick(i)).sum::<f64>() / den);
+            }
+            assert!((out.yl - yl).abs() < 1e-12 && (out.yr - yr).abs() < 1e-12, "x = {x}: {out:?} vs [{yl}, {yr}]");
+        }
     }
 
     #[test]
