@@ -287,12 +287,11 @@ pub struct Fls {
     antecedents: Vec<usize>,
     /// Consequent term index of every rule, in rule order.
     consequent_of: Vec<usize>,
-    /// Center of sets and height: each rule's consequent as a slot of the left-end order, and
+    /// Center of sets and height: each rule's consequent as a slot of the left-end order, with
     /// whether the rule is the first (in rule order) of that consequent, which then sets the
     /// slot instead of adding to it (slots of consequents without rules stay 0 from
     /// [`Fls::workspace`]). The rules sum straight into the order type reduction reads.
-    left_slot: Vec<usize>,
-    first_of_slot: Vec<bool>,
+    left_slot: Vec<(usize, bool)>,
     /// For each slot of the right-end order, the left-end slot of the same consequent.
     right_from_left: Vec<usize>,
     /// Number of second-input terms when the rules are the full two-input table, row-major.
@@ -466,8 +465,8 @@ impl Fls {
         let left_order = sorted_order(&left_keys);
         let right_order = sorted_order(&right_keys);
         let slot_of = |order: &[usize], c: usize| order.iter().position(|&o| o == c).unwrap_or(0);
-        let left_slot: Vec<usize> = rules.iter().map(|r| slot_of(&left_order, r.consequent)).collect();
-        let first_of_slot = (0..rules.len()).map(|r| !left_slot[..r].contains(&left_slot[r])).collect();
+        let slots: Vec<usize> = rules.iter().map(|r| slot_of(&left_order, r.consequent)).collect();
+        let left_slot = (0..rules.len()).map(|r| (slots[r], !slots[..r].contains(&slots[r]))).collect();
         let right_from_left = right_order.iter().map(|&c| slot_of(&left_order, c)).collect();
         let left_x = left_order.iter().map(|&i| left_keys[i]).collect();
         let right_x = right_order.iter().map(|&i| right_keys[i]).collect();
@@ -483,7 +482,6 @@ impl Fls {
             antecedents,
             consequent_of,
             left_slot,
-            first_of_slot,
             right_from_left,
             table,
             weights,
@@ -559,8 +557,7 @@ impl Fls {
             TypeReduction::CenterOfSets | TypeReduction::Height => {
                 let nc = self.left_order.len();
                 let (lo_l, hi_l) = (&mut ws.lo_l[..nc], &mut ws.hi_l[..nc]);
-                let rules = ws.firing.iter().zip(&self.left_slot).zip(&self.first_of_slot);
-                for ((f, &slot), &first) in rules {
+                for (f, &(slot, first)) in ws.firing.iter().zip(&self.left_slot) {
                     // The same sums, in the same order, as adding every rule to a zero.
                     lo_l[slot] = if first { f.lo } else { lo_l[slot] + f.lo };
                     hi_l[slot] = if first { f.hi } else { hi_l[slot] + f.hi };
