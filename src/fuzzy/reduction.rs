@@ -242,9 +242,9 @@ fn all_lower_sums(p: Points<'_>) -> (f64, f64) {
     (a, b)
 }
 
-/// EIASC (Wu and Nie 2011): from the all-lower embedding (its sums `all_lower`), move upper weights in from the outside
-/// one point at a time until the next point lies beyond the running end point (compared as
-/// `a <= x b`, without dividing).
+/// EIASC (Wu and Nie 2011): from the all-lower embedding (its sums `all_lower`), move upper
+/// weights in from the outside one point at a time until the next point lies beyond the running
+/// end point (compared as `a <= x b`, without dividing).
 #[inline]
 fn eiasc(p: Points<'_>, end: End, all_lower: (f64, f64)) -> usize {
     let n = p.len();
@@ -280,20 +280,42 @@ fn eiasc(p: Points<'_>, end: End, all_lower: (f64, f64)) -> usize {
     }
 }
 
-/// One exact end point with an exact algorithm.
-///
-/// # Panics
-/// If `alg` is not exact (see [`Algorithm::is_exact`]).
+/// The switch index of one end, by an exact algorithm.
 #[inline(always)]
-pub fn exact_end(alg: Algorithm, p: Points<'_>, end: End) -> f64 {
-    let k = match alg {
+fn switch_index(alg: Algorithm, p: Points<'_>, end: End) -> usize {
+    match alg {
         Algorithm::Exhaustive => exhaustive(p, end),
         Algorithm::Km => km(p, end),
         Algorithm::Ekm => ekm(p, end),
         Algorithm::Eiasc => eiasc(p, end, all_lower_sums(p)),
         Algorithm::NieTan | Algorithm::WuMendel => panic!("{alg:?} is not an exact algorithm"),
+    }
+}
+
+/// One exact end point with an exact algorithm.
+///
+/// # Panics
+/// If `alg` is not exact (see [`Algorithm::is_exact`]).
+#[inline]
+pub fn exact_end(alg: Algorithm, p: Points<'_>, end: End) -> f64 {
+    endpoint(p, switch_index(alg, p, end), end)
+}
+
+/// Both exact ends. When both ends are on the same points (centroid, height), EIASC's two
+/// searches start from one all-lower sum.
+#[inline(always)]
+fn exact(alg: Algorithm, left: Points<'_>, right: Points<'_>) -> Interval {
+    // Both ends carry the same weights (the contract of `reduce`): the same positions mean
+    // the same points.
+    let same = std::ptr::eq(left.x, right.x);
+    let (kl, kr) = match alg {
+        Algorithm::Eiasc if same => {
+            let start = all_lower_sums(left);
+            (eiasc(left, End::Left, start), eiasc(right, End::Right, start))
+        }
+        _ => (switch_index(alg, left, End::Left), switch_index(alg, right, End::Right)),
     };
-    endpoint(p, k, end)
+    Interval::new(endpoint(left, kl, End::Left), endpoint(right, kr, End::Right))
 }
 
 /// Wu-Mendel (2002) uncertainty bounds of `yl` and `yr`.
@@ -370,14 +392,7 @@ pub fn reduce(alg: Algorithm, left: Points<'_>, right: Points<'_>) -> Option<Int
             Some(b) => Some(b.interval()),
             None => reduce(Algorithm::Ekm, left, right),
         },
-        Algorithm::Eiasc => {
-            // Both ends start from the same sums when they share the points (centroid, height).
-            let from_left = all_lower_sums(left);
-            let from_right = if std::ptr::eq(left.x, right.x) { from_left } else { all_lower_sums(right) };
-            let (kl, kr) = (eiasc(left, End::Left, from_left), eiasc(right, End::Right, from_right));
-            Some(Interval::new(endpoint(left, kl, End::Left), endpoint(right, kr, End::Right)))
-        }
-        exact => Some(Interval::new(exact_end(exact, left, End::Left), exact_end(exact, right, End::Right))),
+        exact_alg => Some(exact(exact_alg, left, right)),
     }
 }
 

@@ -285,7 +285,7 @@ pub struct Fls {
     gaussians: Option<GaussianBank>,
     /// Flat membership indices of the antecedents, `n_inputs` per rule.
     antecedents: Vec<usize>,
-    /// Consequent term index of every rule, in rule order.
+    /// Consequent term index of every rule, in rule order (centroid type reduction).
     consequent_of: Vec<usize>,
     /// Center of sets and height: each rule's consequent as a slot of the left-end order, with
     /// whether the rule is the first (in rule order) of that consequent, which then sets the
@@ -304,8 +304,7 @@ pub struct Fls {
     grid_grades: Vec<Interval>,
     /// Centroid interval of every consequent term.
     centroids: Vec<Interval>,
-    /// Consequent term order for the left end, and the positions in that order.
-    left_order: Vec<usize>,
+    /// The positions of the left end, ascending (consequent centroids' left ends, or peaks).
     left_x: Vec<f64>,
     /// True when both ends use one order (height; center of sets with monotone centroids).
     same_order: bool,
@@ -397,19 +396,13 @@ fn fire(
     }
 }
 
-/// Per-consequent aggregation of the firing intervals with `join`: one pass in rule order that
-/// accumulates each rule into its consequent's slot. (Folding rule groups one consequent at a
-/// time costs a mispredicted loop exit per group, more than the whole sum.)
-#[inline(always)]
-fn aggregate(
-    out: &mut [Interval],
-    firing: &[Interval],
-    consequent_of: &[usize],
-    join: impl Fn(Interval, Interval) -> Interval,
-) {
+/// Per-consequent max-join of the firing intervals (centroid type reduction): one pass in rule
+/// order. (Folding rule groups one consequent at a time costs a mispredicted loop exit per
+/// group, more than the whole join.)
+fn join_per_consequent(out: &mut [Interval], firing: &[Interval], consequent_of: &[usize]) {
     out.fill(Interval::ZERO);
     for (f, &c) in firing.iter().zip(consequent_of) {
-        out[c] = join(out[c], *f);
+        out[c] = out[c].join_max(*f);
     }
 }
 
@@ -490,7 +483,6 @@ impl Fls {
             centroids,
             same_order: left_order == right_order,
             same_points: left_order == right_order && left_x == right_x,
-            left_order,
             left_x,
             right_x,
         })
@@ -555,7 +547,7 @@ impl Fls {
         // 3. Type-reduce.
         let reduced = match self.reduction {
             TypeReduction::CenterOfSets | TypeReduction::Height => {
-                let nc = self.left_order.len();
+                let nc = self.left_x.len();
                 let (lo_l, hi_l) = (&mut ws.lo_l[..nc], &mut ws.hi_l[..nc]);
                 for (f, &(slot, first)) in ws.firing.iter().zip(&self.left_slot) {
                     // The same sums, in the same order, as adding every rule to a zero.
@@ -578,7 +570,7 @@ impl Fls {
                 }
             }
             TypeReduction::Centroid => {
-                aggregate(&mut ws.consequents, &ws.firing, &self.consequent_of, Interval::join_max);
+                join_per_consequent(&mut ws.consequents, &ws.firing, &self.consequent_of);
                 let nc = ws.consequents.len();
                 let ng = self.grid.len();
                 for j in 0..ng {
