@@ -8,10 +8,8 @@
 //! killed process loses at most the batches in flight besides the unflushed chunk.
 
 use super::metadata::Metadata;
-use super::writer::{BagWriter, TopicId};
+use super::writer::{append_cdr, BagWriter, TopicId};
 use super::BagError;
-use byteorder::LittleEndian;
-use ros2_client::dds::rustdds::cdr_encoding;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{self, Receiver, SyncSender};
@@ -45,7 +43,8 @@ impl Batch {
 pub struct BackgroundWriter {
     dir: PathBuf,
     batch: Batch,
-    started: Instant,
+    /// When the batch in progress was begun (at the last send).
+    batch_started: Instant,
     to_writer: Option<SyncSender<Batch>>,
     spare: Receiver<Batch>,
     thread: Option<JoinHandle<Result<Metadata, BagError>>>,
@@ -67,7 +66,7 @@ impl BackgroundWriter {
         Ok(Self {
             dir,
             batch: Batch::new(),
-            started: Instant::now(),
+            batch_started: Instant::now(),
             to_writer: Some(to_writer),
             spare,
             thread: Some(thread),
@@ -83,15 +82,12 @@ impl BackgroundWriter {
     /// of `topic`, logged at `log_time_ns`.
     pub fn write<M: Serialize>(&mut self, topic: TopicId, log_time_ns: u64, msg: &M) -> Result<(), BagError> {
         let bytes = &mut self.batch.bytes;
-        let start = bytes.len();
-        bytes.extend_from_slice(&[0, 1, 0, 0]);
-        if let Err(e) = cdr_encoding::to_writer::<_, LittleEndian, _>(&mut *bytes, msg) {
-            bytes.truncate(start);
-            return Err(BagError::Serialize(e.to_string()));
-        }
+        append_cdr(msg, bytes)?;
         self.batch.index.push((topic, log_time_ns, bytes.len()));
         let n = self.batch.index.len();
-        if bytes.len() >= BATCH_BYTES || (n.is_multiple_of(AGE_CHECK_EVERY) && self.started.elapsed() >= BATCH_AGE) {
+        if bytes.len() >= BATCH_BYTES
+            || (n.is_multiple_of(AGE_CHECK_EVERY) && self.batch_started.elapsed() >= BATCH_AGE)
+        {
             self.send();
         }
         Ok(())
@@ -107,7 +103,7 @@ impl BackgroundWriter {
             // A closed channel means the writer thread ended; `finish` reports why.
             let _ = tx.send(full);
         }
-        self.started = Instant::now();
+        self.batch_started = Instant::now();
     }
 
     /// Send what is left, let the thread close the bag, and return its metadata or the first

@@ -47,10 +47,18 @@ pub struct BagWriter {
 /// The CDR bytes of `msg` with the little-endian encapsulation header, into `out` (cleared).
 pub fn serialize_into<M: Serialize>(msg: &M, out: &mut Vec<u8>) -> Result<(), BagError> {
     out.clear();
+    append_cdr(msg, out)
+}
+
+/// The CDR bytes of `msg` with the little-endian encapsulation header, appended to `out`
+/// (left as it was on an error).
+pub(crate) fn append_cdr<M: Serialize>(msg: &M, out: &mut Vec<u8>) -> Result<(), BagError> {
+    let start = out.len();
     out.extend_from_slice(&[0, 1, 0, 0]);
-    let body = cdr_encoding::to_vec::<_, LittleEndian>(msg).map_err(|e| BagError::Serialize(e.to_string()))?;
-    out.extend_from_slice(&body);
-    Ok(())
+    cdr_encoding::to_writer::<_, LittleEndian, _>(&mut *out, msg).map_err(|e| {
+        out.truncate(start);
+        BagError::Serialize(e.to_string())
+    })
 }
 
 impl BagWriter {
