@@ -73,11 +73,12 @@ pub fn run(c: BagCommand) -> Result<()> {
             let stop = super::stop_flag()?;
             let r = t2grid::ros::replay::replay(&ctx, &contents, a.rate, a.clock, &a.topics, discovery, stop)?;
             println!(
-                "replayed {} messages: {:.3} s of bag in {:.3} s on domain {}",
+                "replayed {} messages: {:.3} s of bag in {:.3} s on domain {} (at most {:.1} ms behind the recorded spacing)",
                 r.messages,
                 r.bag_s,
                 r.wall_s,
-                t2grid::ros::domain_id_from_env()
+                t2grid::ros::domain_id_from_env(),
+                r.max_late_s * 1e3
             );
             Ok(())
         }

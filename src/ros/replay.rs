@@ -5,15 +5,55 @@
 
 use super::msgs::{type_names, Clock, Time};
 use super::topics::{control_qos, latched_qos, telemetry_qos};
-use super::RosError;
 use crate::bag::reader::Contents;
 use bytes::Bytes;
+use ros2_client::dds::rustdds::dds::result::WriteError;
 use ros2_client::dds::rustdds::no_key::DataWriter;
 use ros2_client::dds::rustdds::{self, RepresentationIdentifier, TopicKind};
 use ros2_client::dds::Context;
 use ros2_client::QosProfile;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// How long a replay waits on subscribers that acknowledge nothing before it gives up.
+const STALL: Duration = Duration::from_secs(10);
+
+/// Why a replay stopped.
+#[derive(Debug, Error)]
+pub enum ReplayError {
+    /// A publisher, topic or writer could not be created.
+    #[error("cannot set up the replay's {what} on domain {domain_id}: {message}")]
+    Setup {
+        /// The domain id.
+        domain_id: u16,
+        /// What was being created.
+        what: String,
+        /// What the middleware reported.
+        message: String,
+    },
+    /// The middleware refused a message.
+    #[error("publishing {topic} at bag time {at_s:.6} s failed: {message}")]
+    Publish {
+        /// The topic.
+        topic: String,
+        /// The message's log time from the bag's start [s].
+        at_s: f64,
+        /// What the middleware reported.
+        message: String,
+    },
+    /// Reliable subscribers stopped acknowledging, so the writer's window stayed full.
+    #[error(
+        "the subscribers of {topic} acknowledged nothing for {} s; the replay stopped at bag time {at_s:.6} s",
+        STALL.as_secs()
+    )]
+    Stalled {
+        /// The topic.
+        topic: String,
+        /// The message's log time from the bag's start [s].
+        at_s: f64,
+    },
+}
 
 /// A message's CDR bytes as stored (encapsulation header included).
 #[derive(Debug, Clone)]
@@ -43,6 +83,24 @@ pub struct ReplayStats {
     pub wall_s: f64,
     /// Bag time covered [s].
     pub bag_s: f64,
+    /// Most a message went out after its due time [s]: how far slow subscribers, holding back
+    /// the reliable writers, or the machine made the replay fall behind the recorded spacing.
+    pub max_late_s: f64,
+}
+
+/// Publish `data`, stamped with its send time (a subscriber's source timestamp), waiting while
+/// reliable subscribers hold the writer back (the replay falls behind rather than drop a
+/// message), for at most [`STALL`].
+fn publish(w: &DataWriter<RawCdr, RawAdapter>, topic: &str, at_s: f64, mut data: RawCdr) -> Result<(), ReplayError> {
+    let since = Instant::now();
+    loop {
+        match w.write(data, Some(rustdds::Timestamp::now())) {
+            Ok(()) => return Ok(()),
+            Err(WriteError::WouldBlock { data: back }) if since.elapsed() < STALL => data = back,
+            Err(WriteError::WouldBlock { .. }) => return Err(ReplayError::Stalled { topic: topic.to_string(), at_s }),
+            Err(e) => return Err(ReplayError::Publish { topic: topic.to_string(), at_s, message: e.to_string() }),
+        }
+    }
 }
 
 /// The QoS a topic is published with (the run's own, DESIGN.md §3).
@@ -72,28 +130,34 @@ pub fn replay(
     topics: &[String],
     discovery: Duration,
     stop: &AtomicBool,
-) -> Result<ReplayStats, RosError> {
-    let err = |message: String| RosError { domain_id: ctx.domain_id(), message };
+) -> Result<ReplayStats, ReplayError> {
+    let setup = |what: String, e: &dyn std::fmt::Debug| ReplayError::Setup {
+        domain_id: ctx.domain_id(),
+        what,
+        message: format!("{e:?}"),
+    };
     let dp = ctx.domain_participant();
     let wanted = |t: &str| (topics.is_empty() || topics.iter().any(|x| x == t)) && !(clock && t == "/clock");
     let mut writers: Vec<(String, DataWriter<RawCdr, RawAdapter>)> = Vec::new();
     for (topic, ty) in contents.topics.iter().filter(|(t, _)| wanted(t)) {
         let (name, dds_type) = dds_names(topic, ty);
         let qos: rustdds::QosPolicies = qos_of(topic).into();
-        let publisher = dp.create_publisher(&qos).map_err(|e| err(format!("publisher for {topic}: {e:?}")))?;
-        let t = dp.create_topic(name, dds_type, &qos, TopicKind::NoKey).map_err(|e| err(format!("{topic}: {e:?}")))?;
-        let w = publisher.create_datawriter_no_key(&t, None).map_err(|e| err(format!("writer {topic}: {e:?}")))?;
+        let publisher = dp.create_publisher(&qos).map_err(|e| setup(format!("publisher for {topic}"), &e))?;
+        let t =
+            dp.create_topic(name, dds_type, &qos, TopicKind::NoKey).map_err(|e| setup(format!("topic {topic}"), &e))?;
+        let w = publisher.create_datawriter_no_key(&t, None).map_err(|e| setup(format!("writer for {topic}"), &e))?;
         writers.push((topic.clone(), w));
     }
     let clock_writer = if clock {
         let (name, dds_type) = dds_names("/clock", &format!("{}/msg/{}", type_names::CLOCK.0, type_names::CLOCK.1));
         let qos: rustdds::QosPolicies = control_qos().into();
-        let publisher = dp.create_publisher(&qos).map_err(|e| err(format!("publisher for /clock: {e:?}")))?;
-        let t = dp.create_topic(name, dds_type, &qos, TopicKind::NoKey).map_err(|e| err(format!("/clock: {e:?}")))?;
+        let publisher = dp.create_publisher(&qos).map_err(|e| setup("publisher for /clock".into(), &e))?;
+        let t =
+            dp.create_topic(name, dds_type, &qos, TopicKind::NoKey).map_err(|e| setup("topic /clock".into(), &e))?;
         Some(
             publisher
                 .create_datawriter_no_key::<RawCdr, RawAdapter>(&t, None)
-                .map_err(|e| err(format!("/clock: {e:?}")))?,
+                .map_err(|e| setup("writer for /clock".into(), &e))?,
         )
     } else {
         None
@@ -103,30 +167,37 @@ pub fn replay(
         contents.messages.iter().filter(|m| writers.iter().any(|(t, _)| *t == m.topic)).collect();
     messages.sort_by_key(|m| m.log_time_ns);
     let Some(first) = messages.first().map(|m| m.log_time_ns) else {
-        return Ok(ReplayStats { messages: 0, wall_s: 0.0, bag_s: 0.0 });
+        return Ok(ReplayStats { messages: 0, wall_s: 0.0, bag_s: 0.0, max_late_s: 0.0 });
     };
     let start = Instant::now();
     let mut last_clock = None;
     let mut buffer = Vec::new();
     let mut n = 0;
+    let mut max_late = Duration::ZERO;
     for m in &messages {
         if stop.load(Ordering::Relaxed) {
             break;
         }
-        let due = start + Duration::from_secs_f64((m.log_time_ns - first) as f64 * 1e-9 / rate);
+        let at_s = (m.log_time_ns - first) as f64 * 1e-9;
+        let due = start + Duration::from_secs_f64(at_s / rate);
         while Instant::now() < due {
             let left = due - Instant::now();
             std::thread::sleep(left.min(Duration::from_millis(1)));
         }
+        max_late = max_late.max(Instant::now() - due);
         if let (Some(w), true) = (&clock_writer, last_clock != Some(m.log_time_ns)) {
             let t =
                 Time { sec: (m.log_time_ns / 1_000_000_000) as i32, nanosec: (m.log_time_ns % 1_000_000_000) as u32 };
-            crate::bag::serialize_into(&Clock { clock: t }, &mut buffer).map_err(|e| err(e.to_string()))?;
-            let _ = w.write(RawCdr(buffer.clone()), None);
+            crate::bag::serialize_into(&Clock { clock: t }, &mut buffer).map_err(|e| ReplayError::Publish {
+                topic: "/clock".into(),
+                at_s,
+                message: e.to_string(),
+            })?;
+            publish(w, "/clock", at_s, RawCdr(buffer.clone()))?;
             last_clock = Some(m.log_time_ns);
         }
         if let Some((_, w)) = writers.iter().find(|(t, _)| *t == m.topic) {
-            w.write(RawCdr(m.data.clone()), None).map_err(|e| err(format!("{}: {e:?}", m.topic)))?;
+            publish(w, &m.topic, at_s, RawCdr(m.data.clone()))?;
             n += 1;
         }
     }
@@ -135,5 +206,10 @@ pub fn replay(
     for (_, w) in &writers {
         let _ = w.wait_for_acknowledgments(Duration::from_millis(500));
     }
-    Ok(ReplayStats { messages: n, wall_s: start.elapsed().as_secs_f64(), bag_s: (last - first) as f64 * 1e-9 })
+    Ok(ReplayStats {
+        messages: n,
+        wall_s: start.elapsed().as_secs_f64(),
+        bag_s: (last - first) as f64 * 1e-9,
+        max_late_s: max_late.as_secs_f64(),
+    })
 }

@@ -169,7 +169,11 @@ def test_replay_reaches_rclpy_and_cyclonedds_with_the_recorded_spacing(sim_bags,
 
     node = ros.node("t2grid_replay_listener")
     clock_arrivals = []
-    node.create_subscription(Clock, "/clock", lambda m: clock_arrivals.append((time.monotonic(), m)), 1000)
+    # Arrival is the middleware's reception stamp, not the callback's time: on a loaded machine the
+    # Python executor runs behind the wire, and a deep history keeps its backlog from dropping any.
+    node.create_subscription(
+        Clock, "/clock", lambda m, info: clock_arrivals.append((info["received_timestamp"] * 1e-9, m)), 100_000
+    )
     dp = DomainParticipant(domain)
     qos = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.History.KeepLast(100_000))
     reader = DataReader(dp, Topic(dp, "rt/dfig/rsc/error", CddsErrorSignals), qos=qos)
@@ -179,19 +183,19 @@ def test_replay_reaches_rclpy_and_cyclonedds_with_the_recorded_spacing(sim_bags,
                     log=tmp_path / "replay.log")
     deadline = time.monotonic() + 60
     while replay.poll() is None and time.monotonic() < deadline:
-        for s in reader.take(N=10_000):
-            if not isinstance(s, InvalidSample):
-                error_arrivals.append((time.monotonic(), s.seq))
+        error_arrivals += [s for s in reader.take(N=10_000) if not isinstance(s, InvalidSample)]
         time.sleep(0.002)
-    for s in reader.take(N=100_000):
-        if not isinstance(s, InvalidSample):
-            error_arrivals.append((time.monotonic(), s.seq))
+    error_arrivals += [s for s in reader.take(N=100_000) if not isinstance(s, InvalidSample)]
     assert replay.wait(timeout=10) == 0, (tmp_path / "replay.log").read_text()
-    time.sleep(0.5)
+    drained = time.monotonic() + 10  # the executor's backlog, if it ran behind
+    while len(clock_arrivals) < len(expected["/clock"]) and time.monotonic() < drained:
+        time.sleep(0.1)
 
     for name, arrivals, recorded in [
         ("/clock (rclpy)", [a for a, _ in clock_arrivals], expected["/clock"]),
-        ("/dfig/rsc/error (cyclonedds)", [a for a, _ in error_arrivals], expected["/dfig/rsc/error"]),
+        # Python has no reception stamp here; the writer's stamp is when the replay sent it.
+        ("/dfig/rsc/error (cyclonedds)", [s.sample_info.source_timestamp * 1e-9 for s in error_arrivals],
+         expected["/dfig/rsc/error"]),
     ]:
         assert len(arrivals) >= 0.95 * len(recorded), (name, len(arrivals), len(recorded))
         span, recorded_span = arrivals[-1] - arrivals[0], recorded[-1] - recorded[0]
