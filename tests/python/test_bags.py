@@ -103,7 +103,8 @@ def test_pymcap_doctor_finds_nothing(sim_bags):
     doctor = doctor if doctor.exists() else Path(os.environ.get("VIRTUAL_ENV", ROOT / ".venv")) / "bin" / "pymcap-cli"
     p = subprocess.run([str(doctor), "doctor", str(mcap_of(bag))], capture_output=True, text=True, timeout=300)
     out = p.stdout + p.stderr
-    assert p.returncode == 0 and "passed MCAP doctor checks" in out, out
+    # rich wraps its lines at the terminal width, which a long temporary path can cross.
+    assert p.returncode == 0 and "passed MCAP doctor checks" in " ".join(out.split()), out
     assert "error" not in out.lower().replace("errors: 0", ""), out
 
 
@@ -172,7 +173,7 @@ def test_replay_reaches_rclpy_and_cyclonedds_with_the_recorded_spacing(sim_bags,
     # Arrival is the middleware's reception stamp, not the callback's time: on a loaded machine the
     # Python executor runs behind the wire, and a deep history keeps its backlog from dropping any.
     node.create_subscription(
-        Clock, "/clock", lambda m, info: clock_arrivals.append((info["received_timestamp"] * 1e-9, m)), 100_000
+        Clock, "/clock", lambda m, info: clock_arrivals.append((info["received_timestamp"] * 1e-9, m)), 10_000
     )
     dp = DomainParticipant(domain)
     qos = Qos(Policy.Reliability.Reliable(max_blocking_time=1_000_000_000), Policy.History.KeepLast(100_000))
