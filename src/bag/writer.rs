@@ -1,9 +1,11 @@
 //! The one writer of rosbag2 bag directories: `metadata.yaml` (version 8) beside one MCAP file
 //! (profile `ros2`, `ros2msg` schemas with their dependencies, `cdr` channels, 768 KiB chunks,
-//! statistics and message indexes - rosbag2's defaults; ../ROS2.md). The chunk in progress is
-//! flushed to disk about every second (the clock is read every 64 messages), so a killed
-//! recorder leaves a bag readable up to its last written chunk (`t2grid bag recover` then rebuilds the summary and metadata.yaml).
+//! statistics and message indexes - rosbag2's defaults; ../ROS2.md), written by [`McapFile`].
+//! The chunk in progress goes to disk about every second (the clock is read every 64 messages),
+//! so a killed recorder leaves a bag readable up to its last written chunk (`t2grid bag
+//! recover` then rebuilds the summary and metadata.yaml).
 
+use super::mcap_file::McapFile;
 use super::metadata::{Metadata, TopicMetadata};
 use super::schemas::schema_text;
 use super::BagError;
@@ -12,14 +14,13 @@ use ros2_client::dds::rustdds::cdr_encoding;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// rosbag2's default chunk size.
 pub const CHUNK_BYTES: u64 = 768 * 1024;
 
-/// A topic of a bag being written.
+/// A topic of a bag being written (its MCAP channel id).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TopicId(u16);
 
@@ -27,18 +28,16 @@ pub struct TopicId(u16);
 struct Topic {
     name: String,
     type_name: String,
-    channel: u16,
-    count: u64,
 }
 
 /// A bag being written. Dropping it without [`BagWriter::finish`] leaves a recoverable bag.
 pub struct BagWriter {
     dir: PathBuf,
     file_name: String,
-    mcap: Option<mcap::Writer<BufWriter<File>>>,
+    mcap: Option<McapFile>,
     schemas: BTreeMap<String, u16>,
+    /// In channel id order (id = index + 1).
     topics: Vec<Topic>,
-    bounds_ns: Option<(u64, u64)>,
     buffer: Vec<u8>,
     written: u64,
     last_flush: Instant,
@@ -72,19 +71,14 @@ impl BagWriter {
         let file_name = format!("{stem}_0.mcap");
         let path = dir.join(&file_name);
         let file = File::create(&path).map_err(|e| BagError::io(&path, e))?;
-        let options = mcap::WriteOptions::new()
-            .profile("ros2")
-            .library(concat!("t2grid ", env!("CARGO_PKG_VERSION")))
-            .compression(None)
-            .chunk_size(Some(CHUNK_BYTES));
-        let mcap = options.create(BufWriter::new(file)).map_err(|e| BagError::mcap(&path, e))?;
+        let library = concat!("t2grid ", env!("CARGO_PKG_VERSION"));
+        let mcap = McapFile::create(file, "ros2", library, CHUNK_BYTES as usize).map_err(|e| BagError::io(&path, e))?;
         Ok(Self {
             dir: dir.to_path_buf(),
             file_name,
             mcap: Some(mcap),
             schemas: BTreeMap::new(),
             topics: Vec::new(),
-            bounds_ns: None,
             buffer: Vec::with_capacity(512),
             written: 0,
             last_flush: Instant::now(),
@@ -100,13 +94,14 @@ impl BagWriter {
         self.dir.join(&self.file_name)
     }
 
-    fn mcap(&mut self) -> &mut mcap::Writer<BufWriter<File>> {
-        self.mcap.as_mut().expect("the MCAP writer lives until finish")
+    fn mcap(&mut self) -> &mut McapFile {
+        self.mcap.as_mut().expect("the MCAP file lives until finish")
     }
 
     /// Add (or find) topic `name` of type `pkg/msg/Type`.
     pub fn add_topic(&mut self, name: &str, type_name: &str) -> Result<TopicId, BagError> {
-        if let Some(t) = self.topics.iter().find(|t| t.name == name) {
+        if let Some(i) = self.topics.iter().position(|t| t.name == name) {
+            let t = &self.topics[i];
             if t.type_name != type_name {
                 return Err(BagError::TypeMismatch {
                     topic: name.into(),
@@ -114,52 +109,36 @@ impl BagWriter {
                     new: type_name.into(),
                 });
             }
-            return Ok(TopicId(t.channel));
+            return Ok(TopicId(i as u16 + 1));
         }
-        let path = self.path();
         let schema = match self.schemas.get(type_name) {
             Some(id) => *id,
             None => {
                 let text = schema_text(type_name).ok_or_else(|| BagError::UnknownType(type_name.into()))?;
-                let id = self
-                    .mcap()
-                    .add_schema(type_name, "ros2msg", text.as_bytes())
-                    .map_err(|e| BagError::mcap(&path, e))?;
+                let id = self.mcap().add_schema(type_name, "ros2msg", text.as_bytes());
                 self.schemas.insert(type_name.into(), id);
                 id
             }
         };
-        let metadata = BTreeMap::from([
-            ("offered_qos_profiles".to_string(), String::new()),
-            ("topic_type_hash".to_string(), String::new()),
-        ]);
-        let channel = self.mcap().add_channel(schema, name, "cdr", &metadata).map_err(|e| BagError::mcap(&path, e))?;
-        self.topics.push(Topic { name: name.into(), type_name: type_name.into(), channel, count: 0 });
+        let metadata = [("offered_qos_profiles", ""), ("topic_type_hash", "")];
+        let channel = self.mcap().add_channel(schema, name, "cdr", &metadata);
+        self.topics.push(Topic { name: name.into(), type_name: type_name.into() });
         Ok(TopicId(channel))
     }
 
     /// Write one CDR message (encapsulation header included) logged at `log_time_ns`.
     pub fn write_cdr(&mut self, topic: TopicId, log_time_ns: u64, cdr: &[u8]) -> Result<(), BagError> {
-        let t = self.topics.iter_mut().find(|t| t.channel == topic.0).ok_or(BagError::UnknownTopic)?;
-        t.count += 1;
-        let header = mcap::records::MessageHeader {
-            channel_id: topic.0,
-            sequence: t.count as u32,
-            log_time: log_time_ns,
-            publish_time: log_time_ns,
-        };
-        self.bounds_ns = Some(match self.bounds_ns {
-            None => (log_time_ns, log_time_ns),
-            Some((a, b)) => (a.min(log_time_ns), b.max(log_time_ns)),
-        });
+        if topic.0 == 0 || usize::from(topic.0) > self.topics.len() {
+            return Err(BagError::UnknownTopic);
+        }
         let Self { mcap, dir, file_name, .. } = self;
-        let mcap = mcap.as_mut().expect("the MCAP writer lives until finish");
-        let failed = |e| BagError::mcap(&dir.join(&*file_name), e);
-        mcap.write_to_known_channel(&header, cdr).map_err(failed)?;
+        let mcap = mcap.as_mut().expect("the MCAP file lives until finish");
+        let failed = |e| BagError::io(&dir.join(&*file_name), e);
+        mcap.write_message(topic.0, log_time_ns, cdr).map_err(failed)?;
         // Reading the clock costs as much as writing a small message: look every 64 messages.
         self.written += 1;
         if self.written.is_multiple_of(64) && self.last_flush.elapsed() > Duration::from_secs(1) {
-            mcap.flush().map_err(failed)?;
+            mcap.finish_chunk().map_err(failed)?;
             self.last_flush = Instant::now();
         }
         Ok(())
@@ -175,7 +154,7 @@ impl BagWriter {
 
     /// Messages written so far.
     pub fn message_count(&self) -> u64 {
-        self.topics.iter().map(|t| t.count).sum()
+        self.mcap.as_ref().map_or(0, |m| m.channel_counts().iter().sum())
     }
 
     /// Close the MCAP (summary, statistics, indexes) and write metadata.yaml.
@@ -188,25 +167,24 @@ impl BagWriter {
         let Some(mut mcap) = self.mcap.take() else {
             return Err(BagError::NotABag { path, message: "closed twice".into() });
         };
-        let (start, end) = self.bounds_ns.unwrap_or((0, 0));
+        let (start, end) = mcap.bounds_ns().unwrap_or((0, 0));
+        let counts = mcap.channel_counts();
         let metadata = Metadata {
-            files: vec![(self.file_name.clone(), start, end - start, self.message_count())],
+            files: vec![(self.file_name.clone(), start, end - start, counts.iter().sum())],
             starting_time_ns: start,
             duration_ns: end - start,
             topics: self
                 .topics
                 .iter()
-                .map(|t| TopicMetadata { name: t.name.clone(), type_name: t.type_name.clone(), count: t.count })
+                .zip(counts)
+                .map(|(t, &count)| TopicMetadata { name: t.name.clone(), type_name: t.type_name.clone(), count })
                 .collect(),
         };
         // rosbag2 keeps a copy of metadata.yaml inside the MCAP too.
-        let record = mcap::records::Metadata {
-            name: "rosbag2".into(),
-            metadata: BTreeMap::from([("serialized_metadata".to_string(), metadata.to_yaml())]),
-        };
-        mcap.write_metadata(&record).map_err(|e| BagError::mcap(&path, e))?;
-        mcap.finish().map_err(|e| BagError::mcap(&path, e))?;
-        drop(mcap);
+        let yaml = metadata.to_yaml();
+        let failed = |e| BagError::io(&path, e);
+        mcap.write_metadata("rosbag2", &[("serialized_metadata", &yaml)]).map_err(failed)?;
+        mcap.finish().map_err(failed)?;
         metadata.write(&self.dir)?;
         Ok(metadata)
     }

@@ -1,0 +1,395 @@
+//! The MCAP file of a bag, written record by record (the MCAP specification, mcap.dev/spec):
+//! magic and header; schema, channel and message records straight into an uncompressed chunk
+//! buffer, one copy per message; each full chunk with its message indexes; the summary
+//! (schemas, channels, statistics, chunk and metadata indexes, summary offsets), footer and
+//! magic at the end. Every CRC the format has is filled in.
+//!
+//! Why not the mcap crate's writer: it costs about 2000 instructions per small message (binrw
+//! headers, a map per index entry), more than the simulation step the message comes from. The
+//! crate still reads bags ([`super::reader`]), and the tests check what this writes with the
+//! mcap, rosbags and pymcap-cli readers.
+
+use std::fs::File;
+use std::io::Write;
+
+const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+mod op {
+    pub const HEADER: u8 = 0x01;
+    pub const FOOTER: u8 = 0x02;
+    pub const SCHEMA: u8 = 0x03;
+    pub const CHANNEL: u8 = 0x04;
+    pub const MESSAGE: u8 = 0x05;
+    pub const CHUNK: u8 = 0x06;
+    pub const MESSAGE_INDEX: u8 = 0x07;
+    pub const CHUNK_INDEX: u8 = 0x08;
+    pub const STATISTICS: u8 = 0x0B;
+    pub const METADATA: u8 = 0x0C;
+    pub const METADATA_INDEX: u8 = 0x0D;
+    pub const SUMMARY_OFFSET: u8 = 0x0E;
+    pub const DATA_END: u8 = 0x0F;
+}
+
+/// Little-endian MCAP fields appended to a byte buffer.
+trait Put {
+    fn u16(&mut self, v: u16);
+    fn u32(&mut self, v: u32);
+    fn u64(&mut self, v: u64);
+    /// A `uint32` length and the bytes (MCAP strings and schema data).
+    fn prefixed(&mut self, bytes: &[u8]);
+    /// A record: opcode, `uint64` length, then what `body` appends.
+    fn record(&mut self, opcode: u8, body: impl FnOnce(&mut Vec<u8>));
+}
+
+impl Put for Vec<u8> {
+    fn u16(&mut self, v: u16) {
+        self.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u32(&mut self, v: u32) {
+        self.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.extend_from_slice(&v.to_le_bytes());
+    }
+    fn prefixed(&mut self, bytes: &[u8]) {
+        self.u32(bytes.len() as u32);
+        self.extend_from_slice(bytes);
+    }
+    fn record(&mut self, opcode: u8, body: impl FnOnce(&mut Vec<u8>)) {
+        self.push(opcode);
+        let length_at = self.len();
+        self.u64(0);
+        body(self);
+        let length = (self.len() - length_at - 8) as u64;
+        self[length_at..length_at + 8].copy_from_slice(&length.to_le_bytes());
+    }
+}
+
+/// A `Map<K, V>` field: its `uint32` byte length, then the entries `put` appends.
+fn map(out: &mut Vec<u8>, put: impl FnOnce(&mut Vec<u8>)) {
+    let length_at = out.len();
+    out.u32(0);
+    put(out);
+    let length = (out.len() - length_at - 4) as u32;
+    out[length_at..length_at + 4].copy_from_slice(&length.to_le_bytes());
+}
+
+/// Where a chunk is and what it holds, for its chunk index record.
+struct ChunkIndex {
+    start_ns: u64,
+    end_ns: u64,
+    offset: u64,
+    length: u64,
+    /// Message index record offsets, per channel that has messages in the chunk.
+    message_indexes: Vec<(u16, u64)>,
+    message_index_length: u64,
+    records_size: u64,
+}
+
+/// An MCAP file being written. Schema ids and channel ids are 1, 2, ... in the order added.
+pub struct McapFile {
+    file: File,
+    /// Bytes written to the file so far.
+    position: u64,
+    /// CRC of the data section so far (from the magic on).
+    data_crc: crc32fast::Hasher,
+    /// The records of the chunk in progress.
+    chunk: Vec<u8>,
+    chunk_bounds_ns: Option<(u64, u64)>,
+    /// Per channel (index = id - 1): (log time, offset in the chunk) of its messages in the chunk.
+    chunk_messages: Vec<Vec<(u64, u64)>>,
+    /// Schema and channel records as written, repeated in the summary.
+    schema_records: Vec<u8>,
+    channel_records: Vec<u8>,
+    schemas: u16,
+    channel_counts: Vec<u64>,
+    bounds_ns: Option<(u64, u64)>,
+    chunk_indexes: Vec<ChunkIndex>,
+    metadata_indexes: Vec<(u64, u64, String)>,
+    /// Scratch for records outside chunks.
+    out: Vec<u8>,
+    chunk_bytes: usize,
+}
+
+impl McapFile {
+    /// Start an MCAP file with `profile` and `library` in its header; chunks close at
+    /// `chunk_bytes`.
+    pub fn create(file: File, profile: &str, library: &str, chunk_bytes: usize) -> std::io::Result<Self> {
+        let mut f = Self {
+            file,
+            position: 0,
+            data_crc: crc32fast::Hasher::new(),
+            chunk: Vec::with_capacity(chunk_bytes + 64 * 1024),
+            chunk_bounds_ns: None,
+            chunk_messages: Vec::new(),
+            schema_records: Vec::new(),
+            channel_records: Vec::new(),
+            schemas: 0,
+            channel_counts: Vec::new(),
+            bounds_ns: None,
+            chunk_indexes: Vec::new(),
+            metadata_indexes: Vec::new(),
+            out: Vec::with_capacity(4096),
+            chunk_bytes,
+        };
+        f.out.extend_from_slice(MAGIC);
+        f.out.record(op::HEADER, |b| {
+            b.prefixed(profile.as_bytes());
+            b.prefixed(library.as_bytes());
+        });
+        f.write_out()?;
+        Ok(f)
+    }
+
+    /// Write the scratch records to the file (part of the data section).
+    fn write_out(&mut self) -> std::io::Result<()> {
+        self.file.write_all(&self.out)?;
+        self.data_crc.update(&self.out);
+        self.position += self.out.len() as u64;
+        self.out.clear();
+        Ok(())
+    }
+
+    /// Add a schema; returns its id.
+    pub fn add_schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> u16 {
+        self.schemas += 1;
+        let id = self.schemas;
+        let start = self.schema_records.len();
+        self.schema_records.record(op::SCHEMA, |b| {
+            b.u16(id);
+            b.prefixed(name.as_bytes());
+            b.prefixed(encoding.as_bytes());
+            b.prefixed(data);
+        });
+        self.chunk.extend_from_slice(&self.schema_records[start..]);
+        id
+    }
+
+    /// Add a channel on `topic` with schema `schema_id`; returns its id.
+    pub fn add_channel(&mut self, schema_id: u16, topic: &str, encoding: &str, metadata: &[(&str, &str)]) -> u16 {
+        self.channel_counts.push(0);
+        self.chunk_messages.push(Vec::new());
+        let id = self.channel_counts.len() as u16;
+        let start = self.channel_records.len();
+        self.channel_records.record(op::CHANNEL, |b| {
+            b.u16(id);
+            b.u16(schema_id);
+            b.prefixed(topic.as_bytes());
+            b.prefixed(encoding.as_bytes());
+            map(b, |b| {
+                for (k, v) in metadata {
+                    b.prefixed(k.as_bytes());
+                    b.prefixed(v.as_bytes());
+                }
+            });
+        });
+        self.chunk.extend_from_slice(&self.channel_records[start..]);
+        id
+    }
+
+    /// The earliest and latest log time of the messages so far.
+    pub fn bounds_ns(&self) -> Option<(u64, u64)> {
+        match (self.bounds_ns, self.chunk_bounds_ns) {
+            (Some((a, b)), Some((c, d))) => Some((a.min(c), b.max(d))),
+            (x, None) | (None, x) => x,
+        }
+    }
+
+    /// Messages of each channel so far (index = channel id - 1).
+    pub fn channel_counts(&self) -> &[u64] {
+        &self.channel_counts
+    }
+
+    /// Append a message of channel `channel` (an id from [`McapFile::add_channel`]); the chunk
+    /// goes to the file when full. Its sequence number is its count on the channel.
+    pub fn write_message(&mut self, channel: u16, log_time_ns: u64, data: &[u8]) -> std::io::Result<()> {
+        let i = usize::from(channel) - 1;
+        self.channel_counts[i] += 1;
+        let sequence = self.channel_counts[i] as u32;
+        self.chunk_messages[i].push((log_time_ns, self.chunk.len() as u64));
+        let c = &mut self.chunk;
+        c.push(op::MESSAGE);
+        c.u64(22 + data.len() as u64);
+        c.u16(channel);
+        c.u32(sequence);
+        c.u64(log_time_ns);
+        c.u64(log_time_ns);
+        c.extend_from_slice(data);
+        self.chunk_bounds_ns = Some(match self.chunk_bounds_ns {
+            None => (log_time_ns, log_time_ns),
+            Some((a, b)) => (a.min(log_time_ns), b.max(log_time_ns)),
+        });
+        if self.chunk.len() >= self.chunk_bytes {
+            self.finish_chunk()?;
+        }
+        Ok(())
+    }
+
+    /// Write the chunk in progress (if it holds anything) and its message indexes, so that a
+    /// reader of a killed recording finds everything up to here.
+    pub fn finish_chunk(&mut self) -> std::io::Result<()> {
+        if self.chunk.is_empty() {
+            return Ok(());
+        }
+        let bounds = self.chunk_bounds_ns.take();
+        if let Some((start, end)) = bounds {
+            self.bounds_ns = Some(self.bounds_ns.map_or((start, end), |(a, b)| (a.min(start), b.max(end))));
+        }
+        let (start_ns, end_ns) = bounds.unwrap_or((0, 0));
+        let mut records_crc = crc32fast::Hasher::new();
+        records_crc.update(&self.chunk);
+        let size = self.chunk.len() as u64;
+        let offset = self.position;
+        let o = &mut self.out;
+        o.push(op::CHUNK);
+        o.u64(8 + 8 + 8 + 4 + 4 + 8 + size);
+        o.u64(start_ns);
+        o.u64(end_ns);
+        o.u64(size);
+        o.u32(records_crc.clone().finalize());
+        o.prefixed(b"");
+        o.u64(size);
+        let header = o.len() as u64;
+        self.file.write_all(o)?;
+        self.file.write_all(&self.chunk)?;
+        self.data_crc.update(o);
+        self.data_crc.combine(&records_crc);
+        o.clear();
+        self.position += header + size;
+        let length = self.position - offset;
+        let mut message_indexes = Vec::new();
+        for (i, entries) in self.chunk_messages.iter_mut().enumerate().filter(|(_, e)| !e.is_empty()) {
+            let channel = (i + 1) as u16;
+            message_indexes.push((channel, self.position + self.out.len() as u64));
+            self.out.record(op::MESSAGE_INDEX, |b| {
+                b.u16(channel);
+                b.u32((entries.len() * 16) as u32);
+                for &(t, at) in entries.iter() {
+                    b.u64(t);
+                    b.u64(at);
+                }
+            });
+            entries.clear();
+        }
+        let message_index_length = self.out.len() as u64;
+        self.write_out()?;
+        self.chunk_indexes.push(ChunkIndex {
+            start_ns,
+            end_ns,
+            offset,
+            length,
+            message_indexes,
+            message_index_length,
+            records_size: size,
+        });
+        self.chunk.clear();
+        Ok(())
+    }
+
+    /// A metadata record (outside chunks, as the spec has it), indexed in the summary.
+    pub fn write_metadata(&mut self, name: &str, entries: &[(&str, &str)]) -> std::io::Result<()> {
+        self.finish_chunk()?;
+        let offset = self.position;
+        self.out.record(op::METADATA, |b| {
+            b.prefixed(name.as_bytes());
+            map(b, |b| {
+                for (k, v) in entries {
+                    b.prefixed(k.as_bytes());
+                    b.prefixed(v.as_bytes());
+                }
+            });
+        });
+        let length = self.out.len() as u64;
+        self.write_out()?;
+        self.metadata_indexes.push((offset, length, name.to_string()));
+        Ok(())
+    }
+
+    /// Close the data section and write the summary, footer and closing magic.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        self.finish_chunk()?;
+        let data_crc = std::mem::take(&mut self.data_crc).finalize();
+        self.out.record(op::DATA_END, |b| b.u32(data_crc));
+        self.write_out()?;
+        let summary_start = self.position;
+        let s = &mut self.out;
+        let mut groups = Vec::new();
+        let mut group = |s: &Vec<u8>, opcode: u8, at: usize| {
+            if s.len() > at {
+                groups.push((opcode, summary_start + at as u64, (s.len() - at) as u64));
+            }
+        };
+        s.extend_from_slice(&self.schema_records);
+        group(s, op::SCHEMA, 0);
+        let at = s.len();
+        s.extend_from_slice(&self.channel_records);
+        group(s, op::CHANNEL, at);
+        let at = s.len();
+        let (start_ns, end_ns) = self.bounds_ns.unwrap_or((0, 0));
+        let counts = &self.channel_counts;
+        s.record(op::STATISTICS, |b| {
+            b.u64(counts.iter().sum());
+            b.u16(self.schemas);
+            b.u32(counts.len() as u32);
+            b.u32(0); // attachments
+            b.u32(self.metadata_indexes.len() as u32);
+            b.u32(self.chunk_indexes.len() as u32);
+            b.u64(start_ns);
+            b.u64(end_ns);
+            map(b, |b| {
+                for (i, &n) in counts.iter().enumerate().filter(|(_, n)| **n > 0) {
+                    b.u16((i + 1) as u16);
+                    b.u64(n);
+                }
+            });
+        });
+        group(s, op::STATISTICS, at);
+        let at = s.len();
+        for c in &self.chunk_indexes {
+            s.record(op::CHUNK_INDEX, |b| {
+                b.u64(c.start_ns);
+                b.u64(c.end_ns);
+                b.u64(c.offset);
+                b.u64(c.length);
+                map(b, |b| {
+                    for &(channel, offset) in &c.message_indexes {
+                        b.u16(channel);
+                        b.u64(offset);
+                    }
+                });
+                b.u64(c.message_index_length);
+                b.prefixed(b"");
+                b.u64(c.records_size);
+                b.u64(c.records_size);
+            });
+        }
+        group(s, op::CHUNK_INDEX, at);
+        let at = s.len();
+        for (offset, length, name) in &self.metadata_indexes {
+            s.record(op::METADATA_INDEX, |b| {
+                b.u64(*offset);
+                b.u64(*length);
+                b.prefixed(name.as_bytes());
+            });
+        }
+        group(s, op::METADATA_INDEX, at);
+        let summary_offset_start = summary_start + s.len() as u64;
+        for (opcode, start, length) in groups {
+            s.record(op::SUMMARY_OFFSET, |b| {
+                b.push(opcode);
+                b.u64(start);
+                b.u64(length);
+            });
+        }
+        // The footer's CRC covers the summary and the footer up to the CRC itself.
+        s.push(op::FOOTER);
+        s.u64(20);
+        s.u64(summary_start);
+        s.u64(summary_offset_start);
+        let summary_crc = crc32fast::hash(s);
+        s.u32(summary_crc);
+        s.extend_from_slice(MAGIC);
+        self.file.write_all(s)?;
+        self.file.flush()
+    }
+}
