@@ -1,7 +1,8 @@
 //! Recording cost (issue 5 target: recording every t2grid topic at the default telemetry rate
 //! costs under 10 % of the run's wall time) and bag size per simulated second. Runs each
 //! chapter-3 scenario in process with the type-2 controller, without a bag and into a bag,
-//! alternating, and prints the best wall time of each.
+//! alternating, and prints the best wall time of each over seven rounds (the least disturbed by
+//! the machine, whose noise is larger than the effect).
 //!
 //! Run: `cargo bench --bench bag`.
 
@@ -14,7 +15,7 @@ use t2grid::ros::record::{run_in_process, RunBag};
 use t2grid::scenario::Scenario;
 use t2grid::sim::{self, System};
 
-const ROUNDS: usize = 3;
+const ROUNDS: usize = 7;
 
 fn controller() -> DqController {
     let (_, map) = ParamFile::load(Path::new("params/controllers/ch3_rt_it2flc.yaml")).unwrap().only_node().unwrap();

@@ -7,7 +7,10 @@ use ros2_client::dds::rustdds::cdr_encoding;
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions};
 use std::time::{Duration, Instant};
-use t2grid::ros::msgs::{type_names, ErrorSignals, Header, Time};
+use t2grid::ros::msgs::{
+    type_names, BatteryState, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, Header, PvState,
+    SetBreakerRequest, SetBreakerResponse, StringMsg, Time, VoltageCommand,
+};
 
 /// rclpy 9.1.2 `serialize_message(ErrorSignals(seq=7, d=0.1, q=-0.2))`, the 4-byte encapsulation
 /// header removed. Bytes 13..16 are alignment padding (rclpy leaves garbage there).
@@ -32,6 +35,40 @@ fn error_signals_serialize_as_rclpy_does() {
     let (back, _) = cdr_encoding::from_bytes::<ErrorSignals, LittleEndian>(&ours).unwrap();
     assert_eq!(back, m);
     assert_eq!(Time::from_secs(1.25), Time { sec: 1, nanosec: 250_000_000 });
+}
+
+/// The bag's own CDR serializer against cdr-encoding's (what rustdds puts on the wire), byte for
+/// byte, for every message type, with strings of every length modulo 4 so that each padding case
+/// after a string shows.
+#[test]
+fn bags_serialize_every_message_as_rustdds_does() {
+    fn same<M: serde::Serialize + std::fmt::Debug>(m: &M) {
+        let mut ours = Vec::new();
+        t2grid::bag::serialize_into(m, &mut ours).unwrap();
+        let theirs = cdr_encoding::to_vec::<_, LittleEndian>(m).unwrap();
+        assert_eq!(&ours[..4], &[0, 1, 0, 0], "encapsulation header of {m:?}");
+        assert_eq!(hex(&ours[4..]), hex(&theirs), "{m:?}");
+    }
+    for frame in ["", "a", "ab", "abc", "abcd", "bus 890"] {
+        let header = Header { stamp: Time { sec: -3, nanosec: 999_999_999 }, frame_id: frame.into() };
+        same(&ErrorSignals { header: header.clone(), seq: u64::MAX - 5, d: 0.1, q: -0.2 });
+        same(&VoltageCommand { header: header.clone(), seq: 9, d: f64::MIN_POSITIVE, q: -1e300 });
+        same(&DfigState { header: header.clone(), speed_pu: 1.2, crowbar_on: true, ..Default::default() });
+        same(&PvState { header: header.clone(), irradiance_w_m2: 1000.0, ..Default::default() });
+        same(&BatteryState { header: header.clone(), state_of_charge: 0.5, ..Default::default() });
+        same(&BusVoltages {
+            header: header.clone(),
+            names: vec!["800.a".into(), frame.into(), "sourcebus.c".into()],
+            v_pu: vec![1.05, 0.0, -0.5],
+            angle_deg: vec![],
+        });
+        same(&BreakerState { header, names: vec![frame.into(), "fault_3ph".into()], closed: vec![true, false, true] });
+        same(&SetBreakerRequest { name: frame.into(), closed: true });
+        same(&SetBreakerResponse { accepted: false, message: frame.into() });
+        same(&StringMsg { data: frame.into() });
+    }
+    same(&Clock { clock: Time { sec: 12, nanosec: 5 } });
+    same(&Float64 { data: 10.0 });
 }
 
 #[test]

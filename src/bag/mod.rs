@@ -7,6 +7,7 @@
 
 mod background;
 pub mod cdr;
+mod cdr_serializer;
 mod mcap_file;
 pub mod metadata;
 pub mod reader;

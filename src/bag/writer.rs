@@ -5,12 +5,11 @@
 //! so a killed recorder leaves a bag readable up to its last written chunk (`t2grid bag
 //! recover` then rebuilds the summary and metadata.yaml).
 
+use super::cdr_serializer;
 use super::mcap_file::McapFile;
 use super::metadata::{Metadata, TopicMetadata};
 use super::schemas::schema_text;
 use super::BagError;
-use byteorder::LittleEndian;
-use ros2_client::dds::rustdds::cdr_encoding;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -54,7 +53,7 @@ pub fn serialize_into<M: Serialize>(msg: &M, out: &mut Vec<u8>) -> Result<(), Ba
 pub(crate) fn append_cdr<M: Serialize>(msg: &M, out: &mut Vec<u8>) -> Result<(), BagError> {
     let start = out.len();
     out.extend_from_slice(&[0, 1, 0, 0]);
-    cdr_encoding::to_writer::<_, LittleEndian, _>(&mut *out, msg).map_err(|e| {
+    cdr_serializer::append(msg, out, start + 4).map_err(|e| {
         out.truncate(start);
         BagError::Serialize(e.to_string())
     })
