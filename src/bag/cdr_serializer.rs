@@ -13,7 +13,8 @@ use std::fmt;
 
 /// A value serde could give that ROS 2 messages never have (maps, enums with data, `None`).
 #[derive(Debug)]
-pub struct Unsupported(String);
+/// (Boxed: a one-word error keeps every field's `Result` in a register.)
+pub struct Unsupported(Box<str>);
 
 impl fmt::Display for Unsupported {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -25,7 +26,7 @@ impl std::error::Error for Unsupported {}
 
 impl ser::Error for Unsupported {
     fn custom<T: fmt::Display>(msg: T) -> Self {
-        Self(msg.to_string())
+        Self(msg.to_string().into())
     }
 }
 
@@ -54,14 +55,14 @@ impl Cdr<'_> {
 
     #[inline(always)]
     fn count(&mut self, n: usize) -> Result<(), Unsupported> {
-        let n = u32::try_from(n).map_err(|_| Unsupported(format!("a sequence of {n} elements")))?;
+        let n = u32::try_from(n).map_err(|_| Unsupported(format!("a sequence of {n} elements").into()))?;
         self.put(n.to_le_bytes());
         Ok(())
     }
 }
 
 fn unsupported<T>(what: &str) -> Result<T, Unsupported> {
-    Err(Unsupported(what.to_string()))
+    Err(Unsupported(what.into()))
 }
 
 impl ser::Serializer for &mut Cdr<'_> {
@@ -133,7 +134,8 @@ impl ser::Serializer for &mut Cdr<'_> {
     /// A ROS `char` is one byte.
     #[inline(always)]
     fn serialize_char(self, v: char) -> Result<(), Unsupported> {
-        let byte = u8::try_from(v).map_err(|_| Unsupported(format!("the char {v:?} (a ROS char is one byte)")))?;
+        let byte =
+            u8::try_from(v).map_err(|_| Unsupported(format!("the char {v:?} (a ROS char is one byte)").into()))?;
         self.serialize_u8(byte)
     }
     #[inline(always)]

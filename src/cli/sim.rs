@@ -255,12 +255,12 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
     let events = Trace { events: trace.events.clone(), ..Trace::default() };
     write(&out.join("events.csv"), &|w| events.write_events_csv(w))?;
     println!(
-        "{}: {} ({} s simulated in {:.2} s wall, {:.1}x real time)",
+        "{}: {} ({} s simulated in {:.2} s wall, {})",
         scenario.name,
         scenario.description,
         scenario.duration_s,
         wall,
-        scenario.duration_s / wall
+        speed(scenario.duration_s / wall)
     );
     let (p, q) = trace.source_kw_kvar;
     println!("  substation input {p:.1} kW, {q:.1} kvar");
@@ -286,6 +286,18 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
     bail_if_interrupted()
 }
 
+/// Simulated over wall time, to two significant digits ("52x real time", "0.34x real time").
+fn speed(factor: f64) -> String {
+    let digits = if factor >= 10.0 {
+        0
+    } else if factor >= 1.0 {
+        1
+    } else {
+        2
+    };
+    format!("{factor:.digits$}x real time")
+}
+
 /// Write a run's trace and metrics into `out` and print its summary.
 pub(super) fn report(scenario: &Scenario, controller: &str, trace: &Trace, wall: f64, out: &Path) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -297,13 +309,13 @@ pub(super) fn report(scenario: &Scenario, controller: &str, trace: &Trace, wall:
     let m = RunMetrics::of(trace, on, off);
     std::fs::write(out.join("metrics.json"), serde_json::to_string_pretty(&m)?)?;
     println!(
-        "{}: {} with {} ({} s simulated in {:.2} s wall, {:.0}x real time)",
+        "{}: {} with {} ({} s simulated in {:.2} s wall, {})",
         scenario.name,
         scenario.description,
         controller,
         scenario.duration_s,
         wall,
-        scenario.duration_s / wall
+        speed(scenario.duration_s / wall)
     );
     println!(
         "  voltage during fault {} pu, DC link peak {:.3} pu, rotor current peak {:.3} pu",
