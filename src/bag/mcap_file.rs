@@ -393,3 +393,93 @@ impl McapFile {
         self.file.flush()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Write `n` messages on two channels with `chunk_bytes` chunks; return the file's bytes.
+    fn written(n: u64, chunk_bytes: usize) -> Vec<u8> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.mcap");
+        let mut f = McapFile::create(File::create(&path).unwrap(), "ros2", "test", chunk_bytes).unwrap();
+        let s = f.add_schema("std_msgs/msg/Float64", "ros2msg", b"float64 data");
+        let a = f.add_channel(s, "/a", "cdr", &[("k", "v")]);
+        let b = f.add_channel(s, "/b", "cdr", &[]);
+        for i in 0..n {
+            let data = i.to_le_bytes();
+            f.write_message(if i % 3 == 0 { b } else { a }, 1_000 + 10 * i, &data[..1 + (i % 8) as usize]).unwrap();
+        }
+        f.write_metadata("rosbag2", &[("serialized_metadata", "x: 1")]).unwrap();
+        f.finish().unwrap();
+        std::fs::read(&path).unwrap()
+    }
+
+    /// The mcap crate's reader (nobody here wrote it) reads the file both ways: streamed record
+    /// by record, and through the summary's chunk indexes and message indexes.
+    #[test]
+    fn the_mcap_crate_reads_what_is_written_linearly_and_by_index() {
+        let n = 2000;
+        let bytes = written(n, 4096);
+        let streamed: Vec<_> = mcap::MessageStream::new(&bytes).unwrap().map(|m| m.unwrap()).collect();
+        assert_eq!(streamed.len(), n as usize);
+        for (i, m) in streamed.iter().enumerate() {
+            let i = i as u64;
+            assert_eq!(m.log_time, 1_000 + 10 * i);
+            assert_eq!(m.channel.topic, if i % 3 == 0 { "/b" } else { "/a" });
+            assert_eq!(&*m.data, &i.to_le_bytes()[..1 + (i % 8) as usize]);
+        }
+        let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+        let stats = summary.stats.as_ref().unwrap();
+        assert_eq!((stats.message_count, stats.channel_count, stats.schema_count), (n, 2, 1));
+        assert_eq!((stats.message_start_time, stats.message_end_time), (1_000, 1_000 + 10 * (n - 1)));
+        assert_eq!(stats.channel_message_counts.values().sum::<u64>(), n);
+        assert!(summary.chunk_indexes.len() > 5, "{} chunks", summary.chunk_indexes.len());
+        let mut by_index = 0;
+        for chunk in &summary.chunk_indexes {
+            for (channel, entries) in summary.read_message_indexes(&bytes, chunk).unwrap() {
+                for e in entries {
+                    let m = summary.seek_message(&bytes, chunk, &e).unwrap();
+                    assert_eq!((m.log_time, &m.channel.topic), (e.log_time, &channel.topic));
+                    by_index += 1;
+                }
+            }
+        }
+        assert_eq!(by_index, n);
+    }
+
+    /// Every CRC, recomputed over the byte ranges the MCAP specification gives, at the offsets
+    /// the mcap crate parsed from the summary (pymcap-cli `doctor` checks the same from Python).
+    #[test]
+    fn every_crc_covers_what_the_specification_says() {
+        let bytes = written(500, 2048);
+        let u32_at = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+        let u64_at = |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
+        let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+        for c in &summary.chunk_indexes {
+            // opcode, length, start, end, uncompressed size | CRC | compression "" | records length, records
+            let at = c.chunk_start_offset as usize;
+            let records = at + 1 + 8 + 8 + 8 + 8 + 4 + 4 + 8;
+            assert_eq!(u64_at(records - 8), c.uncompressed_size);
+            let crc = crc32fast::hash(&bytes[records..records + c.uncompressed_size as usize]);
+            assert_eq!(u32_at(at + 33), crc, "chunk at {at}");
+        }
+        // Footer: opcode, length, summary start, summary offset start, summary CRC; then the magic.
+        let footer = bytes.len() - 8 - (1 + 8 + 20);
+        let summary_start = u64_at(footer + 9) as usize;
+        assert_eq!(u32_at(footer + 25), crc32fast::hash(&bytes[summary_start..footer + 25]));
+        // Data end, just before the summary: the CRC of everything from the magic on.
+        let data_end = summary_start - (1 + 8 + 4);
+        assert_eq!(bytes[data_end], op::DATA_END);
+        assert_eq!(u32_at(data_end + 9), crc32fast::hash(&bytes[..data_end]));
+    }
+
+    #[test]
+    fn a_file_without_messages_is_whole() {
+        let bytes = written(0, 4096);
+        assert_eq!(mcap::MessageStream::new(&bytes).unwrap().count(), 0);
+        let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+        assert_eq!(summary.stats.unwrap().message_count, 0);
+        assert_eq!(summary.channels.len(), 2);
+    }
+}
