@@ -408,7 +408,8 @@ mod tests {
         let b = f.add_channel(s, "/b", "cdr", &[]);
         for i in 0..n {
             let data = i.to_le_bytes();
-            f.write_message(if i % 3 == 0 { b } else { a }, 1_000 + 10 * i, &data[..1 + (i % 8) as usize]).unwrap();
+            f.write_message(if i.is_multiple_of(3) { b } else { a }, 1_000 + 10 * i, &data[..1 + (i % 8) as usize])
+                .unwrap();
         }
         f.write_metadata("rosbag2", &[("serialized_metadata", "x: 1")]).unwrap();
         f.finish().unwrap();
@@ -426,7 +427,7 @@ mod tests {
         for (i, m) in streamed.iter().enumerate() {
             let i = i as u64;
             assert_eq!(m.log_time, 1_000 + 10 * i);
-            assert_eq!(m.channel.topic, if i % 3 == 0 { "/b" } else { "/a" });
+            assert_eq!(m.channel.topic, if i.is_multiple_of(3) { "/b" } else { "/a" });
             assert_eq!(&*m.data, &i.to_le_bytes()[..1 + (i % 8) as usize]);
         }
         let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
