@@ -65,6 +65,19 @@ fn unsupported<T>(what: &str) -> Result<T, Unsupported> {
     Err(Unsupported(what.into()))
 }
 
+/// Numbers: little-endian, aligned to their size.
+macro_rules! primitives {
+    ($($method:ident: $ty:ty),* $(,)?) => {
+        $(
+            #[inline(always)]
+            fn $method(self, v: $ty) -> Result<(), Unsupported> {
+                self.put(v.to_le_bytes());
+                Ok(())
+            }
+        )*
+    };
+}
+
 impl ser::Serializer for &mut Cdr<'_> {
     type Ok = ();
     type Error = Unsupported;
@@ -82,55 +95,12 @@ impl ser::Serializer for &mut Cdr<'_> {
         Ok(())
     }
     #[inline(always)]
-    fn serialize_i8(self, v: i8) -> Result<(), Unsupported> {
-        self.put(v.to_le_bytes());
-        Ok(())
-    }
-    #[inline(always)]
-    fn serialize_i16(self, v: i16) -> Result<(), Unsupported> {
-        self.put(v.to_le_bytes());
-        Ok(())
-    }
-    #[inline(always)]
-    fn serialize_i32(self, v: i32) -> Result<(), Unsupported> {
-        self.put(v.to_le_bytes());
-        Ok(())
-    }
-    #[inline(always)]
-    fn serialize_i64(self, v: i64) -> Result<(), Unsupported> {
-        self.put(v.to_le_bytes());
-        Ok(())
-    }
-    #[inline(always)]
     fn serialize_u8(self, v: u8) -> Result<(), Unsupported> {
         self.out.push(v);
         Ok(())
     }
-    #[inline(always)]
-    fn serialize_u16(self, v: u16) -> Result<(), Unsupported> {
-        self.put(v.to_le_bytes());
-        Ok(())
-    }
-    #[inline(always)]
-    fn serialize_u32(self, v: u32) -> Result<(), Unsupported> {
-        self.put(v.to_le_bytes());
-        Ok(())
-    }
-    #[inline(always)]
-    fn serialize_u64(self, v: u64) -> Result<(), Unsupported> {
-        self.put(v.to_le_bytes());
-        Ok(())
-    }
-    #[inline(always)]
-    fn serialize_f32(self, v: f32) -> Result<(), Unsupported> {
-        self.put(v.to_le_bytes());
-        Ok(())
-    }
-    #[inline(always)]
-    fn serialize_f64(self, v: f64) -> Result<(), Unsupported> {
-        self.put(v.to_le_bytes());
-        Ok(())
-    }
+    primitives!(serialize_i8: i8, serialize_i16: i16, serialize_i32: i32, serialize_i64: i64,
+        serialize_u16: u16, serialize_u32: u32, serialize_u64: u64, serialize_f32: f32, serialize_f64: f64);
     /// A ROS `char` is one byte.
     #[inline(always)]
     fn serialize_char(self, v: char) -> Result<(), Unsupported> {

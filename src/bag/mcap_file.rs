@@ -57,21 +57,37 @@ impl Put for Vec<u8> {
     }
     fn record(&mut self, opcode: u8, body: impl FnOnce(&mut Vec<u8>)) {
         self.push(opcode);
-        let length_at = self.len();
-        self.u64(0);
-        body(self);
-        let length = (self.len() - length_at - 8) as u64;
-        self[length_at..length_at + 8].copy_from_slice(&length.to_le_bytes());
+        byte_length::<8>(self, body);
     }
+}
+
+/// What `put` appends, after its byte length as an `N`-byte little-endian integer.
+fn byte_length<const N: usize>(out: &mut Vec<u8>, put: impl FnOnce(&mut Vec<u8>)) {
+    let length_at = out.len();
+    out.extend_from_slice(&[0; N]);
+    put(out);
+    let length = (out.len() - length_at - N) as u64;
+    out[length_at..length_at + N].copy_from_slice(&length.to_le_bytes()[..N]);
 }
 
 /// A `Map<K, V>` field: its `uint32` byte length, then the entries `put` appends.
 fn map(out: &mut Vec<u8>, put: impl FnOnce(&mut Vec<u8>)) {
-    let length_at = out.len();
-    out.u32(0);
-    put(out);
-    let length = (out.len() - length_at - 4) as u32;
-    out[length_at..length_at + 4].copy_from_slice(&length.to_le_bytes());
+    byte_length::<4>(out, put);
+}
+
+/// A `Map<string, string>` field.
+fn string_map(out: &mut Vec<u8>, entries: &[(&str, &str)]) {
+    map(out, |b| {
+        for (k, v) in entries {
+            b.prefixed(k.as_bytes());
+            b.prefixed(v.as_bytes());
+        }
+    });
+}
+
+/// `bounds` widened to take in `[start, end]`.
+fn widen(bounds: Option<(u64, u64)>, (start, end): (u64, u64)) -> (u64, u64) {
+    bounds.map_or((start, end), |(a, b)| (a.min(start), b.max(end)))
 }
 
 /// Where a chunk is and what it holds, for its chunk index record.
@@ -176,12 +192,7 @@ impl McapFile {
             b.u16(schema_id);
             b.prefixed(topic.as_bytes());
             b.prefixed(encoding.as_bytes());
-            map(b, |b| {
-                for (k, v) in metadata {
-                    b.prefixed(k.as_bytes());
-                    b.prefixed(v.as_bytes());
-                }
-            });
+            string_map(b, metadata);
         });
         self.chunk.extend_from_slice(&self.channel_records[start..]);
         id
@@ -189,10 +200,7 @@ impl McapFile {
 
     /// The earliest and latest log time of the messages so far.
     pub fn bounds_ns(&self) -> Option<(u64, u64)> {
-        match (self.bounds_ns, self.chunk_bounds_ns) {
-            (Some((a, b)), Some((c, d))) => Some((a.min(c), b.max(d))),
-            (x, None) | (None, x) => x,
-        }
+        self.chunk_bounds_ns.map(|chunk| widen(self.bounds_ns, chunk)).or(self.bounds_ns)
     }
 
     /// Messages of each channel so far (index = channel id - 1).
@@ -215,10 +223,7 @@ impl McapFile {
         c.u64(log_time_ns);
         c.u64(log_time_ns);
         c.extend_from_slice(data);
-        self.chunk_bounds_ns = Some(match self.chunk_bounds_ns {
-            None => (log_time_ns, log_time_ns),
-            Some((a, b)) => (a.min(log_time_ns), b.max(log_time_ns)),
-        });
+        self.chunk_bounds_ns = Some(widen(self.chunk_bounds_ns, (log_time_ns, log_time_ns)));
         if self.chunk.len() >= self.chunk_bytes {
             self.finish_chunk()?;
         }
@@ -232,8 +237,8 @@ impl McapFile {
             return Ok(());
         }
         let bounds = self.chunk_bounds_ns.take();
-        if let Some((start, end)) = bounds {
-            self.bounds_ns = Some(self.bounds_ns.map_or((start, end), |(a, b)| (a.min(start), b.max(end))));
+        if let Some(chunk) = bounds {
+            self.bounds_ns = Some(widen(self.bounds_ns, chunk));
         }
         let (start_ns, end_ns) = bounds.unwrap_or((0, 0));
         let mut records_crc = crc32fast::Hasher::new();
@@ -292,12 +297,7 @@ impl McapFile {
         let offset = self.position;
         self.out.record(op::METADATA, |b| {
             b.prefixed(name.as_bytes());
-            map(b, |b| {
-                for (k, v) in entries {
-                    b.prefixed(k.as_bytes());
-                    b.prefixed(v.as_bytes());
-                }
-            });
+            string_map(b, entries);
         });
         let length = self.out.len() as u64;
         self.write_out()?;

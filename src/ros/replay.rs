@@ -138,30 +138,23 @@ pub fn replay(
     };
     let dp = ctx.domain_participant();
     let wanted = |t: &str| (topics.is_empty() || topics.iter().any(|x| x == t)) && !(clock && t == "/clock");
-    let mut writers: Vec<(String, DataWriter<RawCdr, RawAdapter>)> = Vec::new();
-    for (topic, ty) in contents.topics.iter().filter(|(t, _)| wanted(t)) {
-        let (name, dds_type) = dds_names(topic, ty);
+    // A writer of `topic` with its run QoS (/clock's is the control loop's).
+    let writer = |topic: &str, type_name: &str| -> Result<DataWriter<RawCdr, RawAdapter>, ReplayError> {
+        let (name, dds_type) = dds_names(topic, type_name);
         let qos: rustdds::QosPolicies = qos_of(topic).into();
         let publisher = dp.create_publisher(&qos).map_err(|e| setup(format!("publisher for {topic}"), &e))?;
         let t =
             dp.create_topic(name, dds_type, &qos, TopicKind::NoKey).map_err(|e| setup(format!("topic {topic}"), &e))?;
-        let w = publisher.create_datawriter_no_key(&t, None).map_err(|e| setup(format!("writer for {topic}"), &e))?;
-        writers.push((topic.clone(), w));
-    }
-    let clock_writer = if clock {
-        let (name, dds_type) = dds_names("/clock", &format!("{}/msg/{}", type_names::CLOCK.0, type_names::CLOCK.1));
-        let qos: rustdds::QosPolicies = control_qos().into();
-        let publisher = dp.create_publisher(&qos).map_err(|e| setup("publisher for /clock".into(), &e))?;
-        let t =
-            dp.create_topic(name, dds_type, &qos, TopicKind::NoKey).map_err(|e| setup("topic /clock".into(), &e))?;
-        Some(
-            publisher
-                .create_datawriter_no_key::<RawCdr, RawAdapter>(&t, None)
-                .map_err(|e| setup("writer for /clock".into(), &e))?,
-        )
-    } else {
-        None
+        publisher.create_datawriter_no_key(&t, None).map_err(|e| setup(format!("writer for {topic}"), &e))
     };
+    let writers = contents
+        .topics
+        .iter()
+        .filter(|(t, _)| wanted(t))
+        .map(|(topic, ty)| Ok((topic.clone(), writer(topic, ty)?)))
+        .collect::<Result<Vec<_>, ReplayError>>()?;
+    let clock_type = format!("{}/msg/{}", type_names::CLOCK.0, type_names::CLOCK.1);
+    let clock_writer = if clock { Some(writer("/clock", &clock_type)?) } else { None };
     std::thread::sleep(discovery);
     let mut messages: Vec<&crate::bag::reader::Recorded> =
         contents.messages.iter().filter(|m| writers.iter().any(|(t, _)| *t == m.topic)).collect();
