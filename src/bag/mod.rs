@@ -71,6 +71,9 @@ pub enum BagError {
     /// A message could not be serialized.
     #[error("CDR serialization: {0}")]
     Serialize(String),
+    /// The bag was closed already (a second close of a shared bag).
+    #[error("the bag was closed already")]
+    Closed,
 }
 
 impl BagError {

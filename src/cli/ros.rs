@@ -16,6 +16,7 @@ use t2grid::params::{ParamFile, ParamValue};
 use t2grid::ros::controller_node::ControllerNode;
 use t2grid::ros::lockstep::LockstepLink;
 use t2grid::ros::plant_node::{Pacing, PlantNode, RunEnd};
+use t2grid::ros::record::{RunBag, SharedBag};
 use t2grid::ros::recorder_node::{wait_for_recorder, RecorderNode};
 use t2grid::ros::scenario_node::{receive_timeline, ScenarioNode};
 use t2grid::ros::topics::ControlLoop;
@@ -132,11 +133,14 @@ fn controller_node(controller: DqController, control_period_s: f64, stop: &Atomi
 
 /// Run the plant as `/plant` against whichever controller node answers on the domain; write the
 /// trace, events and metrics (also when the run failed or was stopped) and print the summary.
+/// `bag`: the run's bag when the recorder is in this process (the plant writes its messages
+/// into it directly).
 fn plant_node(
     scenario: Option<&str>,
     flags: &PlantFlags,
     label: &str,
     out: impl Fn(&Scenario) -> PathBuf,
+    bag: Option<SharedBag>,
 ) -> Result<()> {
     let ctx = super::ros_context()?;
     let (scenario, system) = match scenario {
@@ -163,6 +167,10 @@ fn plant_node(
     let (errors, commands) = control_loop.plant_end(node.node_mut()).map_err(|e| anyhow!(e))?;
     let mut link = LockstepLink::new(errors, commands)
         .with_fallback(Duration::from_secs_f64(system.node.timeout_s), system.node.fallback);
+    if let Some(bag) = bag {
+        node = node.recording(bag.clone());
+        link = link.recording(bag);
+    }
     let pacing = match flags.realtime {
         Some(factor) if !(factor.is_finite() && factor > 0.0) => {
             anyhow::bail!("--realtime {factor}: expected a positive factor (1 = real time)")
@@ -218,9 +226,14 @@ fn scenario_node(scenario: Scenario, path: &std::path::Path, stop: &AtomicBool) 
     node.conduct(stop).map_err(|e| anyhow!("/scenario: {e}"))
 }
 
-/// `/recorder` into `dir`: wait for the run's publishers, announce, record until the run ends.
-fn recorder_node(dir: &std::path::Path, stop: &AtomicBool) -> Result<()> {
-    let mut node = RecorderNode::new(&super::ros_context()?, dir)?;
+/// `/recorder` (made by `node`) into `dir`: wait for the run's publishers, announce, record
+/// until the run ends.
+fn recorder_node(
+    node: impl FnOnce(&ros2_client::Context) -> Result<RecorderNode, t2grid::ros::RosError>,
+    dir: &std::path::Path,
+    stop: &AtomicBool,
+) -> Result<()> {
+    let mut node = node(&super::ros_context()?)?;
     node.wait_ready(Duration::from_secs(60), stop).map_err(|e| anyhow!("/recorder: {e}"))?;
     let m = node.record(stop)?;
     eprintln!("/recorder wrote {} messages on {} topics into {}", m.message_count(), m.topics.len(), dir.display());
@@ -229,7 +242,8 @@ fn recorder_node(dir: &std::path::Path, stop: &AtomicBool) -> Result<()> {
 
 /// Every node of a run in this process, each its own participant: `/scenario` hands the plant
 /// its scenario over DDS, `/plant` runs it, `/dfig_rsc_controller` closes the loop, `/recorder`
-/// writes the bag.
+/// writes the bag. The plant's and controller's messages reach the bag in process (the plant
+/// writes what it publishes and receives), not as a second DDS delivery.
 pub fn run_run(mut a: RunArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
     let (_, path) = Scenario::load(&a.scenario, std::path::Path::new("."))?;
@@ -241,11 +255,14 @@ pub fn run_run(mut a: RunArgs) -> Result<()> {
     let label = a.choice.controller.name();
     let bag = a.bag.dir(&scenario.name, &format!("{label}-ros"));
     let stop_r = stop.clone();
-    let recorder = bag.clone().map(|dir| std::thread::spawn(move || recorder_node(&dir, &stop_r)));
+    let shared = bag.as_deref().map(RunBag::create).transpose()?.map(SharedBag::new);
+    let recorder = bag.clone().zip(shared.clone()).map(|(dir, shared)| {
+        std::thread::spawn(move || recorder_node(|ctx| RecorderNode::in_process(ctx, shared), &dir, &stop_r))
+    });
     a.plant.wait_for_recorder |= recorder.is_some();
     let stop_s = stop.clone();
     let conductor = std::thread::spawn(move || scenario_node(scenario, &path, &stop_s));
-    let result = plant_node(None, &a.plant, &file.display().to_string(), |s| out_dir(&a.plant, s, label));
+    let result = plant_node(None, &a.plant, &file.display().to_string(), |s| out_dir(&a.plant, s, label), shared);
     // The plant has published its last message: the recorder drains what is in flight and closes.
     stop.store(true, Ordering::Relaxed);
     if let Some(r) = recorder {
@@ -280,12 +297,12 @@ pub fn run_node(c: NodeCommand) -> Result<()> {
             controller_node(controller, dt, stop)
         }
         NodeCommand::Plant(a) => {
-            plant_node(a.scenario.as_deref(), &a.plant, "a controller node", |s| out_dir(&a.plant, s, "node"))
+            plant_node(a.scenario.as_deref(), &a.plant, "a controller node", |s| out_dir(&a.plant, s, "node"), None)
         }
         NodeCommand::Record(a) => {
             let dir = a.bag.unwrap_or_else(|| default_bag_dir("run", "ros"));
             eprintln!("/recorder recording into {} on domain {}", dir.display(), t2grid::ros::domain_id_from_env());
-            recorder_node(&dir, super::stop_flag()?)
+            recorder_node(|ctx| RecorderNode::new(ctx, &dir), &dir, super::stop_flag()?)
         }
         NodeCommand::Scenario(a) => {
             let (scenario, path) = Scenario::load(&a.scenario, std::path::Path::new("."))?;

@@ -7,6 +7,7 @@
 //! the configured [`Fallback`] applies for the rest of the run, and the run's record says so.
 
 use super::msgs::{ErrorSignals, Float64, Header, Time, VoltageCommand};
+use super::record::{log_time_ns, RunTopic, SharedBag};
 use crate::control::{Controller, Dq};
 use crate::sim::{ControlLink, Fallback, SimError};
 use ros2_client::dds::{Publisher, Subscription};
@@ -63,6 +64,10 @@ pub struct LockstepLink {
     sent: [(u64, i64); SENT],
     stats: LoopStats,
     loop_delay: Option<Publisher<Float64>>,
+    /// The run's bag when the recorder is in this process: each sample as published, each
+    /// command as received (once per seq), each loop delay.
+    bag: Option<SharedBag>,
+    last_recorded_command: Option<u64>,
 }
 
 const SENT: usize = 256;
@@ -85,6 +90,29 @@ impl LockstepLink {
             sent: [(u64::MAX, 0); SENT],
             stats: LoopStats::default(),
             loop_delay: None,
+            bag: None,
+            last_recorded_command: None,
+        }
+    }
+
+    /// Write the loop's messages into `bag` as a recorder of them would (intra-process).
+    pub fn recording(mut self, bag: SharedBag) -> Self {
+        self.bag = Some(bag);
+        self
+    }
+
+    fn record_sample(&self, msg: &ErrorSignals) {
+        if let Some(bag) = &self.bag {
+            bag.with(|b| b.write(RunTopic::Error, log_time_ns(msg.header.stamp), msg));
+        }
+    }
+
+    fn record_command(&mut self, c: &VoltageCommand) {
+        if let Some(bag) = &self.bag {
+            if self.last_recorded_command.is_none_or(|l| c.seq > l) {
+                self.last_recorded_command = Some(c.seq);
+                bag.with(|b| b.write(RunTopic::Command, log_time_ns(c.header.stamp), c));
+            }
         }
     }
 
@@ -127,7 +155,11 @@ impl LockstepLink {
                 if let Some(p) = &self.loop_delay {
                     let _ = p.publish(Float64 { data: delay });
                 }
+                if let Some(bag) = &self.bag {
+                    bag.with(|b| b.write_now(RunTopic::LoopDelay, &Float64 { data: delay }));
+                }
             }
+            self.record_command(&c);
             if c.seq > self.last_seq {
                 self.last_seq = c.seq;
                 self.last = Dq { d: c.d, q: c.q };
@@ -162,6 +194,7 @@ impl LockstepLink {
     fn round_trip(&mut self, seq: u64, t_s: f64, d: f64, q: f64) -> Result<Dq, SimError> {
         let msg = ErrorSignals { header: Header { stamp: Time::from_secs(t_s), frame_id: String::new() }, seq, d, q };
         let err = |message: String| SimError::Link { time_s: t_s, message };
+        self.record_sample(&msg);
         if self.realtime && seq > 0 {
             return self.publish_and_hold(msg);
         }
@@ -178,10 +211,15 @@ impl LockstepLink {
         loop {
             match self.commands.take().map_err(|e| err(format!("take: {e:?}")))? {
                 Some((c, _)) if c.seq == seq => {
+                    self.record_command(&c);
                     self.last = Dq { d: c.d, q: c.q };
                     return Ok(self.last);
                 }
-                Some(_) => continue, // an answer to an earlier, re-sent sample
+                Some((c, _)) => {
+                    // An answer to an earlier, re-sent sample.
+                    self.record_command(&c);
+                    continue;
+                }
                 None => {}
             }
             if seq == 0 && start.elapsed() > self.startup_timeout {

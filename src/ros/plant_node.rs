@@ -5,7 +5,8 @@
 
 use super::msgs::{type_names, BreakerState, BusVoltages, Clock, DfigState, SetBreakerRequest, SetBreakerResponse};
 use super::params::{declare, Apply};
-use super::telemetry::{Telemetry, TelemetrySink};
+use super::record::SharedBag;
+use super::telemetry::{Both, Telemetry, TelemetrySink};
 use super::topics::{service_qos, PlantTopics};
 use super::{spin, RosError};
 use crate::params::{ParamMap, ParamValue};
@@ -48,6 +49,8 @@ pub struct PlantNode {
     set_breaker: Server<SetBreakerRequest, SetBreakerResponse>,
     changes: Receiver<(String, ParamValue)>,
     telemetry: Telemetry,
+    /// The run's bag when the recorder is in this process: telemetry goes there too.
+    bag: Option<SharedBag>,
     logger: NodeLoggingHandle,
     node: Node,
 }
@@ -98,7 +101,31 @@ impl PlantNode {
         let logger = node.logging_handle();
         spin::start(&mut node).map_err(err)?;
         let telemetry = Telemetry::new(system.node.telemetry_rate_hz);
-        Ok(Self { topics, set_breaker, changes, telemetry, logger, node })
+        Ok(Self { topics, set_breaker, changes, telemetry, bag: None, logger, node })
+    }
+
+    /// Write the telemetry into `bag` as well as publishing it (intra-process recording).
+    pub fn recording(mut self, bag: SharedBag) -> Self {
+        self.bag = Some(bag);
+        self
+    }
+
+    /// Emit the telemetry that is due (`all`) or the final state, to the publishers and the bag.
+    fn emit(&mut self, sim: &Simulation, all: bool) {
+        let topics: &mut dyn TelemetrySink = &mut self.topics;
+        let mut both;
+        let sink = match &mut self.bag {
+            Some(bag) => {
+                both = Both(topics, bag);
+                &mut both as &mut dyn TelemetrySink
+            }
+            None => topics,
+        };
+        if all {
+            self.telemetry.emit(sim, sink);
+        } else {
+            self.telemetry.emit_state(sim, sink);
+        }
     }
 
     /// The node, to create the control-loop topics on.
@@ -164,14 +191,14 @@ impl PlantNode {
             }
             if self.telemetry.due(sim) {
                 self.poll_inputs(sim);
-                self.telemetry.emit(sim, &mut self.topics);
+                self.emit(sim, true);
             }
             if let (Pacing::WallClock { factor }, true) = (pacing, sim.at_control_sample()) {
                 wait_until(started + Duration::from_secs_f64(sim.time_s() / factor), || link.idle());
             }
             sim.step(link)?;
         }
-        self.telemetry.emit_state(sim, &mut self.topics);
+        self.emit(sim, false);
         Ok(RunEnd::Completed)
     }
 }

@@ -17,6 +17,7 @@ use crate::sim::{ControlLink, InProcess, SimError, Simulation, System, Trace};
 use serde::Serialize;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 
 /// Every topic a t2grid run records, `(name, (package, type))`; all are in every bag, with or
 /// without messages, so that bags of the same run list the same topics.
@@ -94,6 +95,11 @@ impl RunBag {
         self.write(topic, self.last_clock_ns, msg);
     }
 
+    /// The last /clock written [s].
+    pub fn clock_s(&self) -> f64 {
+        self.last_clock_ns as f64 * 1e-9
+    }
+
     /// The scenario file's text, at t = 0.
     pub fn timeline(&mut self, text: &str) {
         self.write(RunTopic::Timeline, 0, &StringMsg { data: text.to_string() });
@@ -121,6 +127,47 @@ impl TelemetrySink for RunBag {
     }
     fn grid_buses(&mut self, m: &BusVoltages) {
         self.write(RunTopic::GridBuses, log_time_ns(m.header.stamp), m);
+    }
+}
+
+/// One run's bag shared by the nodes of one process (`t2grid run`): what the plant publishes
+/// and receives goes straight in (intra-process delivery, as ROS 2's intra-process
+/// communication does), the `/recorder` adds what arrives over DDS from elsewhere. Without it
+/// every control-loop message would cross DDS twice, once to a fourth participant.
+#[derive(Clone)]
+pub struct SharedBag(Arc<Mutex<Option<RunBag>>>);
+
+impl SharedBag {
+    /// Share `bag`.
+    pub fn new(bag: RunBag) -> Self {
+        Self(Arc::new(Mutex::new(Some(bag))))
+    }
+
+    /// `f` on the bag, unless it is closed (a node that panicked while writing poisons nothing:
+    /// the bag's state is consistent between writes).
+    pub fn with<R>(&self, f: impl FnOnce(&mut RunBag) -> R) -> Option<R> {
+        self.0.lock().unwrap_or_else(PoisonError::into_inner).as_mut().map(f)
+    }
+
+    /// Close the bag (summary, metadata.yaml); later writes are dropped.
+    pub fn finish(&self) -> Result<Metadata, BagError> {
+        let bag = self.0.lock().unwrap_or_else(PoisonError::into_inner).take();
+        bag.ok_or(BagError::Closed)?.finish()
+    }
+}
+
+impl TelemetrySink for SharedBag {
+    fn clock(&mut self, m: &Clock) {
+        self.with(|b| b.clock(m));
+    }
+    fn dfig_state(&mut self, m: &DfigState) {
+        self.with(|b| b.dfig_state(m));
+    }
+    fn breakers(&mut self, m: &BreakerState) {
+        self.with(|b| b.breakers(m));
+    }
+    fn grid_buses(&mut self, m: &BusVoltages) {
+        self.with(|b| b.grid_buses(m));
     }
 }
 

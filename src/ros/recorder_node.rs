@@ -2,12 +2,14 @@
 //! what arrives into a [`RunBag`]. It first waits until it has matched the publishers of the
 //! run (plant, controller, scenario), then announces itself on `/recorder/ready`
 //! (transient-local); a plant started with `recorder.wait` holds its first sample until then, so
-//! the bag holds the whole run from the handshake on.
+//! the bag holds the whole run from the handshake on. In `t2grid run` the plant is in the same
+//! process and writes what it publishes and receives into the bag itself ([`SharedBag`]); the
+//! recorder then takes only the timeline, the wind-speed topic and the parameter events from DDS.
 
 use super::msgs::{
     type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand,
 };
-use super::record::{log_time_ns, RunBag, RunTopic, TOPICS};
+use super::record::{log_time_ns, RunBag, RunTopic, SharedBag, TOPICS};
 use super::topics::{latched_qos, telemetry_qos, topic, wait_for_latched_string};
 use super::{spin, RosError};
 use crate::bag::{BagError, Metadata};
@@ -26,23 +28,28 @@ pub const READY: (&str, &str) = ("/recorder", "ready");
 
 /// The `/recorder` node.
 pub struct RecorderNode {
-    bag: RunBag,
+    bag: SharedBag,
     timeline: Subscription<StringMsg>,
+    wind: Subscription<Float64>,
+    parameter_events: Subscription<ParameterEvent>,
+    /// The plant's and controller's topics over DDS; `None` when they are delivered in process.
+    run: Option<RunSubscriptions>,
+    ready: Publisher<StringMsg>,
+    /// The run's end [s], once the timeline has arrived.
+    end_s: Option<f64>,
+    node: Node,
+}
+
+/// What the plant and the controller publish.
+struct RunSubscriptions {
     clock: Subscription<Clock>,
     breakers: Subscription<BreakerState>,
     state: Subscription<DfigState>,
     error: Subscription<ErrorSignals>,
     command: Subscription<VoltageCommand>,
     loop_delay: Subscription<Float64>,
-    wind: Subscription<Float64>,
-    parameter_events: Subscription<ParameterEvent>,
     grid_buses: Subscription<BusVoltages>,
-    ready: Publisher<StringMsg>,
     last_seq: [Option<u64>; 2],
-    /// The run's end [s], once the timeline has arrived, and the last /clock [s].
-    end_s: Option<f64>,
-    clock_s: f64,
-    node: Node,
 }
 
 fn subscribe<M: DeserializeOwned + 'static>(node: &mut Node, t: RunTopic) -> Result<Subscription<M>, String> {
@@ -67,84 +74,23 @@ where
     n
 }
 
-impl RecorderNode {
-    /// `/recorder` on `ctx`, writing into the new bag directory `dir`.
-    pub fn new(ctx: &Context, dir: &Path) -> Result<Self, RosError> {
-        let err = |message: String| RosError { domain_id: ctx.domain_id(), message };
-        let bag = RunBag::create(dir).map_err(|e| err(e.to_string()))?;
-        let name = NodeName::new("/", "recorder").map_err(|e| err(format!("{e:?}")))?;
-        let mut node = ctx.new_node(name, Default::default()).map_err(|e| err(format!("creating /recorder: {e:?}")))?;
-        let n = &mut node;
-        let mut r = Self {
-            timeline: subscribe(n, RunTopic::Timeline).map_err(err)?,
-            clock: subscribe(n, RunTopic::Clock).map_err(err)?,
-            breakers: subscribe(n, RunTopic::Breakers).map_err(err)?,
-            state: subscribe(n, RunTopic::DfigState).map_err(err)?,
-            error: subscribe(n, RunTopic::Error).map_err(err)?,
-            command: subscribe(n, RunTopic::Command).map_err(err)?,
-            loop_delay: subscribe(n, RunTopic::LoopDelay).map_err(err)?,
-            wind: subscribe(n, RunTopic::WindSpeed).map_err(err)?,
-            parameter_events: subscribe(n, RunTopic::ParameterEvents).map_err(err)?,
-            grid_buses: subscribe(n, RunTopic::GridBuses).map_err(err)?,
-            ready: {
-                let t = topic(n, READY.0, READY.1, type_names::STRING, &latched_qos()).map_err(err)?;
-                n.create_publisher(&t, None).map_err(|e| err(format!("/recorder/ready: {e:?}")))?
-            },
-            bag,
+impl RunSubscriptions {
+    fn new(n: &mut Node) -> Result<Self, String> {
+        Ok(Self {
+            clock: subscribe(n, RunTopic::Clock)?,
+            breakers: subscribe(n, RunTopic::Breakers)?,
+            state: subscribe(n, RunTopic::DfigState)?,
+            error: subscribe(n, RunTopic::Error)?,
+            command: subscribe(n, RunTopic::Command)?,
+            loop_delay: subscribe(n, RunTopic::LoopDelay)?,
+            grid_buses: subscribe(n, RunTopic::GridBuses)?,
             last_seq: [None; 2],
-            end_s: None,
-            clock_s: 0.0,
-            node,
-        };
-        spin::start(&mut r.node).map_err(err)?;
-        Ok(r)
-    }
-
-    /// Wait until the publishers of the run are matched (at most `timeout`), then announce
-    /// `/recorder/ready`.
-    pub fn wait_ready(&mut self, timeout: Duration, stop: &AtomicBool) -> Result<(), String> {
-        let start = Instant::now();
-        loop {
-            let node = &self.node;
-            let counts = [
-                ("/scenario/timeline", self.timeline.get_publisher_count(node)),
-                ("/clock", self.clock.get_publisher_count(node)),
-                ("/dfig/state", self.state.get_publisher_count(node)),
-                ("/dfig/rsc/error", self.error.get_publisher_count(node)),
-                ("/dfig/rsc/command", self.command.get_publisher_count(node)),
-            ];
-            if counts.iter().all(|(_, n)| *n > 0) {
-                break;
-            }
-            if start.elapsed() > timeout || stop.load(Ordering::Relaxed) {
-                let missing: Vec<&str> = counts.iter().filter(|(_, n)| *n == 0).map(|(t, _)| *t).collect();
-                return Err(format!("no publisher of {} within {timeout:?}", missing.join(", ")));
-            }
-            self.poll();
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        // Our readers see the writers; give the writers a moment to see our readers (../ROS2.md).
-        let settle = Instant::now();
-        while settle.elapsed() < Duration::from_millis(300) {
-            self.poll();
-            std::thread::sleep(Duration::from_millis(2));
-        }
-        let dir = self.bag.dir().display().to_string();
-        self.ready.publish(StringMsg { data: dir }).map_err(|e| format!("/recorder/ready: {e:?}"))
+        })
     }
 
     /// Take and write everything that has arrived; the number of messages.
-    pub fn poll(&mut self) -> usize {
-        let bag = &mut self.bag;
-        let (end_s, clock_s) = (&mut self.end_s, &mut self.clock_s);
-        let mut n = take(&self.timeline, |m| {
-            *end_s = Scenario::from_yaml_str(&m.data, Path::new("/scenario/timeline")).ok().map(|s| s.duration_s);
-            bag.write(RunTopic::Timeline, 0, &m)
-        });
-        n += take(&self.clock, |m| {
-            *clock_s = m.clock.as_secs();
-            bag.write(RunTopic::Clock, log_time_ns(m.clock), &m)
-        });
+    fn poll(&mut self, bag: &mut RunBag) -> usize {
+        let mut n = take(&self.clock, |m| bag.write(RunTopic::Clock, log_time_ns(m.clock), &m));
         n += take(&self.breakers, |m| bag.write(RunTopic::Breakers, log_time_ns(m.header.stamp), &m));
         n += take(&self.state, |m| bag.write(RunTopic::DfigState, log_time_ns(m.header.stamp), &m));
         // The plant re-sends an unanswered sample and the controller answers repeats again:
@@ -163,18 +109,110 @@ impl RecorderNode {
             }
         });
         n += take(&self.loop_delay, |m| bag.write_now(RunTopic::LoopDelay, &m));
-        n += take(&self.wind, |m| bag.write_now(RunTopic::WindSpeed, &m));
-        n += take(&self.parameter_events, |m| bag.write_now(RunTopic::ParameterEvents, &m));
         n += take(&self.grid_buses, |m| bag.write(RunTopic::GridBuses, log_time_ns(m.header.stamp), &m));
         n
+    }
+}
+
+impl RecorderNode {
+    /// `/recorder` on `ctx`, writing every run topic that arrives over DDS into the new bag
+    /// directory `dir`.
+    pub fn new(ctx: &Context, dir: &Path) -> Result<Self, RosError> {
+        let bag = RunBag::create(dir).map_err(|e| RosError { domain_id: ctx.domain_id(), message: e.to_string() })?;
+        Self::build(ctx, SharedBag::new(bag), false)
+    }
+
+    /// `/recorder` on `ctx` for a plant in this process, which writes its own and the
+    /// controller's messages into `bag` itself: over DDS it records the timeline, the wind-speed
+    /// topic and the parameter events.
+    pub fn in_process(ctx: &Context, bag: SharedBag) -> Result<Self, RosError> {
+        Self::build(ctx, bag, true)
+    }
+
+    fn build(ctx: &Context, bag: SharedBag, plant_in_process: bool) -> Result<Self, RosError> {
+        let err = |message: String| RosError { domain_id: ctx.domain_id(), message };
+        let name = NodeName::new("/", "recorder").map_err(|e| err(format!("{e:?}")))?;
+        let mut node = ctx.new_node(name, Default::default()).map_err(|e| err(format!("creating /recorder: {e:?}")))?;
+        let n = &mut node;
+        let mut r = Self {
+            timeline: subscribe(n, RunTopic::Timeline).map_err(err)?,
+            wind: subscribe(n, RunTopic::WindSpeed).map_err(err)?,
+            parameter_events: subscribe(n, RunTopic::ParameterEvents).map_err(err)?,
+            run: if plant_in_process { None } else { Some(RunSubscriptions::new(n).map_err(err)?) },
+            ready: {
+                let t = topic(n, READY.0, READY.1, type_names::STRING, &latched_qos()).map_err(err)?;
+                n.create_publisher(&t, None).map_err(|e| err(format!("/recorder/ready: {e:?}")))?
+            },
+            bag,
+            end_s: None,
+            node,
+        };
+        spin::start(&mut r.node).map_err(err)?;
+        Ok(r)
+    }
+
+    /// Wait until the publishers of the run are matched (at most `timeout`), then announce
+    /// `/recorder/ready`.
+    pub fn wait_ready(&mut self, timeout: Duration, stop: &AtomicBool) -> Result<(), String> {
+        let start = Instant::now();
+        loop {
+            let node = &self.node;
+            let mut counts = vec![("/scenario/timeline", self.timeline.get_publisher_count(node))];
+            if let Some(run) = &self.run {
+                counts.extend([
+                    ("/clock", run.clock.get_publisher_count(node)),
+                    ("/dfig/state", run.state.get_publisher_count(node)),
+                    ("/dfig/rsc/error", run.error.get_publisher_count(node)),
+                    ("/dfig/rsc/command", run.command.get_publisher_count(node)),
+                ]);
+            }
+            if counts.iter().all(|(_, n)| *n > 0) {
+                break;
+            }
+            if start.elapsed() > timeout || stop.load(Ordering::Relaxed) {
+                let missing: Vec<&str> = counts.iter().filter(|(_, n)| *n == 0).map(|(t, _)| *t).collect();
+                return Err(format!("no publisher of {} within {timeout:?}", missing.join(", ")));
+            }
+            self.poll();
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        // Our readers see the writers; give the writers a moment to see our readers (../ROS2.md).
+        let settle = Instant::now();
+        while settle.elapsed() < Duration::from_millis(300) {
+            self.poll();
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let dir = self.bag.with(|b| b.dir().display().to_string()).unwrap_or_default();
+        self.ready.publish(StringMsg { data: dir }).map_err(|e| format!("/recorder/ready: {e:?}"))
+    }
+
+    /// Take and write everything that has arrived; the number of messages.
+    pub fn poll(&mut self) -> usize {
+        let (timeline, wind, events, run, end_s) =
+            (&self.timeline, &self.wind, &self.parameter_events, &mut self.run, &mut self.end_s);
+        self.bag
+            .with(|bag| {
+                let mut n = take(timeline, |m| {
+                    *end_s = Scenario::from_yaml_str(&m.data, Path::new("/scenario/timeline")).ok().map(|s| s.duration_s);
+                    bag.write(RunTopic::Timeline, 0, &m)
+                });
+                n += run.as_mut().map_or(0, |r| r.poll(bag));
+                n += take(wind, |m| bag.write_now(RunTopic::WindSpeed, &m));
+                n + take(events, |m| bag.write_now(RunTopic::ParameterEvents, &m))
+            })
+            .unwrap_or(0)
     }
 
     /// Record until the run's /clock reaches the end of its timeline (or `stop`), then until
     /// nothing has arrived for 300 ms; close the bag.
     pub fn record(mut self, stop: &AtomicBool) -> Result<Metadata, BagError> {
-        while !stop.load(Ordering::Relaxed) && !self.end_s.is_some_and(|end| self.clock_s >= end - 1e-6) {
+        let clock_s = |r: &Self| r.bag.with(|b| b.clock_s()).unwrap_or(0.0);
+        // Over DDS the 10 kHz loop arrives here; in process only occasional messages do, and
+        // waking less often leaves the cores to the loop.
+        let idle = if self.run.is_some() { Duration::from_micros(200) } else { Duration::from_millis(5) };
+        while !stop.load(Ordering::Relaxed) && !self.end_s.is_some_and(|end| clock_s(&self) >= end - 1e-6) {
             if self.poll() == 0 {
-                std::thread::sleep(Duration::from_micros(200));
+                std::thread::sleep(idle);
             }
         }
         let mut quiet = Instant::now();

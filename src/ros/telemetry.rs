@@ -19,6 +19,28 @@ pub trait TelemetrySink {
     fn grid_buses(&mut self, m: &BusVoltages);
 }
 
+/// Telemetry to two sinks: the plant's publishers and a bag in the same process.
+pub struct Both<'a>(pub &'a mut dyn TelemetrySink, pub &'a mut dyn TelemetrySink);
+
+impl TelemetrySink for Both<'_> {
+    fn clock(&mut self, m: &Clock) {
+        self.0.clock(m);
+        self.1.clock(m);
+    }
+    fn dfig_state(&mut self, m: &DfigState) {
+        self.0.dfig_state(m);
+        self.1.dfig_state(m);
+    }
+    fn breakers(&mut self, m: &BreakerState) {
+        self.0.breakers(m);
+        self.1.breakers(m);
+    }
+    fn grid_buses(&mut self, m: &BusVoltages) {
+        self.0.grid_buses(m);
+        self.1.grid_buses(m);
+    }
+}
+
 /// The telemetry schedule of a run.
 #[derive(Debug, Clone)]
 pub struct Telemetry {

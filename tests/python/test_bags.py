@@ -113,14 +113,26 @@ def raw_messages(bag):
         return sorted((c.topic, m.log_time, bytes(m.data)) for _, c, m in make_reader(f).iter_messages())
 
 
-def test_the_recorder_node_writes_the_in_process_bag(sim_bags, t2grid, tmp_path):
-    """`t2grid run` (the /recorder among the nodes, over DDS) against `t2grid sim`."""
+def test_a_run_over_dds_records_the_in_process_bag(sim_bags, t2grid, tmp_path):
+    """`t2grid run --bag` (the plant's messages reach the /recorder in process) against `t2grid sim`."""
     bag = tmp_path / "ros"
     run = t2grid("run", "ch3_three_phase_fault", "--controller", "it2", "--bag", bag, "--out", tmp_path / "out",
                  log=tmp_path / "run.log")
     assert run.wait(timeout=120) == 0, (tmp_path / "run.log").read_text()
     ours, theirs = raw_messages(bag), raw_messages(sim_bags["ch3_three_phase_fault"][0])
-    assert len(ours) == len(theirs) and ours == theirs, "the DDS bag differs from the in-process one"
+    assert len(ours) == len(theirs) and ours == theirs, "the run's bag differs from the in-process one"
+
+
+def test_the_recorder_node_writes_the_in_process_bag_from_dds(sim_bags, t2grid, tmp_path):
+    """`t2grid node record` in its own process, everything over DDS, against `t2grid sim`."""
+    bag = tmp_path / "dds"
+    recorder = t2grid("node", "record", "--bag", bag, log=tmp_path / "record.log")
+    run = t2grid("run", "ch3_three_phase_fault", "--controller", "it2", "--no-bag", "--wait-for-recorder",
+                 "--out", tmp_path / "out", log=tmp_path / "run.log")
+    assert run.wait(timeout=120) == 0, (tmp_path / "run.log").read_text()
+    assert recorder.wait(timeout=60) == 0, (tmp_path / "record.log").read_text()
+    ours, theirs = raw_messages(bag), raw_messages(sim_bags["ch3_three_phase_fault"][0])
+    assert len(ours) == len(theirs) and ours == theirs, "the /recorder's DDS bag differs from the in-process one"
 
 
 def test_a_killed_recording_is_readable_and_recover_makes_it_whole(t2grid, tmp_path):
