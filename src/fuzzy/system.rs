@@ -287,11 +287,12 @@ pub struct Fls {
     antecedents: Vec<usize>,
     /// Consequent term index of every rule, in rule order (centroid type reduction).
     consequent_of: Vec<usize>,
-    /// Center of sets and height: each rule's consequent as a slot of the left-end order, with
-    /// whether the rule is the first (in rule order) of that consequent, which then sets the
-    /// slot instead of adding to it (slots of consequents without rules stay 0 from
-    /// [`Fls::workspace`]). The rules sum straight into the order type reduction reads.
-    left_slot: Vec<(usize, bool)>,
+    /// Center of sets and height: the rules of each slot of the left-end order (a consequent),
+    /// ascending, slot after slot; slot `s` holds `slot_rules[slot_start[s]..slot_start[s + 1]]`.
+    /// Each slot's firing sum is gathered in one pass (in rule order: the same sums as adding
+    /// every rule to a zero), straight into the order type reduction reads.
+    slot_rules: Vec<usize>,
+    slot_start: Vec<usize>,
     /// For each slot of the right-end order, the left-end slot of the same consequent.
     right_from_left: Vec<usize>,
     /// Number of second-input terms when the rules are the full two-input table, row-major.
@@ -459,7 +460,12 @@ impl Fls {
         let right_order = sorted_order(&right_keys);
         let slot_of = |order: &[usize], c: usize| order.iter().position(|&o| o == c).unwrap_or(0);
         let slots: Vec<usize> = rules.iter().map(|r| slot_of(&left_order, r.consequent)).collect();
-        let left_slot = (0..rules.len()).map(|r| (slots[r], !slots[..r].contains(&slots[r]))).collect();
+        let mut slot_rules = Vec::with_capacity(rules.len());
+        let mut slot_start = vec![0];
+        for s in 0..left_order.len() {
+            slot_rules.extend((0..rules.len()).filter(|&r| slots[r] == s));
+            slot_start.push(slot_rules.len());
+        }
         let right_from_left = right_order.iter().map(|&c| slot_of(&left_order, c)).collect();
         let left_x = left_order.iter().map(|&i| left_keys[i]).collect();
         let right_x = right_order.iter().map(|&i| right_keys[i]).collect();
@@ -474,7 +480,8 @@ impl Fls {
             term_offset,
             antecedents,
             consequent_of,
-            left_slot,
+            slot_rules,
+            slot_start,
             right_from_left,
             table,
             weights,
@@ -549,10 +556,11 @@ impl Fls {
             TypeReduction::CenterOfSets | TypeReduction::Height => {
                 let nc = self.left_x.len();
                 let (lo_l, hi_l) = (&mut ws.lo_l[..nc], &mut ws.hi_l[..nc]);
-                for (f, &(slot, first)) in ws.firing.iter().zip(&self.left_slot) {
-                    // The same sums, in the same order, as adding every rule to a zero.
-                    lo_l[slot] = if first { f.lo } else { lo_l[slot] + f.lo };
-                    hi_l[slot] = if first { f.hi } else { hi_l[slot] + f.hi };
+                for ((lo, hi), bounds) in lo_l.iter_mut().zip(hi_l.iter_mut()).zip(self.slot_start.windows(2)) {
+                    let sum = self.slot_rules[bounds[0]..bounds[1]]
+                        .iter()
+                        .fold(Interval::ZERO, |acc, &r| acc.sum(ws.firing[r]));
+                    (*lo, *hi) = (sum.lo, sum.hi);
                 }
                 let left = Points::new(&self.left_x, &ws.lo_l[..nc], &ws.hi_l[..nc]);
                 if self.same_points {

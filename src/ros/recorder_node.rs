@@ -193,7 +193,8 @@ impl RecorderNode {
         self.bag
             .with(|bag| {
                 let mut n = take(timeline, |m| {
-                    *end_s = Scenario::from_yaml_str(&m.data, Path::new("/scenario/timeline")).ok().map(|s| s.duration_s);
+                    *end_s =
+                        Scenario::from_yaml_str(&m.data, Path::new("/scenario/timeline")).ok().map(|s| s.duration_s);
                     bag.write(RunTopic::Timeline, 0, &m)
                 });
                 n += run.as_mut().map_or(0, |r| r.poll(bag));
