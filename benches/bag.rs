@@ -13,7 +13,7 @@ use t2grid::control::DqController;
 use t2grid::params::ParamFile;
 use t2grid::ros::record::{run_in_process, RunBag};
 use t2grid::scenario::Scenario;
-use t2grid::sim::{self, System};
+use t2grid::sim::{self, ControllerPlacement::SameThread, System};
 
 const ROUNDS: usize = 7;
 
@@ -40,7 +40,7 @@ fn main() {
             let bag_dir = dir.path().join(format!("{name}-{round}"));
             let start = Instant::now();
             let mut bag = RunBag::create(&bag_dir).unwrap();
-            run_in_process(&system, &scenario, &text, &mut controller(), &mut bag, &stop, |_| {}).unwrap();
+            run_in_process(&system, &scenario, &text, &mut controller(), SameThread, &mut bag, &stop, |_| {}).unwrap();
             let metadata = bag.finish().unwrap();
             bagged = bagged.min(start.elapsed().as_secs_f64());
             messages = metadata.topics.iter().map(|t| t.count).sum::<u64>();

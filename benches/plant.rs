@@ -14,7 +14,7 @@ use t2grid::control::{Controller, Dq, DqController};
 use t2grid::params::ParamFile;
 use t2grid::plant::dfig_plant::{DfigPlant, DfigPlantParams};
 use t2grid::scenario::Scenario;
-use t2grid::sim::{self, System};
+use t2grid::sim::{self, ControllerPlacement, System};
 
 fn controller(file: &str) -> DqController {
     let (_, map) = ParamFile::load(format!("params/controllers/{file}").as_ref()).unwrap().only_node().unwrap();
@@ -26,28 +26,34 @@ fn real_time_factors() {
     let text = "name: bench\nsystem: smib\nduration_s: 10.0\nevents:\n  - {at_s: 5.0, fault: fault_3ph, on: true}\n  - {at_s: 5.08, fault: fault_3ph, on: false}\n";
     let scenario = Scenario::from_yaml_str(text, Path::new("bench")).unwrap();
     for file in ["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"] {
-        let mut c = controller(file);
-        t2grid::profiling::take();
-        let start = std::time::Instant::now();
-        let trace = sim::run(&system, &scenario, &mut c, |_| {}).unwrap();
-        let wall = start.elapsed().as_secs_f64();
-        black_box(trace);
-        println!(
-            "smib 10 s at 50 us with {file}: {wall:.3} s wall, {:.1}x faster than real time, {:.2} us per step",
-            10.0 / wall,
-            wall / 200_000.0 * 1e6
-        );
-        let t = t2grid::profiling::take();
-        if t.solve_s > 0.0 {
-            let us = |s: f64| s / 200_000.0 * 1e6;
+        for placement in [ControllerPlacement::SameThread, ControllerPlacement::OwnThread] {
+            let mut c = controller(file);
+            t2grid::profiling::take();
+            let start = std::time::Instant::now();
+            let trace = sim::run_placed(&system, &scenario, &mut c, placement, |_| {}).unwrap();
+            let wall = start.elapsed().as_secs_f64();
+            black_box(trace);
+            let where_ = match placement {
+                ControllerPlacement::SameThread => "controller on the plant's thread",
+                ControllerPlacement::OwnThread => "controller on its own thread",
+            };
             println!(
-                "  per step [us]: stamp {:.3}, solve {:.3}, post-step (machine, branches) {:.3}, plant controls {:.3}, controller {:.3} (timer overhead included)",
-                us(t.stamp_s),
-                us(t.solve_s),
-                us(t.post_step_s),
-                us(t.plant_controls_s),
-                us(t.controller_s)
+                "smib 10 s at 50 us with {file}, {where_}: {wall:.3} s wall, {:.1}x faster than real time, {:.2} us per step",
+                10.0 / wall,
+                wall / 200_000.0 * 1e6
             );
+            let t = t2grid::profiling::take();
+            if t.solve_s > 0.0 && placement == ControllerPlacement::SameThread {
+                let us = |s: f64| s / 200_000.0 * 1e6;
+                println!(
+                    "  per step [us]: stamp {:.3}, solve {:.3}, post-step (machine, branches) {:.3}, plant controls {:.3}, controller {:.3} (timer overhead included)",
+                    us(t.stamp_s),
+                    us(t.solve_s),
+                    us(t.post_step_s),
+                    us(t.plant_controls_s),
+                    us(t.controller_s)
+                );
+            }
         }
     }
 }

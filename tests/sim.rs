@@ -1,4 +1,5 @@
-//! The in-process simulator: the HIL analog-link emulation and the command delay.
+//! The in-process simulator: the HIL analog-link emulation, the command delay, the controller
+//! on its own thread.
 
 use std::path::Path;
 use t2grid::control::{ControlError, Controller, ControllerKind, Dq, DqController};
@@ -78,4 +79,73 @@ fn with_the_hil_link_the_controller_sees_quantized_errors() {
     let mut plain = recording();
     sim::run(&system, &scenario(), &mut plain, |_| {}).unwrap();
     assert!(plain.seen.iter().any(|e| ((e.d / step) - (e.d / step).round()).abs() > 1e-3));
+}
+
+fn it2() -> DqController {
+    let (_, map) = ParamFile::load(Path::new("params/controllers/ch3_rt_it2flc.yaml")).unwrap().only_node().unwrap();
+    DqController::from_params(map).unwrap()
+}
+
+#[test]
+fn the_controller_on_its_own_thread_gives_the_same_trace_bit_for_bit() {
+    let mut system = System::load_named("smib", Path::new(".")).unwrap();
+    for delay in [1, 2, 0] {
+        system.config.command_delay_periods = delay;
+        let same = sim::run(&system, &scenario(), &mut it2(), |_| {}).unwrap();
+        let own =
+            sim::run_placed(&system, &scenario(), &mut it2(), sim::ControllerPlacement::OwnThread, |_| {}).unwrap();
+        assert_eq!(same.rows.len(), own.rows.len());
+        assert!(same == own, "command delay {delay}: the traces differ");
+    }
+    // The HIL link's quantization on the way too.
+    system.config.command_delay_periods = 1;
+    system.config.hil = Some(AnalogChannel { full_scale_pu: 10.0, bits: 16 });
+    let same = sim::run(&system, &scenario(), &mut it2(), |_| {}).unwrap();
+    let own = sim::run_placed(&system, &scenario(), &mut it2(), sim::ControllerPlacement::OwnThread, |_| {}).unwrap();
+    assert!(same == own, "with the analog link: the traces differ");
+}
+
+/// Fails at its 100th sample, or panics there.
+struct Failing {
+    inner: DqController,
+    samples: u32,
+    panic: bool,
+}
+
+impl Controller for Failing {
+    fn kind(&self) -> ControllerKind {
+        self.inner.kind()
+    }
+    fn reset(&mut self) {}
+    fn initialize(&mut self, output: Dq) {
+        self.inner.initialize(output)
+    }
+    fn step(&mut self, error: Dq, dt_s: f64) -> Result<Dq, ControlError> {
+        self.samples += 1;
+        match self.samples {
+            100 if self.panic => panic!("a controller bug"),
+            100 => Err(ControlError::BadStep(-1.0)),
+            _ => self.inner.step(error, dt_s),
+        }
+    }
+    fn set_parameter(&mut self, name: &str, value: ParamValue) -> Result<(), ParamError> {
+        self.inner.set_parameter(name, value)
+    }
+    fn parameters(&self) -> &ParamMap {
+        self.inner.parameters()
+    }
+}
+
+#[test]
+fn a_failing_or_panicking_controller_thread_ends_the_run_with_an_error() {
+    let system = System::load_named("smib", Path::new(".")).unwrap();
+    for panic in [false, true] {
+        let mut c = Failing { inner: it2(), samples: 0, panic };
+        let err = sim::run_placed(&system, &scenario(), &mut c, sim::ControllerPlacement::OwnThread, |_| {})
+            .expect_err("the run must fail");
+        let text = format!("{err:#}");
+        // Sample 100 is taken at 9.9 ms.
+        assert!(text.contains("0.0099"), "{text}");
+        assert!(if panic { text.contains("panicked") } else { matches!(err, sim::SimError::Control { .. }) }, "{text}");
+    }
 }

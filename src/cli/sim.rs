@@ -11,7 +11,7 @@ use t2grid::params::ParamFile;
 use t2grid::plot::{time_series, Panel};
 use t2grid::ros::record::{run_in_process, FeederRecorder, RunBag};
 use t2grid::scenario::Scenario;
-use t2grid::sim::{self, System, Trace};
+use t2grid::sim::{self, ControllerPlacement, System, Trace};
 
 /// Which controller closes the rotor-side current loops.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -146,7 +146,8 @@ pub(super) fn scenario_text(name_or_path: &str) -> Result<String> {
     std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))
 }
 
-/// Run one scenario with one controller, with a progress bar, writing its bag into `bag`.
+/// Run one scenario with one controller, with a progress bar, writing its bag into `bag`; the
+/// controller on its own thread when there is a core for it (the same trace, sooner).
 fn run_one(system: &System, scenario: &Scenario, text: &str, file: &Path, bag: Option<&Path>) -> Result<Trace> {
     let (_, map) = ParamFile::load(file)?.only_node()?;
     let mut controller = DqController::from_params(map)?;
@@ -158,18 +159,20 @@ fn run_one(system: &System, scenario: &Scenario, text: &str, file: &Path, bag: O
     bar.set_message(format!("{} / {}", scenario.name, file.display()));
     let progress = |t: f64| bar.set_position((t * 10.0) as u64);
     let context = || format!("running {} with {}", scenario.name, file.display());
+    let placement = ControllerPlacement::for_this_machine();
     let trace = match bag {
         Some(dir) => {
             // Bad input leaves no bag behind.
             sim::check_scenario(system, scenario).with_context(context)?;
             let mut run_bag = RunBag::create(dir)?;
+            let stop = super::stop_flag()?;
             let trace =
-                run_in_process(system, scenario, text, &mut controller, &mut run_bag, super::stop_flag()?, progress);
+                run_in_process(system, scenario, text, &mut controller, placement, &mut run_bag, stop, progress);
             // The bag is closed whatever happened: what was recorded is kept.
             run_bag.finish().with_context(|| format!("closing the bag {}", dir.display()))?;
             trace.with_context(context)?
         }
-        None => sim::run(system, scenario, &mut controller, progress).with_context(context)?,
+        None => sim::run_placed(system, scenario, &mut controller, placement, progress).with_context(context)?,
     };
     bar.finish_and_clear();
     Ok(trace)

@@ -13,7 +13,9 @@ use crate::bag::{BackgroundWriter, BagError, BagWriter, Metadata, TopicId};
 use crate::control::Controller;
 use crate::control::Dq;
 use crate::scenario::Scenario;
-use crate::sim::{ControlLink, InProcess, SimError, Simulation, System, Trace};
+use crate::sim::{
+    with_controller_thread, ControlLink, ControllerPlacement, InProcess, SimError, Simulation, System, Trace,
+};
 use serde::Serialize;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -173,14 +175,19 @@ impl TelemetrySink for SharedBag {
 
 /// A link that records the control loop - each sample and its answer, as the plant and the
 /// controller publish them over DDS - into a [`RunBag`].
-pub struct RecordingLink<'a, L: ControlLink> {
-    /// The link recorded.
-    pub inner: L,
-    /// The bag.
-    pub bag: &'a mut RunBag,
+pub struct RecordingLink<'a> {
+    inner: &'a mut dyn ControlLink,
+    bag: &'a mut RunBag,
+    /// The sample sent whose answer is awaited: seq, time [s], errors.
+    in_flight: Option<(u64, f64, Dq)>,
 }
 
-impl<L: ControlLink> RecordingLink<'_, L> {
+impl<'a> RecordingLink<'a> {
+    /// Record `inner`'s loop into `bag`.
+    pub fn new(inner: &'a mut dyn ControlLink, bag: &'a mut RunBag) -> Self {
+        Self { inner, bag, in_flight: None }
+    }
+
     fn record(&mut self, seq: u64, t_s: f64, error: Dq, command: Dq) {
         let header = Header { stamp: Time::from_secs(t_s), frame_id: String::new() };
         let t = log_time_ns(header.stamp);
@@ -190,7 +197,7 @@ impl<L: ControlLink> RecordingLink<'_, L> {
     }
 }
 
-impl<L: ControlLink> ControlLink for RecordingLink<'_, L> {
+impl ControlLink for RecordingLink<'_> {
     fn initialize(&mut self, steady_command: Dq) -> Result<(), SimError> {
         self.inner.initialize(steady_command)?;
         self.record(0, 0.0, steady_command, steady_command);
@@ -203,6 +210,23 @@ impl<L: ControlLink> ControlLink for RecordingLink<'_, L> {
         Ok(command)
     }
 
+    fn send(&mut self, seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Option<Dq>, SimError> {
+        let sent = self.inner.send(seq, t_s, error, dt_s)?;
+        match sent {
+            Some(command) => self.record(seq, t_s, error, command),
+            None => self.in_flight = Some((seq, t_s, error)),
+        }
+        Ok(sent)
+    }
+
+    fn receive(&mut self) -> Result<Dq, SimError> {
+        let command = self.inner.receive()?;
+        if let Some((seq, t_s, error)) = self.in_flight.take() {
+            self.record(seq, t_s, error, command);
+        }
+        Ok(command)
+    }
+
     fn idle(&mut self) {
         self.inner.idle();
     }
@@ -212,20 +236,37 @@ impl<L: ControlLink> ControlLink for RecordingLink<'_, L> {
     }
 }
 
-/// Run `scenario` in process with `controller`, writing every run topic into `bag` as the DDS
-/// nodes would publish them (`scenario_text`: the scenario file, for /scenario/timeline).
-/// `progress(t)` is called every simulated 0.1 s; `stop` ends the run early (the trace says when).
+/// Run `scenario` in process with `controller` (on this thread or its own), writing every run
+/// topic into `bag` as the DDS nodes would publish them (`scenario_text`: the scenario file,
+/// for /scenario/timeline). `progress(t)` is called every simulated 0.1 s; `stop` ends the run
+/// early (the trace says when).
+#[allow(clippy::too_many_arguments)]
 pub fn run_in_process(
     system: &System,
     scenario: &Scenario,
     scenario_text: &str,
     controller: &mut dyn Controller,
+    placement: ControllerPlacement,
     bag: &mut RunBag,
+    stop: &AtomicBool,
+    progress: impl FnMut(f64),
+) -> Result<Trace, SimError> {
+    bag.timeline(scenario_text);
+    let run =
+        |inner: &mut dyn ControlLink| record_run(system, scenario, RecordingLink::new(inner, bag), stop, progress);
+    match placement {
+        ControllerPlacement::SameThread => run(&mut InProcess(controller)),
+        ControllerPlacement::OwnThread => with_controller_thread(controller, |link| run(link)),
+    }
+}
+
+fn record_run(
+    system: &System,
+    scenario: &Scenario,
+    mut link: RecordingLink<'_>,
     stop: &AtomicBool,
     mut progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
-    bag.timeline(scenario_text);
-    let mut link = RecordingLink { inner: InProcess(controller), bag };
     let mut sim = Simulation::new(system, scenario, &mut link)?;
     let mut telemetry = Telemetry::new(system.node.telemetry_rate_hz);
     let progress_every = (0.1 / system.config.step_s).round().max(1.0) as u64;

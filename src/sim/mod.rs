@@ -4,10 +4,12 @@
 //! a sampled controller board does; with `hil.enabled` errors and commands pass through the
 //! emulated 16-bit +-10 V analog link. [`Simulation`] gives the order of a step.
 
+mod controller_thread;
 pub mod feeder;
 mod system;
 mod trace;
 
+pub use controller_thread::{with_controller_thread, ControllerThread};
 pub use system::{AnalogChannel, Fallback, NodeSettings, PlantParams, SimConfig, System};
 pub use trace::{RunEvent, Trace, TraceRow};
 
@@ -85,6 +87,18 @@ pub trait ControlLink {
     fn initialize(&mut self, steady_command: Dq) -> Result<(), SimError>;
     /// Sample `seq` (1, 2, ...) taken at `t_s`: the errors in, the controller's command out.
     fn exchange(&mut self, seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Dq, SimError>;
+    /// Sample `seq` out: `Some(command)` from a link that answers at once (by default through
+    /// [`ControlLink::exchange`]), `None` from one that computes it concurrently
+    /// ([`ControllerThread`]) and answers in [`ControlLink::receive`], which the simulation
+    /// calls when the command is due: with a command delay of a period or more, the plant steps
+    /// on meanwhile.
+    fn send(&mut self, seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Option<Dq>, SimError> {
+        self.exchange(seq, t_s, error, dt_s).map(Some)
+    }
+    /// The command of the last sample, when [`ControlLink::send`] returned `None`.
+    fn receive(&mut self) -> Result<Dq, SimError> {
+        Err(SimError::Link { time_s: f64::NAN, message: "receive without a sample in flight".into() })
+    }
     /// Called while the plant waits for the wall clock (realtime runs): take what has arrived.
     fn idle(&mut self) {}
     /// Something the link did that belongs in the run's record (a fallback), once.
@@ -106,15 +120,53 @@ impl ControlLink for InProcess<'_> {
     }
 }
 
-/// Run `scenario` on `system` with `controller` in process. `progress(t)` is called every
-/// simulated 0.1 s.
+/// Where an in-process run's controller computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ControllerPlacement {
+    /// Called by the plant's thread between steps.
+    #[default]
+    SameThread,
+    /// On a thread of its own, concurrently with the plant's steps ([`ControllerThread`]):
+    /// the same trace, faster on a machine with a core to spare, when the command applies a
+    /// period or more after its sample (`command_delay_periods` >= 1, the default).
+    OwnThread,
+}
+
+impl ControllerPlacement {
+    /// The controller's own thread when this machine has two cores or more.
+    pub fn for_this_machine() -> Self {
+        match std::thread::available_parallelism() {
+            Ok(n) if n.get() >= 2 => Self::OwnThread,
+            _ => Self::SameThread,
+        }
+    }
+}
+
+/// Run `scenario` on `system` with `controller` in process, on this thread. `progress(t)` is
+/// called every simulated 0.1 s.
 pub fn run(
     system: &System,
     scenario: &Scenario,
     controller: &mut dyn Controller,
     progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
-    run_with(system, scenario, &mut InProcess(controller), progress)
+    run_placed(system, scenario, controller, ControllerPlacement::SameThread, progress)
+}
+
+/// [`run`] with the controller where `placement` says.
+pub fn run_placed(
+    system: &System,
+    scenario: &Scenario,
+    controller: &mut dyn Controller,
+    placement: ControllerPlacement,
+    progress: impl FnMut(f64),
+) -> Result<Trace, SimError> {
+    match placement {
+        ControllerPlacement::SameThread => run_with(system, scenario, &mut InProcess(controller), progress),
+        ControllerPlacement::OwnThread => {
+            with_controller_thread(controller, |link| run_with(system, scenario, link, progress))
+        }
+    }
 }
 
 /// Run `scenario` on `system` with the controller behind `link`.
@@ -161,7 +213,8 @@ pub fn check_scenario(system: &System, scenario: &Scenario) -> Result<(), SimErr
 /// A run in progress, one network step at a time, so that a caller (the ROS 2 plant node) can
 /// interleave its own work - inputs from outside, telemetry, pacing - between steps. Each step:
 /// 1. apply the scenario events due at this time;
-/// 2. at a control sample: exchange with the controller over the link and queue its command;
+/// 2. at a control sample: send the sample over the link, queue its command (received at once,
+///    or from a concurrent controller when it is due) and apply the one due now;
 /// 3. step the plant;
 /// 4. record a trace row at the recording period.
 pub struct Simulation {
@@ -173,6 +226,8 @@ pub struct Simulation {
     k: u64,
     queue: VecDeque<Dq>,
     command: Dq,
+    /// A sample was sent whose command has not been received yet.
+    in_flight: bool,
     trace: Trace,
 }
 
@@ -195,6 +250,7 @@ impl Simulation {
             k: 0,
             queue: std::iter::repeat_n(steady, cfg.command_delay_periods).collect(),
             command: steady,
+            in_flight: false,
             trace: Trace::with_capacity((steps / cfg.record_steps() as u64) as usize + 1),
         })
     }
@@ -267,6 +323,30 @@ impl Simulation {
         Ok(())
     }
 
+    /// Queue the command of the last sample (through the analog link, if any); record what the
+    /// link has to say.
+    fn accept(&mut self, command: Dq, link: &mut dyn ControlLink, t_s: f64) {
+        self.command = command;
+        let hil = self.config.hil;
+        self.queue.push_back(match hil {
+            Some(ch) => Dq { d: ch.pass(command.d), q: ch.pass(command.q) },
+            None => command,
+        });
+        while let Some(what) = link.take_event() {
+            self.trace.events.push(RunEvent { t_s, what });
+        }
+    }
+
+    /// Receive the command of a sample in flight, if one is.
+    fn collect(&mut self, link: &mut dyn ControlLink, t_s: f64) -> Result<(), SimError> {
+        if self.in_flight {
+            self.in_flight = false;
+            let command = crate::timed!(crate::profiling::Stage::Controller, link.receive())?;
+            self.accept(command, link, t_s);
+        }
+        Ok(())
+    }
+
     /// One network step.
     pub fn step(&mut self, link: &mut dyn ControlLink) -> Result<(), SimError> {
         let cfg = self.config;
@@ -279,23 +359,23 @@ impl Simulation {
             self.trace.events.push(RunEvent { t_s: t, what: format!("scenario: {action}") });
         }
         if self.at_control_sample() {
+            self.collect(link, t)?;
             let mut error = self.plant.rotor_current_errors();
             if let Some(ch) = cfg.hil {
                 error = Dq { d: ch.pass(error.d), q: ch.pass(error.q) };
             }
             let seq = self.k / cfg.control_steps() as u64 + 1;
-            self.command = crate::timed!(
+            let sent = crate::timed!(
                 crate::profiling::Stage::Controller,
-                link.exchange(seq, self.plant.time_s(), error, cfg.control_period_s)
+                link.send(seq, self.plant.time_s(), error, cfg.control_period_s)
             )?;
-            while let Some(what) = link.take_event() {
-                self.trace.events.push(RunEvent { t_s: t, what });
+            match sent {
+                Some(command) => self.accept(command, link, t),
+                None => self.in_flight = true,
             }
-            let command = self.command;
-            self.queue.push_back(match cfg.hil {
-                Some(ch) => Dq { d: ch.pass(command.d), q: ch.pass(command.q) },
-                None => command,
-            });
+            if cfg.command_delay_periods == 0 {
+                self.collect(link, t)?;
+            }
             if let Some(applied) = self.queue.pop_front() {
                 self.plant.set_rotor_command(applied);
             }
@@ -303,6 +383,7 @@ impl Simulation {
         self.plant.step()?;
         // Rows at whole recording periods (t = 0.5 ms, 1 ms ...), where telemetry is sampled too.
         if (self.k + 1).is_multiple_of(cfg.record_steps() as u64) {
+            self.collect(link, t)?;
             self.trace.push(TraceRow::new(
                 self.plant.time_s(),
                 &self.plant.measurements(),
