@@ -6,7 +6,8 @@
 //!   right-hand side, post-step).
 //! - [`components`]: passive and coupled branches, loads, sources, breakers and faults.
 //! - [`feeder`]: distribution feeders from their OpenDSS data (the IEEE 34-bus feeder): circuit,
-//!   power flow, EMT part; [`phasor`]: fundamentals over the last cycle.
+//!   power flow, EMT part; [`phasor`]: fundamentals over the last cycle; [`trig`]: an inlined
+//!   `sin_cos` for the rotations of a step.
 //! - the plants: [`dfig_plant`] (a DFIG on a Thevenin grid, the 25 kV feeder or the IEEE feeder)
 //!   and [`feeder_plant`] (a feeder alone).
 //!
@@ -20,6 +21,7 @@ pub mod feeder_plant;
 pub mod network;
 pub mod phasor;
 pub mod pll;
+pub mod trig;
 pub mod turbine;
 
 mod error;

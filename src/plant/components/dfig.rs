@@ -25,8 +25,10 @@ use std::f64::consts::TAU;
 pub type Cplx = num_complex::Complex64;
 
 /// `e^{j phi}`.
+#[inline]
 pub fn expj(phi: f64) -> Cplx {
-    Cplx::from_polar(1.0, phi)
+    let (s, c) = crate::plant::trig::sin_cos(phi);
+    Cplx::new(c, s)
 }
 
 const J: Cplx = Cplx::new(0.0, 1.0);
