@@ -386,7 +386,15 @@ fn ieee34_steady_buses_csv_matches_opendss() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("buses.csv");
     let out = dir.path().join("out");
-    let o = t2grid(&["sim", "ieee34_steady", "--buses-csv", csv.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o = t2grid(&[
+        "sim",
+        "ieee34_steady",
+        "--buses-csv",
+        csv.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-bag",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("substation input 2042"), "{}", stdout(&o));
     let read = |p: &Path| -> Vec<Vec<String>> {
@@ -420,9 +428,11 @@ fn a_controller_scenario_on_the_feeder_alone_is_refused() {
     let scen = dir.path().join("s.yaml");
     std::fs::write(&scen, "name: s\nsystem: ieee34\nduration_s: 0.1\nevents:\n  - {at_s: 0.05, wind_m_s: 10.0}\n")
         .unwrap();
-    let o = t2grid(&["sim", scen.to_str().unwrap()]);
+    let bag = dir.path().join("bag");
+    let o = t2grid(&["sim", scen.to_str().unwrap(), "--bag", bag.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("wind speed 10 m/s"), "{}", stderr(&o));
+    assert!(!bag.exists(), "bad input left a bag behind");
 }
 
 #[test]
@@ -433,9 +443,18 @@ fn bad_feeder_settings_are_bad_input_and_named() {
     {
         let scen = dir.path().join("s.yaml");
         std::fs::write(&scen, format!("name: s\nsystem: ieee34\nsystem_params:\n  {over}\nduration_s: 0.1\n")).unwrap();
-        let o = t2grid(&["sim", scen.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()]);
+        let bag = dir.path().join("bag");
+        let o = t2grid(&[
+            "sim",
+            scen.to_str().unwrap(),
+            "--out",
+            dir.path().join("o").to_str().unwrap(),
+            "--bag",
+            bag.to_str().unwrap(),
+        ]);
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains(expect) && stderr(&o).contains("building the plant"), "{}", stderr(&o));
+        assert!(!bag.exists(), "bad input left a bag behind");
     }
 }
 

@@ -227,6 +227,8 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
     bar.set_message(scenario.name.clone());
     let progress = |t: f64| bar.set_position((t * 10.0) as u64);
     let context = || format!("running {}", scenario.name);
+    // Bad input leaves no bag behind.
+    let plant = sim::feeder::prepare_feeder(system, scenario).with_context(context)?;
     let bag_dir = a.bag.dir(&scenario.name, "feeder");
     let trace = match &bag_dir {
         Some(dir) => {
@@ -235,13 +237,13 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
             let f = system.params.get("frequency_hz").and_then(|v| v.as_f64()).unwrap_or(60.0);
             let result = {
                 let mut recorder = FeederRecorder::new(&mut bag, system.node.telemetry_rate_hz, f);
-                sim::feeder::run_feeder(system, scenario, &mut recorder, progress)
+                sim::feeder::run_feeder(plant, system, scenario, &mut recorder, progress)
             };
             // The bag is closed whatever happened: what was recorded is kept.
             bag.finish().with_context(|| format!("closing the bag {}", dir.display()))?;
             result.with_context(context)?
         }
-        None => sim::feeder::run_feeder(system, scenario, &mut (), progress).with_context(context)?,
+        None => sim::feeder::run_feeder(plant, system, scenario, &mut (), progress).with_context(context)?,
     };
     bar.finish_and_clear();
     if let Some(dir) = &bag_dir {

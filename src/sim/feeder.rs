@@ -66,20 +66,13 @@ impl FeederObserver for () {
     fn observe(&mut self, _: &FeederPlant) {}
 }
 
-/// Run `scenario` on the feeder of `system`; `progress` gets the simulated time now and then,
-/// `observer` sees the plant after every step.
-pub fn run_feeder(
-    system: &System,
-    scenario: &Scenario,
-    observer: &mut dyn FeederObserver,
-    mut progress: impl FnMut(f64),
-) -> Result<FeederTrace, SimError> {
+/// The feeder of `system` in its initial steady state, once every event of `scenario` is known
+/// to name something it has: what [`run_feeder`] needs, checked before anything is written.
+pub fn prepare_feeder(system: &System, scenario: &Scenario) -> Result<FeederPlant, SimError> {
     let super::PlantParams::Feeder(params) = &system.plant else {
         return Err(SimError::WrongPlant { system: system.name.clone(), message: "is not a feeder".into() });
     };
-    let cfg = system.config;
-    let dt = cfg.step_s;
-    let mut plant = FeederPlant::new(params, dt).map_err(SimError::Setup)?;
+    let plant = FeederPlant::new(params, system.config.step_s).map_err(SimError::Setup)?;
     // Every event must name something the feeder has, before anything runs.
     let names: Vec<String> = plant.breaker_states().into_iter().map(|(n, _)| n).collect();
     for e in &scenario.events {
@@ -92,6 +85,20 @@ pub fn run_feeder(
             return Err(wrong_action(e.at_s, &e.action));
         }
     }
+    Ok(plant)
+}
+
+/// Run `scenario` on `plant` (from [`prepare_feeder`] for `system`); `progress` gets the
+/// simulated time now and then, `observer` sees the plant after every step.
+pub fn run_feeder(
+    mut plant: FeederPlant,
+    system: &System,
+    scenario: &Scenario,
+    observer: &mut dyn FeederObserver,
+    mut progress: impl FnMut(f64),
+) -> Result<FeederTrace, SimError> {
+    let cfg = system.config;
+    let dt = cfg.step_s;
     observer.observe(&plant);
     let mut events = scenario.events.clone();
     events.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
