@@ -52,7 +52,8 @@ pub struct FeederLoad {
     /// Past element voltages, a ring of a little more than a quarter cycle.
     ring: Vec<f64>,
     head: usize,
-    quarter_steps: f64,
+    /// A quarter cycle in steps, as whole steps and the fraction of one more.
+    quarter_steps: (usize, f64),
     scale: f64,
     filter: f64,
     branch_now_a: f64,
@@ -99,7 +100,7 @@ impl FeederLoad {
             dt_s: 0.0,
             ring: Vec::new(),
             head: 0,
-            quarter_steps: 0.0,
+            quarter_steps: (0, 0.0),
             scale: scale_0,
             filter: 0.0,
             branch_now_a: 0.0,
@@ -120,8 +121,7 @@ impl FeederLoad {
     /// The voltage magnitude estimate [pu of the rated voltage].
     fn magnitude_pu(&self, u: f64) -> f64 {
         let n = self.ring.len();
-        let back = self.quarter_steps;
-        let (k, frac) = (back.floor() as usize, back.fract());
+        let (k, frac) = self.quarter_steps;
         // ring[head] is the previous step's sample (t - dt); at(j) is t - (j + 1) dt.
         let at = |j: usize| self.ring[if self.head >= j { self.head - j } else { self.head + n - j }];
         let delayed = at(k.max(1) - 1) * (1.0 - frac) + at(k) * frac;
@@ -150,8 +150,9 @@ impl Component for FeederLoad {
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
         self.dt_s = ctx.dt_s;
         let w = TAU * self.frequency_hz;
-        self.quarter_steps = 0.25 / self.frequency_hz / ctx.dt_s;
-        let n = self.quarter_steps.ceil() as usize + 2;
+        let quarter = 0.25 / self.frequency_hz / ctx.dt_s;
+        self.quarter_steps = (quarter.floor() as usize, quarter.fract());
+        let n = quarter.ceil() as usize + 2;
         // The past quarter cycle of the initial steady state, newest at t = 0.
         let u0 = self.initial_u;
         let u = |t: f64| SQRT_2 * (u0 * Cplx::from_polar(1.0, w * t)).re;
