@@ -5,8 +5,10 @@
 //! bit; the controller's time is hidden behind the plant's steps.
 //!
 //! A sample period is a few microseconds of wall time, far below what a parked thread takes to
-//! wake, so both sides wait by spinning on one atomic each, and yield to the scheduler after
-//! [`SPINS`] rounds (a machine with fewer free cores than threads still progresses).
+//! wake, so both sides wait by spinning on one atomic each, yield to the scheduler after
+//! [`SPINS`] rounds (a machine with fewer free cores than threads still progresses) and sleep
+//! after [`YIELDS`] more (the other side is busy elsewhere: writing files, a long pause), so
+//! that a waiting side does not hold a core.
 
 use super::{ControlLink, SimError};
 use crate::control::{ControlError, Controller, Dq};
@@ -15,6 +17,9 @@ use std::sync::{Mutex, PoisonError};
 
 /// Spin rounds before a waiting side starts yielding its core.
 const SPINS: u32 = 2_000;
+/// Yields before a waiting side sleeps [`NAP`] at a time.
+const YIELDS: u32 = 2_000;
+const NAP: std::time::Duration = std::time::Duration::from_micros(50);
 
 /// One request and its answer at a time, f64s as bits. The request (written by the plant) and
 /// the answer (written by the controller) are on cache lines of their own, so that neither
@@ -53,7 +58,7 @@ struct Answer {
 
 /// Spin, then yield, until `ready` gives a value; `None` once `give_up` is set.
 fn wait_for<T>(mut ready: impl FnMut() -> Option<T>, give_up: &AtomicBool) -> Option<T> {
-    let mut spins = 0;
+    let mut rounds = 0;
     loop {
         if let Some(v) = ready() {
             return Some(v);
@@ -61,12 +66,14 @@ fn wait_for<T>(mut ready: impl FnMut() -> Option<T>, give_up: &AtomicBool) -> Op
         if give_up.load(Ordering::Acquire) {
             return ready();
         }
-        if spins < SPINS {
-            spins += 1;
+        if rounds < SPINS {
             std::hint::spin_loop();
-        } else {
+        } else if rounds < SPINS + YIELDS {
             std::thread::yield_now();
+        } else {
+            std::thread::sleep(NAP);
         }
+        rounds = rounds.saturating_add(1);
     }
 }
 
