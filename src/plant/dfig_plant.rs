@@ -236,6 +236,13 @@ pub struct FeederMeasurements {
     pub fault_bus_v_pu: f64,
 }
 
+/// The machine's terminal quantities in the PLL frame [pu].
+struct MachinePll {
+    v_s: Cplx,
+    i_s: Cplx,
+    i_r: Cplx,
+}
+
 /// The DFIG plant.
 pub struct DfigPlant {
     p: DfigPlantParams,
@@ -577,16 +584,17 @@ impl DfigPlant {
         self.net.get_mut(self.grid).set_scale(scale);
     }
 
-    /// Rotor currents in the PLL frame [pu].
-    fn rotor_current_pll(&self) -> Cplx {
+    /// The machine's stator voltage, stator current and rotor current in the PLL frame [pu].
+    fn machine_pll(&self) -> MachinePll {
         let m = self.net.get(self.dfig);
-        m.rotor_current() / self.bases.i * m.frame_rotation() * self.pll.rotation.conj()
-    }
-
-    fn stator_pll(&self) -> (Cplx, Cplx) {
-        let m = self.net.get(self.dfig);
-        let rot = m.frame_rotation() * self.pll.rotation.conj();
-        (m.stator_voltage() / self.bases.v * rot, m.stator_current() / self.bases.i * rot)
+        let (frame, pll) = (m.frame_rotation(), self.pll.rotation.conj());
+        let rot = frame * pll;
+        MachinePll {
+            v_s: m.stator_voltage() / self.bases.v * rot,
+            i_s: m.stator_current() / self.bases.i * rot,
+            // Rotated by the two factors in turn, as it always was: the same rounding.
+            i_r: m.rotor_current() / self.bases.i * frame * pll,
+        }
     }
 
     /// The rotor-current control errors `i_r_ref - i_r` [pu] (d: active power, q: reactive)
@@ -604,12 +612,12 @@ impl DfigPlant {
     }
 
     fn raw_rotor_current_errors(&mut self) -> Dq {
-        let (v_s, _) = self.stator_pll();
+        let MachinePll { v_s, i_r, .. } = self.machine_pll();
         let speed = self.drive.generator_speed_pu;
         let p_stator = self.mppt.power_pu(speed) / speed.max(0.5);
         let v = Cplx::new(v_s.re.max(0.1), 0.0);
         self.rotor_reference = rotor_reference(&self.p.machine_pu, v, p_stator, self.q_ref_pu);
-        let e = self.rotor_reference - self.rotor_current_pll();
+        let e = self.rotor_reference - i_r;
         Dq { d: e.re, q: e.im }
     }
 
@@ -665,8 +673,7 @@ impl DfigPlant {
         let rot_pll = self.pll.rotation;
         self.net.get_mut(self.gsc).set_emf(abc_of(e_g * self.bases.v * rot_pll));
         // Rotor-side converter: command + decoupling, limited by the DC link.
-        let (v_s, i_s) = self.stator_pll();
-        let i_r = self.rotor_current_pll();
+        let MachinePll { v_s, i_s, i_r } = self.machine_pll();
         let mut v_r = self.rotor_command + self.decoupling(i_r, i_s, v_s);
         let vr_limit = self.p.max_modulation * self.dc_link_v / 2.0 * self.p.turns_ratio / self.bases.v;
         if v_r.norm_sqr().sqrt() > vr_limit {
@@ -752,20 +759,20 @@ impl DfigPlant {
         let (p_s, q_s) = m.stator_power();
         let gsc = self.net.get(self.gsc);
         let p_g: f64 = gsc.currents().iter().zip(gsc.bus_voltages()).map(|(i, v)| i * v).sum();
-        let (v_s, i_s) = self.stator_pll();
+        let MachinePll { v_s, i_s, i_r } = self.machine_pll();
         DfigMeasurements {
             stator_voltage_pu: v_s.norm(),
             stator_p_pu: -p_s / self.bases.s,
             stator_q_pu: -q_s / self.bases.s,
             total_p_pu: (-p_s + p_g) / self.bases.s,
             dc_link_pu: self.dc_link_v / self.p.dc_link_v,
-            rotor_current: self.rotor_current_pll(),
+            rotor_current: i_r,
             stator_current_pu: i_s.norm(),
             speed_pu: self.drive.generator_speed_pu,
             torque_pu: -m.torque_nm() / (self.bases.s / (self.bases.w / self.machine.pole_pairs)),
             mechanical_p_pu: self.turbine.power_pu(self.wind_m_s, self.drive.turbine_speed_pu, self.pitch.angle_deg()),
             pitch_deg: self.pitch.angle_deg(),
-            rotor_current_error: self.rotor_reference - self.rotor_current_pll(),
+            rotor_current_error: self.rotor_reference - i_r,
             crowbar_on: self.crowbar_since_s.is_some(),
             chopper_on: self.chopper_on,
         }

@@ -80,6 +80,8 @@ pub struct Fault {
     g_siemens: f64,
     currents_a: Vec<f64>,
     crossed: Vec<bool>,
+    /// Every phase open with its current zero: nothing to update until a phase closes.
+    at_rest: bool,
 }
 
 impl Fault {
@@ -116,6 +118,7 @@ impl Fault {
             g_siemens: 1.0 / r_fault_ohm,
             currents_a: vec![0.0; n],
             crossed: vec![false; n],
+            at_rest: true,
         })
     }
 
@@ -148,6 +151,11 @@ impl Component for Fault {
     }
     fn stamp_rhs(&mut self, _: &mut Rhs<'_>, _: &StepContext) {}
     fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
+        let open = !self.switches.iter().any(|&s| ctx.switches.closed(s));
+        if open && self.at_rest {
+            return;
+        }
+        self.at_rest = open;
         for k in 0..self.phases.len() {
             let closed = ctx.switches.closed(self.switches[k]);
             let i = if closed { self.g_siemens * sol.v(self.phases[k]) } else { 0.0 };
