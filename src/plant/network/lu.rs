@@ -102,8 +102,28 @@ impl LinearSolver for DenseInverse {
     }
 
     fn solve(&self, rhs: &[f64], x: &mut [f64]) {
-        debug_assert!(rhs.len() == self.n && x.len() == self.n);
-        for (xi, row) in x.iter_mut().zip(self.inv.chunks_exact(self.n)) {
+        let n = self.n;
+        debug_assert!(rhs.len() == n && x.len() == n);
+        let rhs = &rhs[..n];
+        // Four rows at a time share each load of `rhs` and keep four sums in flight; each row
+        // still sums in column order from -0.0, as `Iterator::sum` does (the same bits).
+        let mut rows = self.inv.chunks_exact(4 * n);
+        let mut xs = x.chunks_exact_mut(4);
+        for (block, xb) in (&mut rows).zip(&mut xs) {
+            let (r0, rest) = block.split_at(n);
+            let (r1, rest) = rest.split_at(n);
+            let (r2, r3) = rest.split_at(n);
+            let mut acc = [-0.0f64; 4];
+            for j in 0..n {
+                let b = rhs[j];
+                acc[0] += r0[j] * b;
+                acc[1] += r1[j] * b;
+                acc[2] += r2[j] * b;
+                acc[3] += r3[j] * b;
+            }
+            xb.copy_from_slice(&acc);
+        }
+        for (xi, row) in xs.into_remainder().iter_mut().zip(rows.remainder().chunks_exact(n)) {
             *xi = row.iter().zip(rhs).map(|(a, b)| a * b).sum();
         }
     }
