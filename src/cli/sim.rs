@@ -5,7 +5,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
-use t2grid::control::DqController;
+use t2grid::control::{Controller, DqController};
 use t2grid::metrics::{thesis_feeder_values, thesis_values, RunMetrics};
 use t2grid::params::ParamFile;
 use t2grid::plot::{time_series, Panel};
@@ -146,8 +146,8 @@ pub(super) fn scenario_text(name_or_path: &str) -> Result<String> {
     std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))
 }
 
-/// Run one scenario with one controller, with a progress bar, writing its bag into `bag`; the
-/// controller on its own thread when there is a core for it (the same trace, sooner).
+/// Run one scenario with one controller, with a progress bar, writing its bag into `bag`; a
+/// fuzzy controller on its own thread when there is a core for it (the same trace, sooner).
 fn run_one(system: &System, scenario: &Scenario, text: &str, file: &Path, bag: Option<&Path>) -> Result<Trace> {
     let (_, map) = ParamFile::load(file)?.only_node()?;
     let mut controller = DqController::from_params(map)?;
@@ -159,7 +159,7 @@ fn run_one(system: &System, scenario: &Scenario, text: &str, file: &Path, bag: O
     bar.set_message(format!("{} / {}", scenario.name, file.display()));
     let progress = |t: f64| bar.set_position((t * 10.0) as u64);
     let context = || format!("running {} with {}", scenario.name, file.display());
-    let placement = ControllerPlacement::for_this_machine();
+    let placement = ControllerPlacement::for_controller(controller.kind());
     let trace = match bag {
         Some(dir) => {
             // Bad input leaves no bag behind.

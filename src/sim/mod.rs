@@ -13,7 +13,7 @@ pub use controller_thread::{with_controller_thread, ControllerThread};
 pub use system::{AnalogChannel, Fallback, NodeSettings, PlantParams, SimConfig, System};
 pub use trace::{RunEvent, Trace, TraceRow};
 
-use crate::control::{ControlError, Controller, Dq};
+use crate::control::{ControlError, Controller, ControllerKind, Dq};
 use crate::plant::dfig_plant::DfigPlant;
 use crate::plant::{PlantError, PlantErrorKind};
 use crate::scenario::{Action, Event, Scenario};
@@ -133,10 +133,12 @@ pub enum ControllerPlacement {
 }
 
 impl ControllerPlacement {
-    /// The controller's own thread when this machine has two cores or more.
-    pub fn for_this_machine() -> Self {
-        match std::thread::available_parallelism() {
-            Ok(n) if n.get() >= 2 => Self::OwnThread,
+    /// The controller's own thread for a fuzzy controller when this machine has two cores or
+    /// more; a PI costs less than handing its samples over (benches/plant.rs: 78x on the plant's
+    /// thread, 64x on its own).
+    pub fn for_controller(kind: ControllerKind) -> Self {
+        match (kind, std::thread::available_parallelism()) {
+            (ControllerKind::T1Flc | ControllerKind::It2Flc, Ok(n)) if n.get() >= 2 => Self::OwnThread,
             _ => Self::SameThread,
         }
     }
