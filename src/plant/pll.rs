@@ -45,9 +45,21 @@ impl Pll {
         let err = if norm > 1e-9 { v.im / norm } else { 0.0 };
         self.integral_rad_s += self.ki * err * dt_s;
         self.frequency_rad_s = self.nominal_rad_s + self.kp * err + self.integral_rad_s;
-        self.angle_rad = (self.angle_rad + self.frequency_rad_s * dt_s).rem_euclid(TAU);
+        self.angle_rad = wrap_angle(self.angle_rad + self.frequency_rad_s * dt_s);
         self.rotation = expj(self.angle_rad);
         v
+    }
+}
+
+/// `a.rem_euclid(2 pi)`, bit for bit, without the `fmod` call for the usual case of a step past
+/// one end of the range (`a - 2 pi` is exact there, by Sterbenz's lemma).
+fn wrap_angle(a: f64) -> f64 {
+    if (0.0..TAU).contains(&a) {
+        a
+    } else if (TAU..2.0 * TAU).contains(&a) {
+        a - TAU
+    } else {
+        a.rem_euclid(TAU)
     }
 }
 
@@ -55,6 +67,17 @@ impl Pll {
 mod tests {
     use super::*;
     use crate::plant::components::dq_to_abc;
+
+    #[test]
+    fn wrapping_equals_rem_euclid() {
+        for i in -20_000..20_000 {
+            let a = i as f64 * 1e-3 + (i % 7) as f64 * 1e-17;
+            assert_eq!(wrap_angle(a).to_bits(), a.rem_euclid(TAU).to_bits(), "at {a}");
+        }
+        for a in [TAU, 2.0 * TAU, -TAU, -1e-300, f64::EPSILON, TAU - 1e-15] {
+            assert_eq!(wrap_angle(a).to_bits(), a.rem_euclid(TAU).to_bits(), "at {a}");
+        }
+    }
 
     #[test]
     fn locks_onto_a_phase_and_frequency_step() {

@@ -226,6 +226,14 @@ pub struct Simulation {
     next_event: usize,
     steps: u64,
     k: u64,
+    /// Steps per control period and per trace row, and the step's place in each: counters,
+    /// because the step's own arithmetic is cheaper than a division every step.
+    control_steps: u64,
+    record_steps: u64,
+    step_in_period: u64,
+    step_in_row: u64,
+    /// Samples taken.
+    seq: u64,
     queue: VecDeque<Dq>,
     command: Dq,
     /// A sample was sent whose command has not been received yet.
@@ -250,6 +258,11 @@ impl Simulation {
             next_event: 0,
             steps,
             k: 0,
+            control_steps: cfg.control_steps() as u64,
+            record_steps: cfg.record_steps() as u64,
+            step_in_period: 0,
+            step_in_row: 0,
+            seq: 0,
             queue: std::iter::repeat_n(steady, cfg.command_delay_periods).collect(),
             command: steady,
             in_flight: false,
@@ -294,7 +307,7 @@ impl Simulation {
 
     /// True when the next step takes a control sample.
     pub fn at_control_sample(&self) -> bool {
-        self.k.is_multiple_of(self.config.control_steps() as u64)
+        self.step_in_period == 0
     }
 
     /// The trace so far.
@@ -366,7 +379,8 @@ impl Simulation {
             if let Some(ch) = cfg.hil {
                 error = Dq { d: ch.pass(error.d), q: ch.pass(error.q) };
             }
-            let seq = self.k / cfg.control_steps() as u64 + 1;
+            self.seq += 1;
+            let seq = self.seq;
             let sent = crate::timed!(
                 crate::profiling::Stage::Controller,
                 link.send(seq, self.plant.time_s(), error, cfg.control_period_s)
@@ -384,7 +398,9 @@ impl Simulation {
         }
         self.plant.step()?;
         // Rows at whole recording periods (t = 0.5 ms, 1 ms ...), where telemetry is sampled too.
-        if (self.k + 1).is_multiple_of(cfg.record_steps() as u64) {
+        self.step_in_row += 1;
+        if self.step_in_row == self.record_steps {
+            self.step_in_row = 0;
             self.collect(link, t)?;
             self.trace.push(TraceRow::new(
                 self.plant.time_s(),
@@ -395,6 +411,10 @@ impl Simulation {
             ));
         }
         self.k += 1;
+        self.step_in_period += 1;
+        if self.step_in_period == self.control_steps {
+            self.step_in_period = 0;
+        }
         Ok(())
     }
 }
