@@ -650,12 +650,12 @@ impl DfigPlant {
         self.drive.step(t_mech, torque_e, dt);
         let speed_pu = self.drive.generator_speed_pu;
         // PLL on the stator bus.
-        let v_abc = self.net.get(self.gsc).bus_voltages();
+        let gsc = self.net.get(self.gsc);
+        let (v_abc, i_abc) = (gsc.bus_voltages(), gsc.currents());
         let v_bus = self.pll.step(v_abc, dt) / self.bases.v;
         // Grid-side converter: DC voltage and current PI loops, decoupled, in the PLL frame.
         let vdc_limit = self.p.max_modulation * self.dc_link_v / 2.0 / self.bases.v;
-        let gsc = self.net.get(self.gsc);
-        let i_g = alpha_beta(gsc.currents()) * self.pll.rotation.conj() / self.bases.i;
+        let i_g = alpha_beta(i_abc) * self.pll.rotation.conj() / self.bases.i;
         let e_dc = self.dc_link_v / self.p.dc_link_v - 1.0;
         let [kp_dc, ki_dc] = self.p.gsc_dc_pi;
         self.gsc_dc_integral += ki_dc * e_dc * dt;
@@ -691,12 +691,13 @@ impl DfigPlant {
         let dt = self.net.dt_s();
         let speed_pu = self.drive.generator_speed_pu;
         // DC link energy balance: what the rotor draws and the grid-side converter delivers.
-        let p_rotor = self.net.get(self.dfig).rotor_power_w();
+        let machine = self.net.get(self.dfig);
+        let (p_rotor, i_rotor_a) = (machine.rotor_power_w(), machine.rotor_current());
         let p_gsc = self.net.get(self.gsc).emf_power_w();
         let p_chopper = if self.chopper_on { self.dc_link_v * self.dc_link_v / self.p.chopper_r_ohm } else { 0.0 };
         let energy = 0.5 * self.p.dc_link_c_f * self.dc_link_v * self.dc_link_v - (p_rotor + p_gsc + p_chopper) * dt;
         self.dc_link_v = (2.0 * energy.max(0.0) / self.p.dc_link_c_f).sqrt();
-        self.protection();
+        self.protection(i_rotor_a.norm_sqr().sqrt() / self.bases.i);
         self.clearing.after_step(&mut self.net);
         if !self.dc_link_v.is_finite() || !speed_pu.is_finite() {
             let kind = PlantErrorKind::Diverged { variable: "dc link voltage or speed".into(), value: self.dc_link_v };
@@ -705,10 +706,10 @@ impl DfigPlant {
         Ok(())
     }
 
-    /// Crowbar and chopper trigger/release logic, applied from the next step.
-    fn protection(&mut self) {
+    /// Crowbar and chopper trigger/release logic at rotor current `i_r` [pu], applied from the
+    /// next step.
+    fn protection(&mut self, i_r: f64) {
         let t = self.net.time_s();
-        let i_r = self.net.get(self.dfig).rotor_current().norm_sqr().sqrt() / self.bases.i;
         let v_dc = self.dc_link_v / self.p.dc_link_v;
         let p = &self.p;
         match self.crowbar_since_s {
