@@ -16,14 +16,12 @@ pub struct SparseLu {
     n: usize,
     /// `order[k]`: the original index of the k-th eliminated node.
     order: Vec<usize>,
-    /// Strictly lower L by rows: (start of each row in `l_cols`/`l_vals`).
-    l_start: Vec<usize>,
-    l_cols: Vec<u32>,
-    l_vals: Vec<f64>,
-    /// Strictly upper U by rows, and the inverse of its diagonal.
-    u_start: Vec<usize>,
-    u_cols: Vec<u32>,
-    u_vals: Vec<f64>,
+    /// Strictly lower L by rows, (column, value) in column order; row `r` ends at `l_end[r]`.
+    l: Vec<(u32, f64)>,
+    l_end: Vec<u32>,
+    /// Strictly upper U by rows, as L, and the inverse of its diagonal.
+    u: Vec<(u32, f64)>,
+    u_end: Vec<u32>,
     u_diag_inv: Vec<f64>,
     /// Work vector of the solve, in elimination order.
     work: std::cell::RefCell<Vec<f64>>,
@@ -94,37 +92,19 @@ impl LinearSolver for SparseLu {
                 }
             }
         }
-        let (mut l_start, mut l_cols, mut l_vals) = (vec![0], Vec::new(), Vec::new());
-        let (mut u_start, mut u_cols, mut u_vals, mut u_diag_inv) = (vec![0], Vec::new(), Vec::new(), Vec::new());
+        let (mut l, mut l_end, mut u, mut u_end, mut u_diag_inv) = (vec![], vec![], vec![], vec![], vec![]);
+        let nonzero = |row: &[f64], cols: std::ops::Range<usize>| {
+            cols.filter(|&c| row[c] != 0.0).map(|c| (c as u32, row[c])).collect::<Vec<_>>()
+        };
         for r in 0..n {
-            for c in 0..r {
-                if a[r * n + c] != 0.0 {
-                    l_cols.push(c as u32);
-                    l_vals.push(a[r * n + c]);
-                }
-            }
-            l_start.push(l_cols.len());
-            u_diag_inv.push(1.0 / a[r * n + r]);
-            for c in r + 1..n {
-                if a[r * n + c] != 0.0 {
-                    u_cols.push(c as u32);
-                    u_vals.push(a[r * n + c]);
-                }
-            }
-            u_start.push(u_cols.len());
+            let row = &a[r * n..(r + 1) * n];
+            l.extend(nonzero(row, 0..r));
+            l_end.push(l.len() as u32);
+            u_diag_inv.push(1.0 / row[r]);
+            u.extend(nonzero(row, r + 1..n));
+            u_end.push(u.len() as u32);
         }
-        Ok(Self {
-            n,
-            order,
-            l_start,
-            l_cols,
-            l_vals,
-            u_start,
-            u_cols,
-            u_vals,
-            u_diag_inv,
-            work: std::cell::RefCell::new(vec![0.0; n]),
-        })
+        Ok(Self { n, order, l, l_end, u, u_end, u_diag_inv, work: std::cell::RefCell::new(vec![0.0; n]) })
     }
 
     fn solve(&self, rhs: &[f64], x: &mut [f64]) {
@@ -132,21 +112,24 @@ impl LinearSolver for SparseLu {
         for (yk, &i) in y.iter_mut().zip(&self.order) {
             *yk = rhs[i];
         }
-        for r in 0..self.n {
-            let (s, e) = (self.l_start[r], self.l_start[r + 1]);
+        let mut start = 0;
+        for (r, &end) in self.l_end.iter().enumerate() {
             let mut acc = y[r];
-            for (c, v) in self.l_cols[s..e].iter().zip(&self.l_vals[s..e]) {
-                acc -= v * y[*c as usize];
+            for &(c, v) in &self.l[start..end as usize] {
+                acc -= v * y[c as usize];
             }
             y[r] = acc;
+            start = end as usize;
         }
+        let mut end = self.u.len();
         for r in (0..self.n).rev() {
-            let (s, e) = (self.u_start[r], self.u_start[r + 1]);
+            let start = if r == 0 { 0 } else { self.u_end[r - 1] as usize };
             let mut acc = y[r];
-            for (c, v) in self.u_cols[s..e].iter().zip(&self.u_vals[s..e]) {
-                acc -= v * y[*c as usize];
+            for &(c, v) in &self.u[start..end] {
+                acc -= v * y[c as usize];
             }
             y[r] = acc * self.u_diag_inv[r];
+            end = start;
         }
         for (yk, &i) in y.iter().zip(&self.order) {
             x[i] = *yk;
@@ -157,7 +140,7 @@ impl LinearSolver for SparseLu {
 impl SparseLu {
     /// Nonzeros of L and U (diagonal included).
     pub fn nonzeros(&self) -> usize {
-        self.l_vals.len() + self.u_vals.len() + self.n
+        self.l.len() + self.u.len() + self.n
     }
 }
 
