@@ -7,7 +7,7 @@
 //! the configured [`Fallback`] applies for the rest of the run, and the run's record says so.
 
 use super::msgs::{ErrorSignals, Float64, Header, Time, VoltageCommand};
-use super::record::{log_time_ns, RunTopic, SharedBag};
+use super::record::{first_of_seq, log_time_ns, RunTopic, SharedBag};
 use crate::control::{Controller, Dq};
 use crate::sim::{ControlLink, Fallback, SimError};
 use ros2_client::dds::{Publisher, Subscription};
@@ -109,8 +109,7 @@ impl LockstepLink {
 
     fn record_command(&mut self, c: &VoltageCommand) {
         if let Some(bag) = &self.bag {
-            if self.last_recorded_command.is_none_or(|l| c.seq > l) {
-                self.last_recorded_command = Some(c.seq);
+            if first_of_seq(&mut self.last_recorded_command, c.seq) {
                 bag.with(|b| b.write(RunTopic::Command, log_time_ns(c.header.stamp), c));
             }
         }

@@ -110,21 +110,12 @@ impl PlantNode {
         self
     }
 
-    /// Emit the telemetry that is due (`all`) or the final state, to the publishers and the bag.
-    fn emit(&mut self, sim: &Simulation, all: bool) {
-        let topics: &mut dyn TelemetrySink = &mut self.topics;
-        let mut both;
-        let sink = match &mut self.bag {
-            Some(bag) => {
-                both = Both(topics, bag);
-                &mut both as &mut dyn TelemetrySink
-            }
-            None => topics,
-        };
-        if all {
-            self.telemetry.emit(sim, sink);
-        } else {
-            self.telemetry.emit_state(sim, sink);
+    /// `emit` with the telemetry schedule and where it goes: the publishers, and the bag too
+    /// when the recorder is in this process.
+    fn emit(&mut self, emit: impl FnOnce(&mut Telemetry, &mut dyn TelemetrySink)) {
+        match &mut self.bag {
+            Some(bag) => emit(&mut self.telemetry, &mut Both(&mut self.topics, bag)),
+            None => emit(&mut self.telemetry, &mut self.topics),
         }
     }
 
@@ -191,14 +182,14 @@ impl PlantNode {
             }
             if self.telemetry.due(sim) {
                 self.poll_inputs(sim);
-                self.emit(sim, true);
+                self.emit(|t, sink| t.emit(sim, sink));
             }
             if let (Pacing::WallClock { factor }, true) = (pacing, sim.at_control_sample()) {
                 wait_until(started + Duration::from_secs_f64(sim.time_s() / factor), || link.idle());
             }
             sim.step(link)?;
         }
-        self.emit(sim, false);
+        self.emit(|t, sink| t.emit_state(sim, sink));
         Ok(RunEnd::Completed)
     }
 }

@@ -52,6 +52,17 @@ pub enum RunTopic {
     GridBuses,
 }
 
+/// Whether a message of sample `seq` is new: the plant re-sends an unanswered sample and the
+/// controller answers repeats again, and a recorder keeps each seq once, as the in-process path
+/// does. `last` is the last seq kept.
+pub fn first_of_seq(last: &mut Option<u64>, seq: u64) -> bool {
+    let new = last.is_none_or(|l| seq > l);
+    if new {
+        *last = Some(seq);
+    }
+    new
+}
+
 /// Sim time [s] as log time [ns].
 pub fn log_time_ns(t: Time) -> u64 {
     t.sec.max(0) as u64 * 1_000_000_000 + t.nanosec as u64
@@ -205,9 +216,10 @@ impl ControlLink for RecordingLink<'_> {
     }
 
     fn exchange(&mut self, seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Dq, SimError> {
-        let command = self.inner.exchange(seq, t_s, error, dt_s)?;
-        self.record(seq, t_s, error, command);
-        Ok(command)
+        match self.send(seq, t_s, error, dt_s)? {
+            Some(command) => Ok(command),
+            None => self.receive(),
+        }
     }
 
     fn send(&mut self, seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Option<Dq>, SimError> {

@@ -9,7 +9,7 @@
 use super::msgs::{
     type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand,
 };
-use super::record::{log_time_ns, RunBag, RunTopic, SharedBag, TOPICS};
+use super::record::{first_of_seq, log_time_ns, RunBag, RunTopic, SharedBag, TOPICS};
 use super::topics::{latched_qos, telemetry_qos, topic, wait_for_latched_string};
 use super::{spin, RosError};
 use crate::bag::{BagError, Metadata};
@@ -93,18 +93,14 @@ impl RunSubscriptions {
         let mut n = take(&self.clock, |m| bag.write(RunTopic::Clock, log_time_ns(m.clock), &m));
         n += take(&self.breakers, |m| bag.write(RunTopic::Breakers, log_time_ns(m.header.stamp), &m));
         n += take(&self.state, |m| bag.write(RunTopic::DfigState, log_time_ns(m.header.stamp), &m));
-        // The plant re-sends an unanswered sample and the controller answers repeats again:
-        // each seq is recorded once, as the in-process path does.
         let [last_e, last_c] = &mut self.last_seq;
         n += take(&self.error, |m| {
-            if last_e.is_none_or(|l| m.seq > l) {
-                *last_e = Some(m.seq);
+            if first_of_seq(last_e, m.seq) {
                 bag.write(RunTopic::Error, log_time_ns(m.header.stamp), &m);
             }
         });
         n += take(&self.command, |m| {
-            if last_c.is_none_or(|l| m.seq > l) {
-                *last_c = Some(m.seq);
+            if first_of_seq(last_c, m.seq) {
                 bag.write(RunTopic::Command, log_time_ns(m.header.stamp), &m);
             }
         });
