@@ -207,6 +207,8 @@ struct GaussianBank {
     lower_height: Vec<f64>,
     /// Every lower height is 1 (the multiplication is skipped).
     unit_heights: bool,
+    /// The CPU has AVX2 (x86-64): fuzzify four lanes at a time.
+    avx2: bool,
 }
 
 impl GaussianBank {
@@ -220,6 +222,7 @@ impl GaussianBank {
             k_upper: vec![],
             lower_height: vec![],
             unit_heights: false,
+            avx2: false,
         };
         for (i, v) in inputs.iter().enumerate() {
             for (_, mf) in &v.terms {
@@ -234,11 +237,33 @@ impl GaussianBank {
             }
         }
         b.unit_heights = b.lower_height.iter().all(|&h| h == 1.0);
+        #[cfg(target_arch = "x86_64")]
+        {
+            b.avx2 = std::arch::is_x86_feature_detected!("avx2");
+        }
         Some(b)
     }
 
-    /// The grades of every term at the inputs `x`, the same arithmetic as [`Mf::eval`].
+    /// The grades of every term at the inputs `x`, the same arithmetic as [`Mf::eval`]. On a CPU
+    /// with AVX2 the same loops run four lanes wide (no FMA: the same roundings, bit for bit).
     fn fuzzify(&self, x: &[f64], ws: &mut Workspace) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is true only when the CPU reported AVX2 (`GaussianBank::of`).
+            unsafe { self.fuzzify_avx2(x, ws) };
+            return;
+        }
+        self.fuzzify_lanes(x, ws)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn fuzzify_avx2(&self, x: &[f64], ws: &mut Workspace) {
+        self.fuzzify_lanes(x, ws)
+    }
+
+    #[inline(always)]
+    fn fuzzify_lanes(&self, x: &[f64], ws: &mut Workspace) {
         let n = self.m1.len();
         let (a_lo, a_hi) = ws.mu.split_at_mut(n);
         let (a_lo, a_hi) = (&mut a_lo[..n], &mut a_hi[..n]);
@@ -779,5 +804,33 @@ mod tests {
         assert!(b.clone().rule(&["N"], "N", 1.5).build().is_err());
         assert!(b.clone().build().is_err());
         assert!(b.rule(&["N", "N"], "N", 1.0).build().is_err());
+    }
+
+    /// The AVX2 fuzzification and the portable one give the same grades, bit for bit, so a
+    /// trace does not depend on the CPU it was computed on.
+    #[test]
+    fn vector_fuzzification_is_bit_identical_to_the_portable_one() {
+        let g = |m: f64| Mf::gaussian([m - 0.05, m + 0.05], [0.12, 0.15], 0.8).unwrap();
+        let terms = |k: usize| (0..k).map(|t| (format!("T{t}"), g(-1.0 + 2.0 * t as f64 / (k - 1) as f64))).collect();
+        let fls = FlsBuilder::new(
+            vec![Variable::new("e", [-1.0, 1.0], terms(7)), Variable::new("de", [-1.0, 1.0], terms(5))],
+            Variable::new("u", [-1.0, 1.0], vec![("N", g(-0.5)), ("P", g(0.5))]),
+        )
+        .rule(&["T0", "T0"], "N", 1.0)
+        .rule(&["T6", "T4"], "P", 1.0)
+        .build()
+        .unwrap();
+        let mut portable = fls.clone();
+        portable.gaussians.as_mut().unwrap().avx2 = false;
+        let (mut a, mut b) = (fls.workspace(), portable.workspace());
+        for k in 0..=400 {
+            let x = [-1.3 + 0.0065 * k as f64, (0.37 * k as f64).sin()];
+            let (ya, yb) = (fls.eval(&x, &mut a).unwrap(), portable.eval(&x, &mut b).unwrap());
+            assert_eq!(
+                a.mu.iter().map(|g| g.to_bits()).collect::<Vec<_>>(),
+                b.mu.iter().map(|g| g.to_bits()).collect::<Vec<_>>()
+            );
+            assert_eq!((ya.yl.to_bits(), ya.yr.to_bits()), (yb.yl.to_bits(), yb.yr.to_bits()));
+        }
     }
 }
