@@ -5,7 +5,10 @@
 //! Series: port voltages `u = A v` (each port a weighted sum of node voltages), `u = R i + L di/dt`.
 //! Trapezoidal: `i_n = G u_n + h_n`, `G = (R + 2L/dt)^-1`, `h_{n+1} = G (u_n + (2L/dt - R) i_n)`,
 //! the matrix form of docs/models/emt_network.md eq. 3; the nodes see `A^T G A` and `-A^T h`.
-//! Shunt: `i = C dv/dt`, `i_n = G v_n + h_n`, `G = 2C/dt`, `h_{n+1} = -(G v_n + i_n)`.
+//! The history is computed as `G u_n + (G (2L/dt - R)) i_n`, reusing the step's `G u_n`: two
+//! 3x3 products a step instead of three.
+//! Shunt: `i = C dv/dt`, `i_n = G v_n + h_n`, `G = 2C/dt`, `h_{n+1} = -(G v_n + i_n)`, one
+//! product `G v_n` a step.
 
 // Small dense matrices read clearer with indices.
 #![allow(clippy::needless_range_loop)]
@@ -75,7 +78,8 @@ pub struct CoupledRl {
     r_ohm: Mat,
     l_h: Mat,
     g: Mat,
-    k_minus_r: Mat,
+    /// `G (2L/dt - R)`: the history's factor on the current.
+    g_k: Mat,
     /// Opted into the network's inductor damping ([`CoupledRl::damped`]).
     damped: bool,
     /// The damping conductance matrix `(dt / 2 alpha) L^-1` across the ports (0 without).
@@ -108,7 +112,7 @@ impl CoupledRl {
             r_ohm,
             l_h,
             g: [0.0; 9],
-            k_minus_r: [0.0; 9],
+            g_k: [0.0; 9],
             damped: false,
             g_damping: [0.0; 9],
             u: zero,
@@ -147,13 +151,12 @@ impl CoupledRl {
         self.ports = ports;
     }
 
-    fn history(&mut self) {
-        let mut x = [0.0; MAX_PORTS];
-        let ki = mat_vec(self.k, &self.k_minus_r, &self.i);
+    /// The next step's history from this step's `G u` and current.
+    fn history(&mut self, gu: &[f64; MAX_PORTS]) {
+        let gki = mat_vec(self.k, &self.g_k, &self.i);
         for p in 0..self.k {
-            x[p] = self.u[p] + ki[p];
+            self.h[p] = gu[p] + gki[p];
         }
-        self.h = mat_vec(self.k, &self.g, &x);
     }
 }
 
@@ -163,10 +166,10 @@ impl Component for CoupledRl {
     }
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
         let k = self.k;
-        let mut z = [0.0; 9];
+        let (mut z, mut k_minus_r) = ([0.0; 9], [0.0; 9]);
         for e in 0..k * k {
             z[e] = self.r_ohm[e] + 2.0 * self.l_h[e] / ctx.dt_s;
-            self.k_minus_r[e] = 2.0 * self.l_h[e] / ctx.dt_s - self.r_ohm[e];
+            k_minus_r[e] = 2.0 * self.l_h[e] / ctx.dt_s - self.r_ohm[e];
         }
         if let (true, Some(alpha)) = (self.damped, ctx.inductor_damping) {
             let l_inv = invert(k, &self.l_h).ok_or_else(|| {
@@ -180,7 +183,12 @@ impl Component for CoupledRl {
             crate::plant::error::check(false, &self.name, "r_ohm + 2 l_h / dt", z[0], "an invertible matrix")
                 .unwrap_err()
         })?;
-        self.history();
+        for r in 0..k {
+            for c in 0..k {
+                self.g_k[r * k + c] = (0..k).map(|j| self.g[r * k + j] * k_minus_r[j * k + c]).sum();
+            }
+        }
+        self.history(&mat_vec(k, &self.g, &self.u));
         Ok(())
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
@@ -210,7 +218,7 @@ impl Component for CoupledRl {
         for p in 0..self.k {
             self.i[p] = gu[p] + self.h[p];
         }
-        self.history();
+        self.history(&gu);
     }
     any_component!();
 }
@@ -248,8 +256,8 @@ impl CoupledShunt {
         self
     }
 
-    fn history(&mut self) {
-        let gv = mat_vec(self.k, &self.g, &self.v);
+    /// The next step's history from this step's `G v` and current.
+    fn history(&mut self, gv: &[f64; MAX_PORTS]) {
         for p in 0..self.k {
             self.h[p] = -(gv[p] + self.i[p]);
         }
@@ -264,7 +272,7 @@ impl Component for CoupledShunt {
         for e in 0..self.k * self.k {
             self.g[e] = 2.0 * self.c_f[e] / ctx.dt_s;
         }
-        self.history();
+        self.history(&mat_vec(self.k, &self.g, &self.v));
         Ok(())
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
@@ -288,7 +296,7 @@ impl Component for CoupledShunt {
         for p in 0..self.k {
             self.i[p] = gv[p] + self.h[p];
         }
-        self.history();
+        self.history(&gv);
     }
     any_component!();
 }
