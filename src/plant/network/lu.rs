@@ -129,15 +129,15 @@ impl LinearSolver for DenseInverse {
     }
 }
 
-/// The factors of one switch state: the explicit inverse for small networks, sparse LU above,
-/// dense LU with partial pivoting when a matrix needs pivoting.
+/// The factors of one switch state: the explicit inverse for small networks, block sparse LU
+/// above, dense LU with partial pivoting when a matrix needs pivoting between blocks.
 #[derive(Debug, Clone)]
 pub enum Factors {
     /// `n <= INVERSE_MAX_NODES`.
     Inverse(DenseInverse),
     /// Larger networks.
-    Sparse(super::sparse::SparseLu),
-    /// Larger networks whose matrix needs pivoting.
+    Block(super::block::BlockLu),
+    /// Larger networks whose matrix needs pivoting between blocks.
     Lu(DenseLu),
 }
 
@@ -149,8 +149,8 @@ impl LinearSolver for Factors {
         if n <= INVERSE_MAX_NODES {
             DenseInverse::factorize(n, matrix).map(Self::Inverse)
         } else {
-            super::sparse::SparseLu::factorize(n, matrix)
-                .map(Self::Sparse)
+            super::block::BlockLu::factorize(n, matrix)
+                .map(Self::Block)
                 .or_else(|_| DenseLu::factorize(n, matrix).map(Self::Lu))
         }
     }
@@ -158,7 +158,7 @@ impl LinearSolver for Factors {
     fn solve(&self, rhs: &[f64], x: &mut [f64]) {
         match self {
             Self::Inverse(f) => f.solve(rhs, x),
-            Self::Sparse(f) => f.solve(rhs, x),
+            Self::Block(f) => f.solve(rhs, x),
             Self::Lu(f) => f.solve(rhs, x),
         }
     }

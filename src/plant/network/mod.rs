@@ -22,11 +22,11 @@
 //! assert!((net.voltage(n1) - 8.0).abs() < 1e-12); // 10 V behind 1 ohm into 4 ohm
 //! ```
 
+mod block;
 mod lu;
-mod sparse;
 
+pub use block::BlockLu;
 pub use lu::{DenseInverse, DenseLu, Factors, LinearSolver, INVERSE_MAX_NODES};
-pub use sparse::SparseLu;
 
 use super::error::{PlantError, PlantErrorKind};
 use std::any::Any;

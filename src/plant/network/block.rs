@@ -1,0 +1,282 @@
+//! Block sparse LU for the feeder-sized networks. The nodes are grouped into blocks of up to
+//! three (consecutive, mutually coupled nodes: the phases of a bus, as the builders number
+//! them), every block padded to 3x3, and the blocks eliminated in minimum-degree order. Each
+//! pivot block is inverted with partial pivoting inside it; there is no pivoting between blocks,
+//! so a factorization is accepted only when the solve of a test system reproduces it.
+//!
+//! Why blocks: the scalar sparse solve of the IEEE 34-bus feeder spends most of its
+//! instructions per row and per index (rows of 3-4 entries). On 3x3 blocks a third as many
+//! rows and indices carry the same nonzeros, and each block product is three independent sums.
+//! The grouping is only a matter of speed: any partition gives the exact block elimination.
+
+use super::lu::{DenseInverse, LinearSolver};
+
+/// Block size.
+const B: usize = 3;
+type Block = [f64; B * B];
+type Lanes = [f64; B];
+
+/// Relative residual above which a factorization without pivoting is refused.
+const RESIDUAL_TOLERANCE: f64 = 1e-9;
+
+/// Block LU factors (see the module docs).
+#[derive(Debug, Clone)]
+pub struct BlockLu {
+    n: usize,
+    /// `slot[i]`: node `i`'s place in the solve, `block position * 3 + lane`.
+    slot: Vec<u32>,
+    /// Strictly lower block L by block rows, (block column, block); row `k` ends at `l_end[k]`.
+    l: Vec<(u32, Block)>,
+    l_end: Vec<u32>,
+    /// Strictly upper block U by block rows, as L, and the inverse of every diagonal block.
+    u: Vec<(u32, Block)>,
+    u_end: Vec<u32>,
+    d_inv: Vec<Block>,
+    /// Work vector of the solve, in elimination order; padded lanes stay zero.
+    work: std::cell::RefCell<Vec<Lanes>>,
+}
+
+#[inline(always)]
+fn mul(m: &Block, x: &Lanes) -> Lanes {
+    [
+        m[0] * x[0] + m[1] * x[1] + m[2] * x[2],
+        m[3] * x[0] + m[4] * x[1] + m[5] * x[2],
+        m[6] * x[0] + m[7] * x[1] + m[8] * x[2],
+    ]
+}
+
+fn mat_mul(a: &Block, b: &Block) -> Block {
+    let mut c = [0.0; B * B];
+    for r in 0..B {
+        for k in 0..B {
+            for j in 0..B {
+                c[r * B + j] += a[r * B + k] * b[k * B + j];
+            }
+        }
+    }
+    c
+}
+
+/// Consecutive nodes, up to three, that are mutually coupled in `matrix`.
+fn groups(n: usize, matrix: &[f64]) -> Vec<Vec<usize>> {
+    let coupled = |i: usize, j: usize| matrix[i * n + j] != 0.0 || matrix[j * n + i] != 0.0;
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for i in 0..n {
+        match out.last_mut() {
+            Some(g) if g.len() < B && g.iter().all(|&j| coupled(i, j)) => g.push(i),
+            _ => out.push(vec![i]),
+        }
+    }
+    out
+}
+
+/// Greedy minimum degree on a symmetric `n x n` adjacency pattern.
+fn minimum_degree(n: usize, mut adj: Vec<bool>) -> Vec<usize> {
+    let mut degree: Vec<usize> = (0..n).map(|i| adj[i * n..(i + 1) * n].iter().filter(|x| **x).count()).collect();
+    let mut done = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    for _ in 0..n {
+        let v = (0..n).filter(|&i| !done[i]).min_by_key(|&i| (degree[i], i)).unwrap_or(0);
+        done[v] = true;
+        order.push(v);
+        let nbrs: Vec<usize> = (0..n).filter(|&j| !done[j] && adj[v * n + j]).collect();
+        for &a in &nbrs {
+            adj[a * n + v] = false;
+            for &b in &nbrs {
+                if a != b {
+                    adj[a * n + b] = true;
+                }
+            }
+        }
+        for &a in &nbrs {
+            degree[a] = (0..n).filter(|&j| !done[j] && adj[a * n + j]).count();
+        }
+    }
+    order
+}
+
+impl LinearSolver for BlockLu {
+    fn factorize(n: usize, matrix: &[f64]) -> Result<Self, usize> {
+        assert_eq!(matrix.len(), n * n, "BlockLu: matrix is not n x n");
+        let groups = groups(n, matrix);
+        let nb = groups.len();
+        let mut block_of = vec![0; n];
+        for (g, nodes) in groups.iter().enumerate() {
+            nodes.iter().for_each(|&i| block_of[i] = g);
+        }
+        let mut adj = vec![false; nb * nb];
+        for i in 0..n {
+            for j in 0..n {
+                let (a, b) = (block_of[i], block_of[j]);
+                if a != b && (matrix[i * n + j] != 0.0 || matrix[j * n + i] != 0.0) {
+                    adj[a * nb + b] = true;
+                }
+            }
+        }
+        let order = minimum_degree(nb, adj);
+        let mut position = vec![0; nb];
+        order.iter().enumerate().for_each(|(p, &g)| position[g] = p);
+        let mut slot = vec![0u32; n];
+        for (g, nodes) in groups.iter().enumerate() {
+            for (lane, &i) in nodes.iter().enumerate() {
+                slot[i] = (position[g] * B + lane) as u32;
+            }
+        }
+        // Dense block matrix in elimination order; padded lanes are identity on the diagonal.
+        let mut a: Vec<Option<Block>> = vec![None; nb * nb];
+        for p in 0..nb {
+            let mut d = [0.0; B * B];
+            (groups[order[p]].len()..B).for_each(|lane| d[lane * B + lane] = 1.0);
+            a[p * nb + p] = Some(d);
+        }
+        for i in 0..n {
+            for j in 0..n {
+                let v = matrix[i * n + j];
+                if v != 0.0 {
+                    let (si, sj) = (slot[i] as usize, slot[j] as usize);
+                    a[si / B * nb + sj / B].get_or_insert([0.0; B * B])[si % B * B + sj % B] = v;
+                }
+            }
+        }
+        let mut d_inv = Vec::with_capacity(nb);
+        for k in 0..nb {
+            let d = a[k * nb + k].unwrap_or_default();
+            let inv = DenseInverse::factorize(B, &d).map_err(|_| groups[order[k]][0])?;
+            let mut d_k = [0.0; B * B];
+            d_k.copy_from_slice(inv.matrix());
+            for r in k + 1..nb {
+                let Some(ark) = a[r * nb + k] else { continue };
+                let lrk = mat_mul(&ark, &d_k);
+                a[r * nb + k] = Some(lrk);
+                for c in k + 1..nb {
+                    if let Some(akc) = a[k * nb + c] {
+                        let update = mat_mul(&lrk, &akc);
+                        let arc = a[r * nb + c].get_or_insert([0.0; B * B]);
+                        arc.iter_mut().zip(update).for_each(|(x, u)| *x -= u);
+                    }
+                }
+            }
+            d_inv.push(d_k);
+        }
+        let (mut l, mut l_end, mut u, mut u_end) = (vec![], vec![], vec![], vec![]);
+        for r in 0..nb {
+            l.extend((0..r).filter_map(|c| a[r * nb + c].map(|b| (c as u32, b))));
+            l_end.push(l.len() as u32);
+            u.extend((r + 1..nb).filter_map(|c| a[r * nb + c].map(|b| (c as u32, b))));
+            u_end.push(u.len() as u32);
+        }
+        let lu = Self { n, slot, l, l_end, u, u_end, d_inv, work: std::cell::RefCell::new(vec![[0.0; B]; nb]) };
+        lu.check(matrix)?;
+        Ok(lu)
+    }
+
+    fn solve(&self, rhs: &[f64], x: &mut [f64]) {
+        let mut y = self.work.borrow_mut();
+        let flat = y.as_flattened_mut();
+        for (&s, &b) in self.slot.iter().zip(rhs) {
+            flat[s as usize] = b;
+        }
+        let mut start = 0;
+        for (k, &end) in self.l_end.iter().enumerate() {
+            let mut acc = y[k];
+            for (c, m) in &self.l[start..end as usize] {
+                let p = mul(m, &y[*c as usize]);
+                acc = [acc[0] - p[0], acc[1] - p[1], acc[2] - p[2]];
+            }
+            y[k] = acc;
+            start = end as usize;
+        }
+        let mut end = self.u.len();
+        for k in (0..y.len()).rev() {
+            let start = if k == 0 { 0 } else { self.u_end[k - 1] as usize };
+            let mut acc = y[k];
+            for (c, m) in &self.u[start..end] {
+                let p = mul(m, &y[*c as usize]);
+                acc = [acc[0] - p[0], acc[1] - p[1], acc[2] - p[2]];
+            }
+            y[k] = mul(&self.d_inv[k], &acc);
+            end = start;
+        }
+        let flat = y.as_flattened();
+        for (&s, xi) in self.slot.iter().zip(x.iter_mut()) {
+            *xi = flat[s as usize];
+        }
+    }
+}
+
+impl BlockLu {
+    /// Nonzero blocks of L and U (diagonal included).
+    pub fn blocks(&self) -> usize {
+        self.l.len() + self.u.len() + self.d_inv.len()
+    }
+
+    /// Refuse factors that do not reproduce the matrix (a pivot block that pivoting between
+    /// blocks would have replaced): solve for a known solution and compare. `Err` names the
+    /// node of the worst component.
+    fn check(&self, matrix: &[f64]) -> Result<(), usize> {
+        let n = self.n;
+        let known: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64 * 0.125).collect();
+        let rhs: Vec<f64> = (0..n).map(|i| (0..n).map(|j| matrix[i * n + j] * known[j]).sum()).collect();
+        let mut x = vec![0.0; n];
+        self.solve(&rhs, &mut x);
+        // A NaN error (a zero pivot's infinities) counts as the worst.
+        let errors = x.iter().zip(&known).map(|(a, b)| (a - b).abs() / b);
+        let (worst, error) =
+            errors.enumerate().fold((0, 0.0), |w, (i, e)| if e > w.1 || e.is_nan() { (i, e) } else { w });
+        if error <= RESIDUAL_TOLERANCE {
+            Ok(())
+        } else {
+            Err(worst)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::network::DenseLu;
+
+    /// A chain of 3-node "buses" (each coupled internally and to the next bus) with a one-node
+    /// lateral, against dense LU with partial pivoting.
+    #[test]
+    fn agrees_with_dense_lu_on_a_tree_like_system() {
+        let n = 31;
+        let mut g = vec![0.0; n * n];
+        for i in 0..n {
+            g[i * n + i] = 10.0 + i as f64 * 0.1;
+            for j in (i / 3 * 3..i / 3 * 3 + 3).filter(|&j| j != i && i < 30) {
+                g[i * n + j] = -1.0 - 0.01 * j as f64;
+            }
+            if i + 3 < 30 {
+                g[i * n + i + 3] = -2.5;
+                g[(i + 3) * n + i] = -2.4;
+            }
+        }
+        // The lateral: node 30 hangs off node 13 only.
+        g[13 * n + 30] = -3.0;
+        g[30 * n + 13] = -3.0;
+        let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
+        DenseLu::factorize(n, &g).unwrap().solve(&b, &mut x1);
+        let s = BlockLu::factorize(n, &g).unwrap();
+        s.solve(&b, &mut x2);
+        for (a, c) in x1.iter().zip(&x2) {
+            assert!((a - c).abs() < 1e-13, "{a} vs {c}");
+        }
+        assert_eq!(groups(n, &g).len(), 11, "ten buses and the lateral");
+        assert!(s.blocks() < 11 * 11 / 2, "{}", s.blocks());
+    }
+
+    /// A pivot block that only pivoting between blocks could handle is refused (the network
+    /// then falls back to dense LU with partial pivoting).
+    #[test]
+    fn refuses_a_matrix_that_needs_pivoting_between_blocks() {
+        // No two consecutive nodes are coupled: four one-node blocks, every diagonal zero.
+        let swap = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
+        assert!(BlockLu::factorize(4, &swap).is_err());
+        assert!(DenseLu::factorize(4, &swap).is_ok());
+        // Inside a block, pivoting handles it.
+        let m = [0.0, 1.0, 0.5, 1.0, 0.0, 0.5, 0.5, 0.5, 3.0];
+        assert!(BlockLu::factorize(3, &m).is_ok());
+    }
+}
