@@ -1,10 +1,11 @@
 //! Plant benchmarks (issue 3 target: `smib`, 10 s at 50 us with the IT2 controller, at least
 //! 100 times faster than real time in process). Prints the real-time factor of a 10 s run per
-//! controller, then criterion figures for one step of each stage.
+//! controller and placement, the controller thread's hand-over cost, then criterion figures for
+//! one step of each stage.
 //!
 //! The IEEE 34-bus feeder (issue 6 target: `ieee34_dfig` at 50 us at least 20 times faster than
-//! real time): the feeder alone, and how the cost of a network step grows with its nodes (a
-//! radial chain of coupled three-phase pi sections).
+//! real time): `ieee34_dfig` 10 s runs, the feeder alone, and how the cost of a network step
+//! grows with its nodes (a radial chain of coupled three-phase pi sections).
 //!
 //! Run: `cargo bench --bench plant`; add `--features profiling` for the per-stage breakdown.
 
@@ -21,11 +22,13 @@ fn controller(file: &str) -> DqController {
     DqController::from_params(map).unwrap()
 }
 
-fn real_time_factors() {
-    let system = System::load_named("smib", Path::new(".")).unwrap();
-    let text = "name: bench\nsystem: smib\nduration_s: 10.0\nevents:\n  - {at_s: 5.0, fault: fault_3ph, on: true}\n  - {at_s: 5.08, fault: fault_3ph, on: false}\n";
-    let scenario = Scenario::from_yaml_str(text, Path::new("bench")).unwrap();
-    for file in ["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"] {
+/// Real-time factor of a 10 s run with a fault from 5 s to 5.08 s, per controller file and
+/// placement; the per-stage breakdown with `--features profiling`.
+fn real_time_factors(system_name: &str, controllers: &[&str]) {
+    let system = System::load_named(system_name, Path::new(".")).unwrap();
+    let text = format!("name: bench\nsystem: {system_name}\nduration_s: 10.0\nevents:\n  - {{at_s: 5.0, fault: fault_3ph, on: true}}\n  - {{at_s: 5.08, fault: fault_3ph, on: false}}\n");
+    let scenario = Scenario::from_yaml_str(&text, Path::new("bench")).unwrap();
+    for file in controllers {
         for placement in [ControllerPlacement::SameThread, ControllerPlacement::OwnThread] {
             let mut c = controller(file);
             t2grid::profiling::take();
@@ -38,7 +41,7 @@ fn real_time_factors() {
                 ControllerPlacement::OwnThread => "controller on its own thread",
             };
             println!(
-                "smib 10 s at 50 us with {file}, {where_}: {wall:.3} s wall, {:.1}x faster than real time, {:.2} us per step",
+                "{system_name} 10 s at 50 us with {file}, {where_}: {wall:.3} s wall, {:.1}x faster than real time, {:.2} us per step",
                 10.0 / wall,
                 wall / 200_000.0 * 1e6
             );
@@ -56,6 +59,25 @@ fn real_time_factors() {
             }
         }
     }
+}
+
+/// The hand-over of a sample to a controller on its own thread and back, with a PI (whose own
+/// work is a few ns): what the own-thread placement pays per sample. It is the machine's
+/// core-to-core round trip plus the mailbox's bookkeeping.
+fn hand_over_round_trip() {
+    use t2grid::sim::ControlLink;
+    let mut c = controller("ch3_rt_pi.yaml");
+    let samples = 200_000;
+    let wall = sim::with_controller_thread(&mut c, |link| {
+        link.initialize(Dq { d: 0.0, q: 0.0 })?;
+        let start = std::time::Instant::now();
+        for k in 0..samples {
+            black_box(link.exchange(k, k as f64 * 1e-4, Dq { d: 1e-3, q: -1e-3 }, 1e-4)?);
+        }
+        Ok(start.elapsed().as_secs_f64())
+    })
+    .unwrap();
+    println!("controller hand-over to its own thread and back (PI): {:.0} ns a sample", wall / samples as f64 * 1e9);
 }
 
 fn feeder_real_time_factor() {
@@ -114,7 +136,9 @@ fn chain_step_us(sections: usize) -> f64 {
 }
 
 fn plant(c: &mut Criterion) {
-    real_time_factors();
+    real_time_factors("smib", &["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"]);
+    hand_over_round_trip();
+    real_time_factors("ieee34_dfig", &["ch4_pi.yaml", "ch4_it2flc.yaml"]);
     feeder_real_time_factor();
     for sections in [5, 10, 20, 40, 80] {
         println!(
