@@ -9,6 +9,15 @@
 //! 3x3 products a step instead of three.
 //! Shunt: `i = C dv/dt`, `i_n = G v_n + h_n`, `G = 2C/dt`, `h_{n+1} = -(G v_n + i_n)`, one
 //! product `G v_n` a step.
+//!
+//! Each component is a bank of elements stepped together ([`CoupledRl::push`]): a feeder's
+//! lines are one component, one virtual call a stage. The elements' matrices and state are
+//! stored lane-major, [`LANES`] elements side by side, every element padded to three ports with
+//! zeros, so that the products run as straight loops over the lanes that the compiler
+//! vectorizes (four lanes wide on a CPU with AVX2, detected at run time; no FMA, so the same
+//! roundings); only gathering the port voltages and scattering the history currents go
+//! terminal by terminal. The padding adds exact zeros: a bank steps each element as it would
+//! alone (tested).
 
 // Small dense matrices read clearer with indices.
 #![allow(clippy::needless_range_loop)]
@@ -17,12 +26,31 @@ use super::any_component;
 use crate::plant::error::{check, PlantError};
 use crate::plant::network::{
     Component, DenseInverse, InitContext, LinearSolver, NodeId, Rhs, Solution, Stamper, StepContext, SwitchState,
+    GROUND,
 };
 
 /// Most ports of one element (three phases).
 pub const MAX_PORTS: usize = 3;
 
+/// Elements side by side in the lane-major state.
+const LANES: usize = 4;
+
 type Mat = [f64; MAX_PORTS * MAX_PORTS];
+
+/// One entry of [`LANES`] elements.
+type Lanes = [f64; LANES];
+
+/// `y = m x` in every lane.
+#[inline(always)]
+fn mat_lanes(m: &[Lanes; 9], x: &[Lanes; MAX_PORTS]) -> [Lanes; MAX_PORTS] {
+    let mut y = [[0.0; LANES]; MAX_PORTS];
+    for p in 0..MAX_PORTS {
+        for l in 0..LANES {
+            y[p][l] = m[p * 3][l] * x[0][l] + m[p * 3 + 1][l] * x[1][l] + m[p * 3 + 2][l] * x[2][l];
+        }
+    }
+    y
+}
 
 /// Invert the leading `k x k` block of `m`; `None` if singular.
 fn invert(k: usize, m: &Mat) -> Option<Mat> {
@@ -39,59 +67,89 @@ fn to_mat(k: usize, v: &[f64], name: &str, what: &str) -> Result<Mat, PlantError
     Ok(m)
 }
 
-#[inline(always)]
-fn mat_vec(k: usize, m: &Mat, x: &[f64; MAX_PORTS]) -> [f64; MAX_PORTS] {
-    // The two sizes of every feeder element, unrolled: this runs for every branch every step.
-    match k {
-        1 => [m[0] * x[0], 0.0, 0.0],
-        3 => [
-            m[0] * x[0] + m[1] * x[1] + m[2] * x[2],
-            m[3] * x[0] + m[4] * x[1] + m[5] * x[2],
-            m[6] * x[0] + m[7] * x[1] + m[8] * x[2],
-        ],
-        _ => {
-            let mut y = [0.0; MAX_PORTS];
-            for (r, yr) in y.iter_mut().enumerate().take(k) {
-                *yr = (0..k).map(|c| m[r * k + c] * x[c]).sum();
-            }
-            y
+/// The `k x k` matrix `m`, padded to 3x3 with zeros, into lane `lane` of `out`.
+fn set_lane(out: &mut [Lanes; 9], lane: usize, k: usize, m: &Mat) {
+    for r in 0..MAX_PORTS {
+        for c in 0..MAX_PORTS {
+            out[r * 3 + c][lane] = if r < k && c < k { m[r * k + c] } else { 0.0 };
         }
     }
 }
 
-fn flat_terms(ports: &[Vec<(NodeId, f64)>]) -> Vec<(usize, NodeId, f64)> {
-    let mut terms = Vec::new();
-    for (p, port) in ports.iter().enumerate() {
-        terms.extend(port.iter().filter(|(n, _)| n.index().is_some()).map(|&(n, c)| (p, n, c)));
-    }
-    terms
+/// Element `e`'s chunk and lane.
+fn lane(e: usize) -> (usize, usize) {
+    (e / LANES, e % LANES)
 }
 
-/// A coupled series R-L multiport (see the module docs).
+/// One terminal of a bank's element: a port's node (not ground) and its coefficient, and the
+/// port's place in the flattened lane-major port vectors ([`slot`]).
+#[derive(Debug, Clone, Copy)]
+struct Terminal {
+    slot: usize,
+    node: NodeId,
+    c: f64,
+}
+
+/// The place of `element`'s port `port` in a bank's port vectors (`Vec<[Lanes; 3]>`, one entry
+/// a chunk) flattened.
+fn slot(element: usize, port: usize) -> usize {
+    let (c, l) = lane(element);
+    (c * MAX_PORTS + port) * LANES + l
+}
+
+/// One series element: its description and the matrices the step does not read.
 #[derive(Debug, Clone)]
-pub struct CoupledRl {
+struct RlElement {
     name: String,
     k: usize,
     ports: Vec<Vec<(NodeId, f64)>>,
-    /// The ports' terms flattened for the step: (port, node, coefficient), ground left out.
-    terms: Vec<(usize, NodeId, f64)>,
     r_ohm: Mat,
     l_h: Mat,
     g: Mat,
-    /// `G (2L/dt - R)`: the history's factor on the current.
-    g_k: Mat,
     /// Opted into the network's inductor damping ([`CoupledRl::damped`]).
     damped: bool,
     /// The damping conductance matrix `(dt / 2 alpha) L^-1` across the ports (0 without).
     g_damping: Mat,
-    u: [f64; MAX_PORTS],
-    i: [f64; MAX_PORTS],
-    h: [f64; MAX_PORTS],
+    initial_u: [f64; MAX_PORTS],
+    initial_i: [f64; MAX_PORTS],
+}
+
+/// The step state of [`LANES`] series elements (their port voltages and history currents, which
+/// the terminals read and write, are kept apart in [`CoupledRl`]).
+#[derive(Debug, Clone, Default)]
+struct RlChunk {
+    g: [Lanes; 9],
+    /// `G (2L/dt - R)`: the history's factor on the current.
+    g_k: [Lanes; 9],
+    i: [Lanes; MAX_PORTS],
+}
+
+/// A bank of coupled series R-L multiports (see the module docs).
+#[derive(Debug, Clone)]
+pub struct CoupledRl {
+    name: String,
+    elements: Vec<RlElement>,
+    /// Every element's terminals, element after element, port after port.
+    terminals: Vec<Terminal>,
+    chunks: Vec<RlChunk>,
+    /// Port voltages and history currents, a chunk an entry.
+    u: Vec<[Lanes; MAX_PORTS]>,
+    h: Vec<[Lanes; MAX_PORTS]>,
+}
+
+fn rl_terminals(element: usize, ports: &[Vec<(NodeId, f64)>]) -> impl Iterator<Item = Terminal> + '_ {
+    ports.iter().enumerate().flat_map(move |(port, terms)| {
+        terms.iter().filter(|(n, _)| *n != GROUND).map(move |&(node, c)| Terminal {
+            slot: slot(element, port),
+            node,
+            c,
+        })
+    })
 }
 
 impl CoupledRl {
-    /// Ports `ports` (each `sum c v`), resistance and inductance matrices (`k x k`, row-major),
-    /// initially without current.
+    /// A bank of one element: ports `ports` (each `sum c v`), resistance and inductance matrices
+    /// (`k x k`, row-major), initially without current.
     pub fn new(
         name: impl Into<String>,
         ports: Vec<Vec<(NodeId, f64)>>,
@@ -103,60 +161,69 @@ impl CoupledRl {
         let r_ohm = to_mat(k, r_ohm, &name, "r_ohm")?;
         let l_h = to_mat(k, l_h, &name, "l_h")?;
         check((0..k).all(|p| l_h[p * k + p] > 0.0), &name, "l_h", l_h[0], "positive self inductances [H]")?;
+        let terminals = rl_terminals(0, &ports).collect();
         let zero = [0.0; MAX_PORTS];
-        Ok(Self {
-            name,
+        let element = RlElement {
+            name: name.clone(),
             k,
-            terms: flat_terms(&ports),
             ports,
             r_ohm,
             l_h,
             g: [0.0; 9],
-            g_k: [0.0; 9],
             damped: false,
             g_damping: [0.0; 9],
-            u: zero,
-            i: zero,
-            h: zero,
-        })
+            initial_u: zero,
+            initial_i: zero,
+        };
+        Ok(Self { name, elements: vec![element], terminals, chunks: Vec::new(), u: Vec::new(), h: Vec::new() })
     }
 
-    /// Take the network's inductor damping (Dommel's parallel resistor, here the matrix
-    /// `(dt / 2 alpha) L^-1` across the ports) when the network asks for it: for a branch at a
-    /// node joined only by inductances (a machine's terminals). Lines in a feeder, whose nodes
-    /// carry charging capacitance, stay undamped and exact.
-    pub fn damped(mut self) -> Self {
-        self.damped = true;
-        self
-    }
-
-    /// Start at `t = 0` with port voltages `u_v` and port currents `i_a`.
-    pub fn with_initial(mut self, u_v: &[f64], i_a: &[f64]) -> Self {
-        self.u[..self.k].copy_from_slice(&u_v[..self.k]);
-        self.i[..self.k].copy_from_slice(&i_a[..self.k]);
-        self
-    }
-
-    /// Port currents after the last step [A] (from the positive-coefficient nodes of a port to
-    /// its negative ones: for a transformer, into its low-voltage terminal).
-    pub fn currents(&self) -> &[f64] {
-        &self.i[..self.k]
-    }
-
-    /// New port coefficients (a tap change); the caller refactorizes the network. The history
-    /// is kept: the tap change is a discontinuity of the circuit as it is of the device.
-    pub fn set_ports(&mut self, ports: Vec<Vec<(NodeId, f64)>>) {
-        debug_assert_eq!(ports.len(), self.k);
-        self.terms = flat_terms(&ports);
-        self.ports = ports;
-    }
-
-    /// The next step's history from this step's `G u` and current.
-    fn history(&mut self, gu: &[f64; MAX_PORTS]) {
-        let gki = mat_vec(self.k, &self.g_k, &self.i);
-        for p in 0..self.k {
-            self.h[p] = gu[p] + gki[p];
+    /// Append the elements of `other` (before the network is built); returns the index of its
+    /// first element in this bank.
+    pub fn push(&mut self, other: CoupledRl) -> usize {
+        let first = self.elements.len();
+        for (e, element) in other.elements.into_iter().enumerate() {
+            self.terminals.extend(rl_terminals(first + e, &element.ports));
+            self.elements.push(element);
         }
+        first
+    }
+
+    /// The last element takes the network's inductor damping (Dommel's parallel resistor, here
+    /// the matrix `(dt / 2 alpha) L^-1` across the ports) when the network asks for it: for a
+    /// branch at a node joined only by inductances (a machine's terminals). Lines in a feeder,
+    /// whose nodes carry charging capacitance, stay undamped and exact.
+    pub fn damped(mut self) -> Self {
+        if let Some(e) = self.elements.last_mut() {
+            e.damped = true;
+        }
+        self
+    }
+
+    /// The last element starts at `t = 0` with port voltages `u_v` and port currents `i_a`.
+    pub fn with_initial(mut self, u_v: &[f64], i_a: &[f64]) -> Self {
+        if let Some(e) = self.elements.last_mut() {
+            e.initial_u[..e.k].copy_from_slice(&u_v[..e.k]);
+            e.initial_i[..e.k].copy_from_slice(&i_a[..e.k]);
+        }
+        self
+    }
+
+    /// Port currents of `element` after the last step [A] (from the positive-coefficient nodes
+    /// of a port to its negative ones: for a transformer, into its low-voltage terminal); 0 for
+    /// the ports an element does not have.
+    pub fn currents(&self, element: usize) -> [f64; MAX_PORTS] {
+        let (c, l) = lane(element);
+        self.chunks[c].i.map(|port| port[l])
+    }
+
+    /// New port coefficients of `element` (a tap change); the caller refactorizes the network.
+    /// The history is kept: the tap change is a discontinuity of the circuit as it is of the
+    /// device.
+    pub fn set_ports(&mut self, element: usize, ports: Vec<Vec<(NodeId, f64)>>) {
+        debug_assert_eq!(ports.len(), self.elements[element].k);
+        self.elements[element].ports = ports;
+        self.terminals = self.elements.iter().enumerate().flat_map(|(e, el)| rl_terminals(e, &el.ports)).collect();
     }
 }
 
@@ -165,102 +232,188 @@ impl Component for CoupledRl {
         &self.name
     }
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
-        let k = self.k;
-        let (mut z, mut k_minus_r) = ([0.0; 9], [0.0; 9]);
-        for e in 0..k * k {
-            z[e] = self.r_ohm[e] + 2.0 * self.l_h[e] / ctx.dt_s;
-            k_minus_r[e] = 2.0 * self.l_h[e] / ctx.dt_s - self.r_ohm[e];
-        }
-        if let (true, Some(alpha)) = (self.damped, ctx.inductor_damping) {
-            let l_inv = invert(k, &self.l_h).ok_or_else(|| {
-                crate::plant::error::check(false, &self.name, "l_h", self.l_h[0], "an invertible matrix").unwrap_err()
+        let n = self.elements.len().div_ceil(LANES);
+        self.chunks = vec![RlChunk::default(); n];
+        (self.u, self.h) = (vec![[[0.0; LANES]; MAX_PORTS]; n], vec![[[0.0; LANES]; MAX_PORTS]; n]);
+        for (e, el) in self.elements.iter_mut().enumerate() {
+            let k = el.k;
+            let (mut z, mut k_minus_r) = ([0.0; 9], [0.0; 9]);
+            for x in 0..k * k {
+                z[x] = el.r_ohm[x] + 2.0 * el.l_h[x] / ctx.dt_s;
+                k_minus_r[x] = 2.0 * el.l_h[x] / ctx.dt_s - el.r_ohm[x];
+            }
+            if let (true, Some(alpha)) = (el.damped, ctx.inductor_damping) {
+                let l_inv = invert(k, &el.l_h)
+                    .ok_or_else(|| check(false, &el.name, "l_h", el.l_h[0], "an invertible matrix").unwrap_err())?;
+                for x in 0..k * k {
+                    el.g_damping[x] = ctx.dt_s / (2.0 * alpha) * l_inv[x];
+                }
+            }
+            el.g = invert(k, &z).ok_or_else(|| {
+                check(false, &el.name, "r_ohm + 2 l_h / dt", z[0], "an invertible matrix").unwrap_err()
             })?;
-            for e in 0..k * k {
-                self.g_damping[e] = ctx.dt_s / (2.0 * alpha) * l_inv[e];
+            let mut g_k = [0.0; 9];
+            for r in 0..k {
+                for c in 0..k {
+                    g_k[r * k + c] = (0..k).map(|j| el.g[r * k + j] * k_minus_r[j * k + c]).sum();
+                }
+            }
+            let (c, l) = lane(e);
+            let chunk = &mut self.chunks[c];
+            set_lane(&mut chunk.g, l, k, &el.g);
+            set_lane(&mut chunk.g_k, l, k, &g_k);
+            for p in 0..MAX_PORTS {
+                (self.u[c][p][l], chunk.i[p][l]) = (el.initial_u[p], el.initial_i[p]);
             }
         }
-        self.g = invert(k, &z).ok_or_else(|| {
-            crate::plant::error::check(false, &self.name, "r_ohm + 2 l_h / dt", z[0], "an invertible matrix")
-                .unwrap_err()
-        })?;
-        for r in 0..k {
-            for c in 0..k {
-                self.g_k[r * k + c] = (0..k).map(|j| self.g[r * k + j] * k_minus_r[j * k + c]).sum();
+        for ((chunk, u), h) in self.chunks.iter().zip(&self.u).zip(&mut self.h) {
+            let (gu, gki) = (mat_lanes(&chunk.g, u), mat_lanes(&chunk.g_k, &chunk.i));
+            for p in 0..MAX_PORTS {
+                for l in 0..LANES {
+                    h[p][l] = gu[p][l] + gki[p][l];
+                }
             }
         }
-        self.history(&mat_vec(k, &self.g, &self.u));
         Ok(())
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
-        let k = self.k;
-        for (p, port_p) in self.ports.iter().enumerate() {
-            for (q, port_q) in self.ports.iter().enumerate() {
-                let g = self.g[p * k + q] + self.g_damping[p * k + q];
-                for &(a, ca) in port_p {
-                    for &(b, cb) in port_q {
-                        st.entry(a, b, ca * g * cb);
+        for el in &self.elements {
+            let k = el.k;
+            for (p, port_p) in el.ports.iter().enumerate() {
+                for (q, port_q) in el.ports.iter().enumerate() {
+                    let g = el.g[p * k + q] + el.g_damping[p * k + q];
+                    for &(a, ca) in port_p {
+                        for &(b, cb) in port_q {
+                            st.entry(a, b, ca * g * cb);
+                        }
                     }
                 }
             }
         }
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
-        for &(p, node, c) in &self.terms {
-            rhs.current(node, crate::plant::network::GROUND, c * self.h[p]);
+        let h = self.h.as_flattened().as_flattened();
+        for t in &self.terminals {
+            rhs.current(t.node, GROUND, t.c * h[t.slot]);
         }
     }
     fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
-        self.u = [0.0; MAX_PORTS];
-        for &(p, node, c) in &self.terms {
-            self.u[p] += c * sol.v(node);
+        let u = self.u.as_flattened_mut().as_flattened_mut();
+        u.fill(0.0);
+        for t in &self.terminals {
+            u[t.slot] += t.c * sol.v(t.node);
         }
-        let gu = mat_vec(self.k, &self.g, &self.u);
-        for p in 0..self.k {
-            self.i[p] = gu[p] + self.h[p];
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has just reported AVX2.
+            unsafe { rl_step_avx2(&mut self.chunks, &self.u, &mut self.h) };
+            return;
         }
-        self.history(&gu);
+        rl_step(&mut self.chunks, &self.u, &mut self.h);
     }
     any_component!();
 }
 
-/// Coupled shunt capacitance from up to three nodes to ground.
+/// Currents and next histories of every series element from its port voltages `u`.
+#[inline(always)]
+fn rl_step(chunks: &mut [RlChunk], u: &[[Lanes; MAX_PORTS]], h: &mut [[Lanes; MAX_PORTS]]) {
+    for ((chunk, u), h) in chunks.iter_mut().zip(u).zip(h) {
+        let gu = mat_lanes(&chunk.g, u);
+        for p in 0..MAX_PORTS {
+            for l in 0..LANES {
+                chunk.i[p][l] = gu[p][l] + h[p][l];
+            }
+        }
+        let gki = mat_lanes(&chunk.g_k, &chunk.i);
+        for p in 0..MAX_PORTS {
+            for l in 0..LANES {
+                h[p][l] = gu[p][l] + gki[p][l];
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn rl_step_avx2(chunks: &mut [RlChunk], u: &[[Lanes; MAX_PORTS]], h: &mut [[Lanes; MAX_PORTS]]) {
+    rl_step(chunks, u, h)
+}
+
+/// One shunt element.
 #[derive(Debug, Clone)]
-pub struct CoupledShunt {
-    name: String,
+struct ShuntElement {
     k: usize,
     nodes: [NodeId; MAX_PORTS],
     c_f: Mat,
     g: Mat,
-    v: [f64; MAX_PORTS],
-    i: [f64; MAX_PORTS],
-    h: [f64; MAX_PORTS],
+    initial_v: [f64; MAX_PORTS],
+    initial_i: [f64; MAX_PORTS],
+}
+
+/// The step state of [`LANES`] shunt elements (voltages and history currents apart, as for
+/// [`RlChunk`]).
+#[derive(Debug, Clone, Default)]
+struct ShuntChunk {
+    g: [Lanes; 9],
+    i: [Lanes; MAX_PORTS],
+}
+
+/// A bank of coupled shunt capacitances, each from up to three nodes to ground.
+#[derive(Debug, Clone)]
+pub struct CoupledShunt {
+    name: String,
+    elements: Vec<ShuntElement>,
+    /// Every element's nodes but ground (the coefficient is 1).
+    terminals: Vec<Terminal>,
+    chunks: Vec<ShuntChunk>,
+    /// Node voltages and history currents, a chunk an entry.
+    v: Vec<[Lanes; MAX_PORTS]>,
+    h: Vec<[Lanes; MAX_PORTS]>,
+}
+
+fn shunt_terminals(element: usize, nodes: &[NodeId]) -> impl Iterator<Item = Terminal> + '_ {
+    nodes.iter().enumerate().filter(|(_, n)| **n != GROUND).map(move |(port, &node)| Terminal {
+        slot: slot(element, port),
+        node,
+        c: 1.0,
+    })
 }
 
 impl CoupledShunt {
-    /// Capacitance matrix `c_f` (`k x k`, row-major) from `nodes` to ground, uncharged.
+    /// A bank of one element: capacitance matrix `c_f` (`k x k`, row-major) from `nodes` to
+    /// ground, uncharged.
     pub fn new(name: impl Into<String>, nodes: &[NodeId], c_f: &[f64]) -> Result<Self, PlantError> {
         let name = name.into();
         let k = nodes.len();
         let c_f = to_mat(k, c_f, &name, "c_f")?;
         check((0..k).all(|p| c_f[p * k + p] > 0.0), &name, "c_f", c_f[0], "positive self capacitances [F]")?;
-        let mut n = [crate::plant::network::GROUND; MAX_PORTS];
+        let mut n = [GROUND; MAX_PORTS];
         n[..k].copy_from_slice(nodes);
+        let terminals = shunt_terminals(0, nodes).collect();
         let zero = [0.0; MAX_PORTS];
-        Ok(Self { name, k, nodes: n, c_f, g: [0.0; 9], v: zero, i: zero, h: zero })
+        let element = ShuntElement { k, nodes: n, c_f, g: [0.0; 9], initial_v: zero, initial_i: zero };
+        Ok(Self { name, elements: vec![element], terminals, chunks: Vec::new(), v: Vec::new(), h: Vec::new() })
     }
 
-    /// Start at `t = 0` with node voltages `v_v` and currents `i_a` into the capacitance.
-    pub fn with_initial(mut self, v_v: &[f64], i_a: &[f64]) -> Self {
-        self.v[..self.k].copy_from_slice(&v_v[..self.k]);
-        self.i[..self.k].copy_from_slice(&i_a[..self.k]);
-        self
-    }
-
-    /// The next step's history from this step's `G v` and current.
-    fn history(&mut self, gv: &[f64; MAX_PORTS]) {
-        for p in 0..self.k {
-            self.h[p] = -(gv[p] + self.i[p]);
+    /// Append the elements of `other` (before the network is built); returns the index of its
+    /// first element in this bank.
+    pub fn push(&mut self, other: CoupledShunt) -> usize {
+        let first = self.elements.len();
+        for (e, element) in other.elements.into_iter().enumerate() {
+            self.terminals.extend(shunt_terminals(first + e, &element.nodes[..element.k]));
+            self.elements.push(element);
         }
+        first
+    }
+
+    /// The last element starts at `t = 0` with node voltages `v_v` and currents `i_a` into the
+    /// capacitance.
+    pub fn with_initial(mut self, v_v: &[f64], i_a: &[f64]) -> Self {
+        if let Some(e) = self.elements.last_mut() {
+            e.initial_v[..e.k].copy_from_slice(&v_v[..e.k]);
+            e.initial_i[..e.k].copy_from_slice(&i_a[..e.k]);
+        }
+        self
     }
 }
 
@@ -269,36 +422,79 @@ impl Component for CoupledShunt {
         &self.name
     }
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
-        for e in 0..self.k * self.k {
-            self.g[e] = 2.0 * self.c_f[e] / ctx.dt_s;
+        let n = self.elements.len().div_ceil(LANES);
+        self.chunks = vec![ShuntChunk::default(); n];
+        (self.v, self.h) = (vec![[[0.0; LANES]; MAX_PORTS]; n], vec![[[0.0; LANES]; MAX_PORTS]; n]);
+        for (e, el) in self.elements.iter_mut().enumerate() {
+            for x in 0..el.k * el.k {
+                el.g[x] = 2.0 * el.c_f[x] / ctx.dt_s;
+            }
+            let (c, l) = lane(e);
+            set_lane(&mut self.chunks[c].g, l, el.k, &el.g);
+            for p in 0..MAX_PORTS {
+                (self.v[c][p][l], self.chunks[c].i[p][l]) = (el.initial_v[p], el.initial_i[p]);
+            }
         }
-        self.history(&mat_vec(self.k, &self.g, &self.v));
+        for ((chunk, v), h) in self.chunks.iter().zip(&self.v).zip(&mut self.h) {
+            let gv = mat_lanes(&chunk.g, v);
+            for p in 0..MAX_PORTS {
+                for l in 0..LANES {
+                    h[p][l] = -(gv[p][l] + chunk.i[p][l]);
+                }
+            }
+        }
         Ok(())
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
-        let k = self.k;
-        for p in 0..k {
-            for q in 0..k {
-                st.entry(self.nodes[p], self.nodes[q], self.g[p * k + q]);
+        for el in &self.elements {
+            let k = el.k;
+            for p in 0..k {
+                for q in 0..k {
+                    st.entry(el.nodes[p], el.nodes[q], el.g[p * k + q]);
+                }
             }
         }
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
-        for p in 0..self.k {
-            rhs.current(self.nodes[p], crate::plant::network::GROUND, self.h[p]);
+        let h = self.h.as_flattened().as_flattened();
+        for t in &self.terminals {
+            rhs.current(t.node, GROUND, h[t.slot]);
         }
     }
     fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
-        for p in 0..self.k {
-            self.v[p] = sol.v(self.nodes[p]);
+        let v = self.v.as_flattened_mut().as_flattened_mut();
+        for t in &self.terminals {
+            v[t.slot] = sol.v(t.node);
         }
-        let gv = mat_vec(self.k, &self.g, &self.v);
-        for p in 0..self.k {
-            self.i[p] = gv[p] + self.h[p];
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has just reported AVX2.
+            unsafe { shunt_step_avx2(&mut self.chunks, &self.v, &mut self.h) };
+            return;
         }
-        self.history(&gv);
+        shunt_step(&mut self.chunks, &self.v, &mut self.h);
     }
     any_component!();
+}
+
+/// Currents and next histories of every shunt element from its node voltages `v`.
+#[inline(always)]
+fn shunt_step(chunks: &mut [ShuntChunk], v: &[[Lanes; MAX_PORTS]], h: &mut [[Lanes; MAX_PORTS]]) {
+    for ((chunk, v), h) in chunks.iter_mut().zip(v).zip(h) {
+        let gv = mat_lanes(&chunk.g, v);
+        for p in 0..MAX_PORTS {
+            for l in 0..LANES {
+                chunk.i[p][l] = gv[p][l] + h[p][l];
+                h[p][l] = -(gv[p][l] + chunk.i[p][l]);
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn shunt_step_avx2(chunks: &mut [ShuntChunk], v: &[[Lanes; MAX_PORTS]], h: &mut [[Lanes; MAX_PORTS]]) {
+    shunt_step(chunks, v, h)
 }
 
 #[cfg(test)]
@@ -329,6 +525,92 @@ mod tests {
         for (x, y) in a.iter().zip(&c) {
             assert!((x - y).abs() < 1e-9, "{x} vs {y}");
         }
+    }
+
+    /// Six elements of one, two and three ports (more than a chunk of lanes) stepped as one bank
+    /// give the node voltages and currents of six separate components, bit for bit.
+    #[test]
+    fn a_bank_steps_each_element_as_it_would_alone() {
+        let run = |banked: bool| {
+            let mut b = NetworkBuilder::new();
+            let src = b.bus3("src");
+            let emf = |p: usize| Waveform::Cosine { amplitude_v: 100.0, frequency_hz: 60.0, phase_rad: 2.1 * p as f64 };
+            for (p, &n) in src.iter().enumerate() {
+                b.add(VoltageSource::new(format!("e{p}"), n, GROUND, emf(p), 0.5, 1e-3).unwrap());
+            }
+            let r = [0.3, 0.1, 0.1, 0.1, 0.3, 0.1, 0.1, 0.1, 0.3];
+            let l = [2e-3, 0.8e-3, 0.7e-3, 0.8e-3, 2e-3, 0.8e-3, 0.7e-3, 0.8e-3, 2e-3];
+            let c = [10e-6, -2e-6, -1e-6, -2e-6, 10e-6, -2e-6, -1e-6, -2e-6, 10e-6];
+            let (mut lines, mut shunts, mut handles) = (Vec::new(), Vec::new(), Vec::new());
+            let mut ends = Vec::new();
+            for (e, k) in [3, 1, 2, 3, 1, 3].into_iter().enumerate() {
+                let end: Vec<NodeId> = (0..k).map(|p| b.node(format!("{e}.{p}"))).collect();
+                let ports = (0..k).map(|p| vec![(src[p], 1.0), (end[p], -1.0)]).collect();
+                let sub = |m: &[f64]| (0..k * k).map(|x| m[x / k * 3 + x % k]).collect::<Vec<_>>();
+                lines.push(CoupledRl::new(format!("l{e}"), ports, &sub(&r), &sub(&l)).unwrap());
+                shunts.push(CoupledShunt::new(format!("c{e}"), &end, &sub(&c)).unwrap());
+                for (p, &n) in end.iter().enumerate() {
+                    b.add(crate::plant::components::Resistor::new(format!("r{e}.{p}"), n, GROUND, 50.0).unwrap());
+                }
+                ends.push(end);
+            }
+            if banked {
+                let (mut lines, mut shunts) = (lines.into_iter(), shunts.into_iter());
+                let mut bank = lines.next().unwrap();
+                lines.for_each(|l| assert!(bank.push(l) > 0));
+                let mut shunt_bank = shunts.next().unwrap();
+                shunts.for_each(|s| assert!(shunt_bank.push(s) > 0));
+                let h = b.add(bank);
+                b.add(shunt_bank);
+                handles.extend((0..6).map(|e| (h, e)));
+            } else {
+                // In the bank's order: the lines' injections are added before the shunts'.
+                handles.extend(lines.into_iter().map(|line| (b.add(line), 0)));
+                for shunt in shunts {
+                    b.add(shunt);
+                }
+            }
+            let mut net = b.build(50e-6).unwrap();
+            let mut out = Vec::new();
+            for _ in 0..500 {
+                net.step().unwrap();
+                out.extend(ends.iter().flatten().map(|&n| net.voltage(n).to_bits()));
+                out.extend(handles.iter().flat_map(|&(h, e)| net.get(h).currents(e)).map(f64::to_bits));
+            }
+            out
+        };
+        assert_eq!(run(true), run(false));
+    }
+
+    /// The AVX2 kernels round as the portable ones, bit for bit.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_kernels_are_bit_identical_to_the_portable_ones() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let x = |k: usize| ((k as f64) * 0.7316).sin() * 10f64.powi((k % 7) as i32 - 3);
+        let lanes =
+            |o: usize| std::array::from_fn::<Lanes, MAX_PORTS, _>(|p| std::array::from_fn(|l| x(o + 4 * p + l)));
+        let mats = |o: usize| std::array::from_fn::<Lanes, 9, _>(|m| std::array::from_fn(|l| x(o + 4 * m + l)));
+        let rl: Vec<RlChunk> = (0..5).map(|c| RlChunk { g: mats(c), g_k: mats(c + 50), i: lanes(c + 90) }).collect();
+        let sh: Vec<ShuntChunk> = (0..5).map(|c| ShuntChunk { g: mats(c + 7), i: lanes(c + 30) }).collect();
+        let u: Vec<_> = (0..5).map(|c| lanes(c + 200)).collect();
+        let h: Vec<_> = (0..5).map(|c| lanes(c + 300)).collect();
+        let bits =
+            |c: &[[Lanes; MAX_PORTS]]| c.as_flattened().as_flattened().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let (mut a, mut b, mut ha, mut hb) = (rl.clone(), rl, h.clone(), h.clone());
+        rl_step(&mut a, &u, &mut ha);
+        // SAFETY: AVX2 detected above.
+        unsafe { rl_step_avx2(&mut b, &u, &mut hb) };
+        assert_eq!(bits(&ha), bits(&hb));
+        let (ia, ib): (Vec<_>, Vec<_>) = (a.iter().map(|c| c.i).collect(), b.iter().map(|c| c.i).collect());
+        assert_eq!(bits(&ia), bits(&ib));
+        let (mut a, mut b, mut ha, mut hb) = (sh.clone(), sh, h.clone(), h);
+        shunt_step(&mut a, &u, &mut ha);
+        // SAFETY: AVX2 detected above.
+        unsafe { shunt_step_avx2(&mut b, &u, &mut hb) };
+        assert_eq!(bits(&ha), bits(&hb));
     }
 
     #[test]

@@ -86,7 +86,8 @@ pub struct FeederNetwork {
     circuit: FeederCircuit,
     nodes: Vec<NodeId>,
     source: Handle<ThreePhaseSource>,
-    branches: Vec<Handle<CoupledRl>>,
+    /// Every branch, element `k` of the bank being `circuit.branches[k]`.
+    branches: Handle<CoupledRl>,
     /// One switch per load of the data (all its phases), named `load.NAME`.
     load_switches: Vec<(String, SwitchId)>,
     regulators: Vec<TapControl>,
@@ -144,7 +145,7 @@ impl FeederNetwork {
             .map(|p| (src.emf_v * Cplx::from_polar(1.0, -(p as f64) * TAU / 3.0) - v[src.nodes[p]]) / z_src)
             .collect();
         let mut branch_i: Vec<Cplx> = Vec::new();
-        let mut branches = Vec::new();
+        let mut branches: Option<CoupledRl> = None;
         for br in &circuit.branches {
             let k = br.ports.len();
             let u: Vec<Cplx> = br.ports.iter().map(|p| p.iter().map(|&(i, c)| v[i] * c).sum()).collect();
@@ -157,8 +158,17 @@ impl FeederNetwork {
             let i: Vec<f64> = i_phasor.iter().copied().map(at_zero).collect();
             let u0: Vec<f64> = u.iter().copied().map(at_zero).collect();
             let ports = br.ports.iter().map(map).collect();
-            branches.push(b.add(CoupledRl::new(&br.name, ports, &br.r_ohm, &br.l_h)?.with_initial(&u0, &i)));
+            let branch = CoupledRl::new(&br.name, ports, &br.r_ohm, &br.l_h)?.with_initial(&u0, &i);
+            match &mut branches {
+                Some(bank) => {
+                    bank.push(branch);
+                }
+                None => branches = Some(branch),
+            }
         }
+        let branches =
+            b.add(branches.ok_or_else(|| PlantError::new(PlantErrorKind::Feeder("the circuit has no lines".into())))?);
+        let mut shunts: Option<CoupledShunt> = None;
         for s in &circuit.shunts {
             let k = s.nodes.len();
             let v0: Vec<f64> = s.nodes.iter().map(|&i| at_zero(v[i])).collect();
@@ -166,7 +176,16 @@ impl FeederNetwork {
                 .map(|p| at_zero((0..k).map(|q| Cplx::new(0.0, w * s.c_f[p * k + q]) * v[s.nodes[q]]).sum()))
                 .collect();
             let n: Vec<NodeId> = s.nodes.iter().map(|&i| nodes[i]).collect();
-            b.add(CoupledShunt::new(&s.name, &n, &s.c_f)?.with_initial(&v0, &i0));
+            let shunt = CoupledShunt::new(&s.name, &n, &s.c_f)?.with_initial(&v0, &i0);
+            match &mut shunts {
+                Some(bank) => {
+                    bank.push(shunt);
+                }
+                None => shunts = Some(shunt),
+            }
+        }
+        if let Some(bank) = shunts {
+            b.add(bank);
         }
         let mut load_switches: Vec<(String, SwitchId)> = Vec::new();
         for (k, l) in circuit.loads.iter().enumerate() {
@@ -236,13 +255,10 @@ impl FeederNetwork {
     pub fn after_step(&mut self, net: &mut Network) -> bool {
         let t = net.time_s();
         self.voltages.push(t, self.nodes.iter().map(|&n| net.voltage(n)));
-        let branches = &self.branches;
-        let circuit = &self.circuit;
+        let (branches, circuit) = (net.get(self.branches), &self.circuit);
         self.regulator_currents.push(
             t,
-            self.regulators
-                .iter()
-                .map(|r| net.get(branches[circuit.transformers[r.control.transformer].branch]).currents()[0]),
+            self.regulators.iter().map(|r| branches.currents(circuit.transformers[r.control.transformer].branch)[0]),
         );
         self.source_currents.push(t, net.get(self.source).currents());
         self.steps += 1;
@@ -276,7 +292,7 @@ impl FeederNetwork {
                 let tr = &mut self.circuit.transformers[r.control.transformer];
                 tr.set_tap(r.tap, s.step_pu);
                 let ports = tr.ports().iter().map(|p| p.iter().map(|&(i, c)| (self.nodes[i], c)).collect()).collect();
-                net.get_mut(self.branches[tr.branch]).set_ports(ports);
+                net.get_mut(self.branches).set_ports(tr.branch, ports);
                 self.tap_changes.push(TapChange {
                     t_s: t,
                     regulator: r.control.name.clone(),
