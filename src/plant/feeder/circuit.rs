@@ -73,7 +73,9 @@ impl VoltageLaw {
             let i = self.vlow_pu + (i_min - self.vlow_pu) * (v_pu - self.vlow_pu) / (self.vmin_pu - self.vlow_pu);
             i / v_pu
         } else {
-            1.0 / v_pu.min(self.vmax_pu).powi(exponent)
+            // `powi` with a run-time exponent is a libm call; these are the same products.
+            let v = v_pu.min(self.vmax_pu);
+            1.0 / if exponent == 2 { v * v } else { v }
         }
     }
 }
