@@ -117,26 +117,19 @@ fn chain_step_us(sections: usize) -> f64 {
     let l = [2e-3, 0.8e-3, 0.7e-3, 0.8e-3, 2e-3, 0.8e-3, 0.7e-3, 0.8e-3, 2e-3];
     let c = [10e-9, -2e-9, -1e-9, -2e-9, 10e-9, -2e-9, -1e-9, -2e-9, 10e-9];
     // The lines and the shunts in one bank each, as the feeder has them.
-    let (mut lines, mut shunts): (Option<CoupledRl>, Option<CoupledShunt>) = (None, None);
+    let (mut lines, mut shunts) = (Vec::new(), Vec::new());
     for k in 1..=sections {
         let next = b.bus3(&k.to_string());
         let ports = (0..3).map(|p| vec![(bus[p], 1.0), (next[p], -1.0)]).collect();
-        let line = CoupledRl::new(format!("l{k}"), ports, &r, &l).unwrap();
-        let shunt = CoupledShunt::new(format!("c{k}"), &next, &c).unwrap();
-        match (&mut lines, &mut shunts) {
-            (Some(lb), Some(sb)) => {
-                lb.push(line);
-                sb.push(shunt);
-            }
-            _ => (lines, shunts) = (Some(line), Some(shunt)),
-        }
+        lines.push(CoupledRl::new(format!("l{k}"), ports, &r, &l).unwrap());
+        shunts.push(CoupledShunt::new(format!("c{k}"), &next, &c).unwrap());
         for (p, n) in next.iter().enumerate() {
             b.add(Resistor::new(format!("load{k}.{p}"), *n, GROUND, 2000.0).unwrap());
         }
         bus = next;
     }
-    b.add(lines.unwrap());
-    b.add(shunts.unwrap());
+    b.add(CoupledRl::bank(lines).unwrap());
+    b.add(CoupledShunt::bank(shunts).unwrap());
     let mut net = b.build(50e-6).unwrap();
     let steps = 20_000;
     let start = std::time::Instant::now();

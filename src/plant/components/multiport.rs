@@ -178,6 +178,14 @@ impl CoupledRl {
         Ok(Self { name, elements: vec![element], terminals, chunks: Vec::new(), u: Vec::new(), h: Vec::new() })
     }
 
+    /// All the elements of `banks`, in order, in one bank (`None` when there are none).
+    pub fn bank(banks: impl IntoIterator<Item = Self>) -> Option<Self> {
+        banks.into_iter().reduce(|mut bank, more| {
+            bank.push(more);
+            bank
+        })
+    }
+
     /// Append the elements of `other` (before the network is built); returns the index of its
     /// first element in this bank.
     pub fn push(&mut self, other: CoupledRl) -> usize {
@@ -395,6 +403,14 @@ impl CoupledShunt {
         Ok(Self { name, elements: vec![element], terminals, chunks: Vec::new(), v: Vec::new(), h: Vec::new() })
     }
 
+    /// All the elements of `banks`, in order, in one bank (`None` when there are none).
+    pub fn bank(banks: impl IntoIterator<Item = Self>) -> Option<Self> {
+        banks.into_iter().reduce(|mut bank, more| {
+            bank.push(more);
+            bank
+        })
+    }
+
     /// Append the elements of `other` (before the network is built); returns the index of its
     /// first element in this bank.
     pub fn push(&mut self, other: CoupledShunt) -> usize {
@@ -555,13 +571,8 @@ mod tests {
                 ends.push(end);
             }
             if banked {
-                let (mut lines, mut shunts) = (lines.into_iter(), shunts.into_iter());
-                let mut bank = lines.next().unwrap();
-                lines.for_each(|l| assert!(bank.push(l) > 0));
-                let mut shunt_bank = shunts.next().unwrap();
-                shunts.for_each(|s| assert!(shunt_bank.push(s) > 0));
-                let h = b.add(bank);
-                b.add(shunt_bank);
+                let h = b.add(CoupledRl::bank(lines).unwrap());
+                b.add(CoupledShunt::bank(shunts).unwrap());
                 handles.extend((0..6).map(|e| (h, e)));
             } else {
                 // In the bank's order: the lines' injections are added before the shunts'.

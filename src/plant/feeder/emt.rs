@@ -145,7 +145,7 @@ impl FeederNetwork {
             .map(|p| (src.emf_v * Cplx::from_polar(1.0, -(p as f64) * TAU / 3.0) - v[src.nodes[p]]) / z_src)
             .collect();
         let mut branch_i: Vec<Cplx> = Vec::new();
-        let mut branches: Option<CoupledRl> = None;
+        let mut branches = Vec::new();
         for br in &circuit.branches {
             let k = br.ports.len();
             let u: Vec<Cplx> = br.ports.iter().map(|p| p.iter().map(|&(i, c)| v[i] * c).sum()).collect();
@@ -158,17 +158,12 @@ impl FeederNetwork {
             let i: Vec<f64> = i_phasor.iter().copied().map(at_zero).collect();
             let u0: Vec<f64> = u.iter().copied().map(at_zero).collect();
             let ports = br.ports.iter().map(map).collect();
-            let branch = CoupledRl::new(&br.name, ports, &br.r_ohm, &br.l_h)?.with_initial(&u0, &i);
-            match &mut branches {
-                Some(bank) => {
-                    bank.push(branch);
-                }
-                None => branches = Some(branch),
-            }
+            branches.push(CoupledRl::new(&br.name, ports, &br.r_ohm, &br.l_h)?.with_initial(&u0, &i));
         }
-        let branches =
-            b.add(branches.ok_or_else(|| PlantError::new(PlantErrorKind::Feeder("the circuit has no lines".into())))?);
-        let mut shunts: Option<CoupledShunt> = None;
+        let branches = CoupledRl::bank(branches)
+            .ok_or_else(|| PlantError::new(PlantErrorKind::Feeder("the circuit has no lines".into())))?;
+        let branches = b.add(branches);
+        let mut shunts = Vec::new();
         for s in &circuit.shunts {
             let k = s.nodes.len();
             let v0: Vec<f64> = s.nodes.iter().map(|&i| at_zero(v[i])).collect();
@@ -176,15 +171,9 @@ impl FeederNetwork {
                 .map(|p| at_zero((0..k).map(|q| Cplx::new(0.0, w * s.c_f[p * k + q]) * v[s.nodes[q]]).sum()))
                 .collect();
             let n: Vec<NodeId> = s.nodes.iter().map(|&i| nodes[i]).collect();
-            let shunt = CoupledShunt::new(&s.name, &n, &s.c_f)?.with_initial(&v0, &i0);
-            match &mut shunts {
-                Some(bank) => {
-                    bank.push(shunt);
-                }
-                None => shunts = Some(shunt),
-            }
+            shunts.push(CoupledShunt::new(&s.name, &n, &s.c_f)?.with_initial(&v0, &i0));
         }
-        if let Some(bank) = shunts {
+        if let Some(bank) = CoupledShunt::bank(shunts) {
             b.add(bank);
         }
         let mut load_switches: Vec<(String, SwitchId)> = Vec::new();
