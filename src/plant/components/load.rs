@@ -40,7 +40,8 @@ pub struct FeederLoad {
     b: NodeId,
     switch: Option<SwitchId>,
     frequency_hz: f64,
-    v_base_v: f64,
+    /// `1 / (sqrt 2 v_base)^2`: the estimate's `u^2 + u(t - T/4)^2` in pu^2.
+    inv_peak_sq: f64,
     law: VoltageLaw,
     /// The scale the fixed branch is sized for.
     scale_0: f64,
@@ -90,7 +91,7 @@ impl FeederLoad {
             switch,
             frequency_hz,
 
-            v_base_v,
+            inv_peak_sq: 1.0 / (2.0 * v_base_v * v_base_v),
             law,
             scale_0,
             g_siemens: y.re,
@@ -118,14 +119,14 @@ impl FeederLoad {
         self.branch_now_a + self.injection_a
     }
 
-    /// The voltage magnitude estimate [pu of the rated voltage].
-    fn magnitude_pu(&self, u: f64) -> f64 {
+    /// The square of the voltage magnitude estimate [pu^2 of the rated voltage].
+    fn magnitude_sq_pu(&self, u: f64) -> f64 {
         let n = self.ring.len();
         let (k, frac) = self.quarter_steps;
         // ring[head] is the previous step's sample (t - dt); at(j) is t - (j + 1) dt.
         let at = |j: usize| self.ring[if self.head >= j { self.head - j } else { self.head + n - j }];
         let delayed = at(k.max(1) - 1) * (1.0 - frac) + at(k) * frac;
-        (u * u + delayed * delayed).sqrt() / (SQRT_2 * self.v_base_v)
+        (u * u + delayed * delayed) * self.inv_peak_sq
     }
 
     fn reset_reactive(&mut self, u: f64, i: f64) {
@@ -194,7 +195,7 @@ impl Component for FeederLoad {
     }
     fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
         let u = sol.v(self.a) - sol.v(self.b);
-        let v_pu = self.magnitude_pu(u);
+        let v2_pu = self.magnitude_sq_pu(u);
         self.head = if self.head + 1 == self.ring.len() { 0 } else { self.head + 1 };
         self.ring[self.head] = u;
         if !self.closed(ctx.switches) {
@@ -202,7 +203,7 @@ impl Component for FeederLoad {
             (self.branch_now_a, self.branch_prev_a, self.injection_a) = (0.0, 0.0, 0.0);
             return;
         }
-        self.scale += self.filter * (self.law.scale(v_pu) - self.scale);
+        self.scale += self.filter * (self.law.scale_of_square(v2_pu) - self.scale);
         let i_reactive = match &mut self.reactive {
             Reactive::None => 0.0,
             Reactive::Inductor(l) => l.step(u),

@@ -59,6 +59,19 @@ pub struct VoltageLaw {
 }
 
 impl VoltageLaw {
+    /// The admittance scale at `|V|^2 = v2_pu` [pu^2]: [`VoltageLaw::scale`] at its square root,
+    /// without taking the root where the law does not need it (constant Z; constant PQ above
+    /// `vmin_pu`, where the scale is `1 / |V|^2`): a load element's per-step estimate.
+    pub fn scale_of_square(&self, v2_pu: f64) -> f64 {
+        match self.model {
+            LoadModel::ConstantZ => 1.0,
+            LoadModel::ConstantPq if v2_pu > self.vmin_pu * self.vmin_pu => {
+                1.0 / v2_pu.min(self.vmax_pu * self.vmax_pu)
+            }
+            _ => self.scale(v2_pu.sqrt()),
+        }
+    }
+
     /// The admittance scale at voltage `v_pu`.
     pub fn scale(&self, v_pu: f64) -> f64 {
         // The current magnitude [pu of the rated current] the model draws at the lower limit.
@@ -542,4 +555,22 @@ pub fn bus_phasors(circuit: &FeederCircuit, v: &[Cplx]) -> Vec<BusPhasor> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scale from `|V|^2` is the scale at `|V|`, in every region of every model.
+    #[test]
+    fn scale_of_the_square_is_the_scale_of_the_magnitude() {
+        for model in [LoadModel::ConstantPq, LoadModel::ConstantI, LoadModel::ConstantZ] {
+            let law = VoltageLaw { model, vlow_pu: 0.5, vmin_pu: 0.95, vmax_pu: 1.05 };
+            for k in 0..=300 {
+                let v = 0.005 * k as f64;
+                let (a, b) = (law.scale(v), law.scale_of_square(v * v));
+                assert!((a - b).abs() <= 1e-14 * a.abs().max(1.0), "{model:?} at {v} pu: {a} vs {b}");
+            }
+        }
+    }
 }
