@@ -108,7 +108,7 @@ fn feeder_real_time_factor() {
 /// Per-step cost of a radial chain of `sections` coupled three-phase pi sections behind a
 /// source [us]: how a network step grows with its nodes.
 fn chain_step_us(sections: usize) -> f64 {
-    use t2grid::plant::components::{CoupledRl, CoupledShunt, Resistor, ThreePhaseSource};
+    use t2grid::plant::components::{Bank, CoupledRl, CoupledShunt, Resistor, ThreePhaseSource};
     use t2grid::plant::network::{NetworkBuilder, GROUND};
     let mut b = NetworkBuilder::new();
     let mut bus = b.bus3("0");

@@ -13,7 +13,7 @@ mod switch;
 pub use converter::AveragedConverter;
 pub use dfig::{abc_of, abc_to_dq, alpha_beta, dq_to_abc, expj, steady_state_currents, Cplx, Dfig, DfigParams, DfigPu};
 pub use load::FeederLoad;
-pub use multiport::{CoupledRl, CoupledShunt};
+pub use multiport::{Bank, CoupledRl, CoupledShunt};
 pub use passive::{Capacitor, Resistor, SeriesRl};
 pub use source::{ThreePhaseSource, VoltageSource, Waveform};
 pub use switch::{Breaker, Fault, FaultClearing, FaultKind};

@@ -10,7 +10,7 @@
 //! Shunt: `i = C dv/dt`, `i_n = G v_n + h_n`, `G = 2C/dt`, `h_{n+1} = -(G v_n + i_n)`, one
 //! product `G v_n` a step.
 //!
-//! Each component is a bank of elements stepped together ([`CoupledRl::push`]): a feeder's
+//! Each component is a bank of elements stepped together ([`Bank`]): a feeder's
 //! lines are one component, one virtual call a stage. The elements' matrices and state are
 //! stored lane-major, [`LANES`] elements side by side, every element padded to three ports with
 //! zeros, so that the products run as straight loops over the lanes that the compiler
@@ -97,6 +97,74 @@ fn slot(element: usize, port: usize) -> usize {
     (c * MAX_PORTS + port) * LANES + l
 }
 
+/// What a bank keeps of each of its elements besides their step state.
+trait Element {
+    /// Number of ports (1 to 3).
+    fn port_count(&self) -> usize;
+    /// The element's terminals as element `index` of a bank, port after port.
+    fn terminals(&self, index: usize) -> Vec<Terminal>;
+    /// Its initial port voltages and port currents.
+    fn initial(&mut self) -> (&mut [f64; MAX_PORTS], &mut [f64; MAX_PORTS]);
+}
+
+/// A bank's elements and all their terminals, element after element.
+#[derive(Debug, Clone)]
+struct Elements<E> {
+    list: Vec<E>,
+    terminals: Vec<Terminal>,
+}
+
+impl<E: Element> Elements<E> {
+    fn one(element: E) -> Self {
+        Self { terminals: element.terminals(0), list: vec![element] }
+    }
+
+    fn append(&mut self, other: Self) -> usize {
+        let first = self.list.len();
+        for (e, element) in other.list.into_iter().enumerate() {
+            self.terminals.extend(element.terminals(first + e));
+            self.list.push(element);
+        }
+        first
+    }
+
+    /// The last element starts at `t = 0` with port voltages `u_v` and port currents `i_a`.
+    fn set_initial(&mut self, u_v: &[f64], i_a: &[f64]) {
+        if let Some(e) = self.list.last_mut() {
+            let k = e.port_count();
+            let (u, i) = e.initial();
+            u[..k].copy_from_slice(&u_v[..k]);
+            i[..k].copy_from_slice(&i_a[..k]);
+        }
+    }
+
+    /// The terminals again, after an element's ports changed.
+    fn retrace(&mut self) {
+        self.terminals = self.list.iter().enumerate().flat_map(|(e, el)| el.terminals(e)).collect();
+    }
+
+    /// Chunks of [`LANES`] elements.
+    fn chunks(&self) -> usize {
+        self.list.len().div_ceil(LANES)
+    }
+}
+
+/// A component of elements that can be gathered into one bank ([`CoupledRl`], [`CoupledShunt`]):
+/// a feeder's lines are one component, stepped together.
+pub trait Bank: Sized {
+    /// Append the elements of `other` (before the network is built); returns the index of its
+    /// first element in this bank.
+    fn push(&mut self, other: Self) -> usize;
+
+    /// All the elements of `banks`, in order, in one bank (`None` when there are none).
+    fn bank(banks: impl IntoIterator<Item = Self>) -> Option<Self> {
+        banks.into_iter().reduce(|mut bank, more| {
+            bank.push(more);
+            bank
+        })
+    }
+}
+
 /// One series element: its description and the matrices the step does not read.
 #[derive(Debug, Clone)]
 struct RlElement {
@@ -128,23 +196,30 @@ struct RlChunk {
 #[derive(Debug, Clone)]
 pub struct CoupledRl {
     name: String,
-    elements: Vec<RlElement>,
-    /// Every element's terminals, element after element, port after port.
-    terminals: Vec<Terminal>,
+    elements: Elements<RlElement>,
     chunks: Vec<RlChunk>,
     /// Port voltages and history currents, a chunk an entry.
     u: Vec<[Lanes; MAX_PORTS]>,
     h: Vec<[Lanes; MAX_PORTS]>,
 }
 
-fn rl_terminals(element: usize, ports: &[Vec<(NodeId, f64)>]) -> impl Iterator<Item = Terminal> + '_ {
-    ports.iter().enumerate().flat_map(move |(port, terms)| {
-        terms.iter().filter(|(n, _)| *n != GROUND).map(move |&(node, c)| Terminal {
-            slot: slot(element, port),
-            node,
-            c,
-        })
-    })
+impl Element for RlElement {
+    fn port_count(&self) -> usize {
+        self.k
+    }
+    fn terminals(&self, index: usize) -> Vec<Terminal> {
+        let port_terms = self.ports.iter().enumerate().flat_map(|(port, terms)| {
+            terms.iter().filter(|(n, _)| *n != GROUND).map(move |&(node, c)| Terminal {
+                slot: slot(index, port),
+                node,
+                c,
+            })
+        });
+        port_terms.collect()
+    }
+    fn initial(&mut self) -> (&mut [f64; MAX_PORTS], &mut [f64; MAX_PORTS]) {
+        (&mut self.initial_u, &mut self.initial_i)
+    }
 }
 
 impl CoupledRl {
@@ -161,7 +236,6 @@ impl CoupledRl {
         let r_ohm = to_mat(k, r_ohm, &name, "r_ohm")?;
         let l_h = to_mat(k, l_h, &name, "l_h")?;
         check((0..k).all(|p| l_h[p * k + p] > 0.0), &name, "l_h", l_h[0], "positive self inductances [H]")?;
-        let terminals = rl_terminals(0, &ports).collect();
         let zero = [0.0; MAX_PORTS];
         let element = RlElement {
             name: name.clone(),
@@ -175,26 +249,7 @@ impl CoupledRl {
             initial_u: zero,
             initial_i: zero,
         };
-        Ok(Self { name, elements: vec![element], terminals, chunks: Vec::new(), u: Vec::new(), h: Vec::new() })
-    }
-
-    /// All the elements of `banks`, in order, in one bank (`None` when there are none).
-    pub fn bank(banks: impl IntoIterator<Item = Self>) -> Option<Self> {
-        banks.into_iter().reduce(|mut bank, more| {
-            bank.push(more);
-            bank
-        })
-    }
-
-    /// Append the elements of `other` (before the network is built); returns the index of its
-    /// first element in this bank.
-    pub fn push(&mut self, other: CoupledRl) -> usize {
-        let first = self.elements.len();
-        for (e, element) in other.elements.into_iter().enumerate() {
-            self.terminals.extend(rl_terminals(first + e, &element.ports));
-            self.elements.push(element);
-        }
-        first
+        Ok(Self { name, elements: Elements::one(element), chunks: Vec::new(), u: Vec::new(), h: Vec::new() })
     }
 
     /// The last element takes the network's inductor damping (Dommel's parallel resistor, here
@@ -202,7 +257,7 @@ impl CoupledRl {
     /// branch at a node joined only by inductances (a machine's terminals). Lines in a feeder,
     /// whose nodes carry charging capacitance, stay undamped and exact.
     pub fn damped(mut self) -> Self {
-        if let Some(e) = self.elements.last_mut() {
+        if let Some(e) = self.elements.list.last_mut() {
             e.damped = true;
         }
         self
@@ -210,10 +265,7 @@ impl CoupledRl {
 
     /// The last element starts at `t = 0` with port voltages `u_v` and port currents `i_a`.
     pub fn with_initial(mut self, u_v: &[f64], i_a: &[f64]) -> Self {
-        if let Some(e) = self.elements.last_mut() {
-            e.initial_u[..e.k].copy_from_slice(&u_v[..e.k]);
-            e.initial_i[..e.k].copy_from_slice(&i_a[..e.k]);
-        }
+        self.elements.set_initial(u_v, i_a);
         self
     }
 
@@ -229,9 +281,9 @@ impl CoupledRl {
     /// The history is kept: the tap change is a discontinuity of the circuit as it is of the
     /// device.
     pub fn set_ports(&mut self, element: usize, ports: Vec<Vec<(NodeId, f64)>>) {
-        debug_assert_eq!(ports.len(), self.elements[element].k);
-        self.elements[element].ports = ports;
-        self.terminals = self.elements.iter().enumerate().flat_map(|(e, el)| rl_terminals(e, &el.ports)).collect();
+        debug_assert_eq!(ports.len(), self.elements.list[element].k);
+        self.elements.list[element].ports = ports;
+        self.elements.retrace();
     }
 }
 
@@ -240,10 +292,10 @@ impl Component for CoupledRl {
         &self.name
     }
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
-        let n = self.elements.len().div_ceil(LANES);
+        let n = self.elements.chunks();
         self.chunks = vec![RlChunk::default(); n];
         (self.u, self.h) = (vec![[[0.0; LANES]; MAX_PORTS]; n], vec![[[0.0; LANES]; MAX_PORTS]; n]);
-        for (e, el) in self.elements.iter_mut().enumerate() {
+        for (e, el) in self.elements.list.iter_mut().enumerate() {
             let k = el.k;
             let (mut z, mut k_minus_r) = ([0.0; 9], [0.0; 9]);
             for x in 0..k * k {
@@ -285,7 +337,7 @@ impl Component for CoupledRl {
         Ok(())
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
-        for el in &self.elements {
+        for el in &self.elements.list {
             let k = el.k;
             for (p, port_p) in el.ports.iter().enumerate() {
                 for (q, port_q) in el.ports.iter().enumerate() {
@@ -301,14 +353,14 @@ impl Component for CoupledRl {
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
         let h = self.h.as_flattened().as_flattened();
-        for t in &self.terminals {
+        for t in &self.elements.terminals {
             rhs.current(t.node, GROUND, t.c * h[t.slot]);
         }
     }
     fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
         let u = self.u.as_flattened_mut().as_flattened_mut();
         u.fill(0.0);
-        for t in &self.terminals {
+        for t in &self.elements.terminals {
             u[t.slot] += t.c * sol.v(t.node);
         }
         #[cfg(target_arch = "x86_64")]
@@ -320,6 +372,12 @@ impl Component for CoupledRl {
         rl_step(&mut self.chunks, &self.u, &mut self.h);
     }
     any_component!();
+}
+
+impl Bank for CoupledRl {
+    fn push(&mut self, other: Self) -> usize {
+        self.elements.append(other.elements)
+    }
 }
 
 /// Currents and next histories of every series element from its port voltages `u`.
@@ -370,21 +428,25 @@ struct ShuntChunk {
 #[derive(Debug, Clone)]
 pub struct CoupledShunt {
     name: String,
-    elements: Vec<ShuntElement>,
-    /// Every element's nodes but ground (the coefficient is 1).
-    terminals: Vec<Terminal>,
+    elements: Elements<ShuntElement>,
     chunks: Vec<ShuntChunk>,
     /// Node voltages and history currents, a chunk an entry.
     v: Vec<[Lanes; MAX_PORTS]>,
     h: Vec<[Lanes; MAX_PORTS]>,
 }
 
-fn shunt_terminals(element: usize, nodes: &[NodeId]) -> impl Iterator<Item = Terminal> + '_ {
-    nodes.iter().enumerate().filter(|(_, n)| **n != GROUND).map(move |(port, &node)| Terminal {
-        slot: slot(element, port),
-        node,
-        c: 1.0,
-    })
+impl Element for ShuntElement {
+    fn port_count(&self) -> usize {
+        self.k
+    }
+    /// Every node but ground, with coefficient 1.
+    fn terminals(&self, index: usize) -> Vec<Terminal> {
+        let nodes = self.nodes[..self.k].iter().enumerate().filter(|(_, n)| **n != GROUND);
+        nodes.map(|(port, &node)| Terminal { slot: slot(index, port), node, c: 1.0 }).collect()
+    }
+    fn initial(&mut self) -> (&mut [f64; MAX_PORTS], &mut [f64; MAX_PORTS]) {
+        (&mut self.initial_v, &mut self.initial_i)
+    }
 }
 
 impl CoupledShunt {
@@ -397,38 +459,15 @@ impl CoupledShunt {
         check((0..k).all(|p| c_f[p * k + p] > 0.0), &name, "c_f", c_f[0], "positive self capacitances [F]")?;
         let mut n = [GROUND; MAX_PORTS];
         n[..k].copy_from_slice(nodes);
-        let terminals = shunt_terminals(0, nodes).collect();
         let zero = [0.0; MAX_PORTS];
         let element = ShuntElement { k, nodes: n, c_f, g: [0.0; 9], initial_v: zero, initial_i: zero };
-        Ok(Self { name, elements: vec![element], terminals, chunks: Vec::new(), v: Vec::new(), h: Vec::new() })
-    }
-
-    /// All the elements of `banks`, in order, in one bank (`None` when there are none).
-    pub fn bank(banks: impl IntoIterator<Item = Self>) -> Option<Self> {
-        banks.into_iter().reduce(|mut bank, more| {
-            bank.push(more);
-            bank
-        })
-    }
-
-    /// Append the elements of `other` (before the network is built); returns the index of its
-    /// first element in this bank.
-    pub fn push(&mut self, other: CoupledShunt) -> usize {
-        let first = self.elements.len();
-        for (e, element) in other.elements.into_iter().enumerate() {
-            self.terminals.extend(shunt_terminals(first + e, &element.nodes[..element.k]));
-            self.elements.push(element);
-        }
-        first
+        Ok(Self { name, elements: Elements::one(element), chunks: Vec::new(), v: Vec::new(), h: Vec::new() })
     }
 
     /// The last element starts at `t = 0` with node voltages `v_v` and currents `i_a` into the
     /// capacitance.
     pub fn with_initial(mut self, v_v: &[f64], i_a: &[f64]) -> Self {
-        if let Some(e) = self.elements.last_mut() {
-            e.initial_v[..e.k].copy_from_slice(&v_v[..e.k]);
-            e.initial_i[..e.k].copy_from_slice(&i_a[..e.k]);
-        }
+        self.elements.set_initial(v_v, i_a);
         self
     }
 }
@@ -438,10 +477,10 @@ impl Component for CoupledShunt {
         &self.name
     }
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
-        let n = self.elements.len().div_ceil(LANES);
+        let n = self.elements.chunks();
         self.chunks = vec![ShuntChunk::default(); n];
         (self.v, self.h) = (vec![[[0.0; LANES]; MAX_PORTS]; n], vec![[[0.0; LANES]; MAX_PORTS]; n]);
-        for (e, el) in self.elements.iter_mut().enumerate() {
+        for (e, el) in self.elements.list.iter_mut().enumerate() {
             for x in 0..el.k * el.k {
                 el.g[x] = 2.0 * el.c_f[x] / ctx.dt_s;
             }
@@ -462,7 +501,7 @@ impl Component for CoupledShunt {
         Ok(())
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
-        for el in &self.elements {
+        for el in &self.elements.list {
             let k = el.k;
             for p in 0..k {
                 for q in 0..k {
@@ -473,13 +512,13 @@ impl Component for CoupledShunt {
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
         let h = self.h.as_flattened().as_flattened();
-        for t in &self.terminals {
+        for t in &self.elements.terminals {
             rhs.current(t.node, GROUND, h[t.slot]);
         }
     }
     fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
         let v = self.v.as_flattened_mut().as_flattened_mut();
-        for t in &self.terminals {
+        for t in &self.elements.terminals {
             v[t.slot] = sol.v(t.node);
         }
         #[cfg(target_arch = "x86_64")]
@@ -491,6 +530,12 @@ impl Component for CoupledShunt {
         shunt_step(&mut self.chunks, &self.v, &mut self.h);
     }
     any_component!();
+}
+
+impl Bank for CoupledShunt {
+    fn push(&mut self, other: Self) -> usize {
+        self.elements.append(other.elements)
+    }
 }
 
 /// Currents and next histories of every shunt element from its node voltages `v`.

@@ -8,7 +8,7 @@
 
 use super::circuit::{bus_phasors, BusPhasor, FeederCircuit, PortTerms, RegulatorControl};
 use super::powerflow::{invert, PowerFlow};
-use crate::plant::components::{CoupledRl, CoupledShunt, FeederLoad, ThreePhaseSource};
+use crate::plant::components::{Bank, CoupledRl, CoupledShunt, FeederLoad, ThreePhaseSource};
 use crate::plant::error::{PlantError, PlantErrorKind};
 use crate::plant::network::{Handle, Network, NetworkBuilder, NodeId, SwitchId, GROUND};
 use crate::plant::phasor::CycleWindow;
