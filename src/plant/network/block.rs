@@ -8,13 +8,22 @@
 //! instructions per row and per index (rows of 3-4 entries). On 3x3 blocks a third as many
 //! rows and indices carry the same nonzeros, and each block product is three independent sums.
 //! The grouping is only a matter of speed: any partition gives the exact block elimination.
+//!
+//! The solve keeps each factor block as three columns of four lanes (the fourth zero) and the
+//! work vector as four lanes a block: a block product is three broadcast-multiply-adds of whole
+//! columns, a third of the scalar instructions, with each row's sum in the scalar order
+//! `(m0 x0 + m1 x1) + m2 x2`, so the result is the same bit for bit. On a CPU with AVX2 the
+//! same loops run as 4-lane vectors (run-time check, no FMA).
 
 use super::lu::{DenseInverse, LinearSolver};
 
 /// Block size.
 const B: usize = 3;
 type Block = [f64; B * B];
-type Lanes = [f64; B];
+/// A block's values in the solve: four lanes, the fourth zero.
+type Lanes = [f64; 4];
+/// A factor block in the solve: its columns.
+type Cols = [Lanes; B];
 
 /// Relative residual above which a factorization without pivoting is refused.
 const RESIDUAL_TOLERANCE: f64 = 1e-9;
@@ -23,26 +32,40 @@ const RESIDUAL_TOLERANCE: f64 = 1e-9;
 #[derive(Debug, Clone)]
 pub struct BlockLu {
     n: usize,
-    /// `slot[i]`: node `i`'s place in the solve, `block position * 3 + lane`.
+    /// `slot[i]`: node `i`'s place in the solve, `block position * 4 + lane`.
     slot: Vec<u32>,
-    /// Strictly lower block L by block rows, (block column, block); row `k` ends at `l_end[k]`.
-    l: Vec<(u32, Block)>,
-    l_end: Vec<u32>,
+    /// Strictly lower block L by block rows, (block column, block); row `k` is
+    /// `l[l_start[k]..l_start[k + 1]]`.
+    l: Vec<(u32, Cols)>,
+    l_start: Vec<u32>,
     /// Strictly upper block U by block rows, as L, and the inverse of every diagonal block.
-    u: Vec<(u32, Block)>,
-    u_end: Vec<u32>,
-    d_inv: Vec<Block>,
+    u: Vec<(u32, Cols)>,
+    u_start: Vec<u32>,
+    d_inv: Vec<Cols>,
     /// Work vector of the solve, in elimination order; padded lanes stay zero.
     work: std::cell::RefCell<Vec<Lanes>>,
+    /// The CPU has AVX2 (x86-64): the solve's loops run four lanes wide.
+    avx2: bool,
+}
+
+/// `m x`, each row summed as `(m0 x0 + m1 x1) + m2 x2` (module docs).
+#[inline(always)]
+fn mul(m: &Cols, x: &Lanes) -> Lanes {
+    let mut y = [0.0; 4];
+    for r in 0..4 {
+        y[r] = m[0][r] * x[0] + m[1][r] * x[1] + m[2][r] * x[2];
+    }
+    y
 }
 
 #[inline(always)]
-fn mul(m: &Block, x: &Lanes) -> Lanes {
-    [
-        m[0] * x[0] + m[1] * x[1] + m[2] * x[2],
-        m[3] * x[0] + m[4] * x[1] + m[5] * x[2],
-        m[6] * x[0] + m[7] * x[1] + m[8] * x[2],
-    ]
+fn sub(a: Lanes, b: Lanes) -> Lanes {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
+}
+
+/// A row-major block as columns.
+fn cols(m: &Block) -> Cols {
+    std::array::from_fn(|c| [m[c], m[B + c], m[2 * B + c], 0.0])
 }
 
 fn mat_mul(a: &Block, b: &Block) -> Block {
@@ -119,7 +142,7 @@ impl LinearSolver for BlockLu {
         let mut slot = vec![0u32; n];
         for (g, nodes) in groups.iter().enumerate() {
             for (lane, &i) in nodes.iter().enumerate() {
-                slot[i] = (position[g] * B + lane) as u32;
+                slot[i] = (position[g] * 4 + lane) as u32;
             }
         }
         // Dense block matrix in elimination order; padded lanes are identity on the diagonal.
@@ -134,7 +157,7 @@ impl LinearSolver for BlockLu {
                 let v = matrix[i * n + j];
                 if v != 0.0 {
                     let (si, sj) = (slot[i] as usize, slot[j] as usize);
-                    a[si / B * nb + sj / B].get_or_insert([0.0; B * B])[si % B * B + sj % B] = v;
+                    a[si / 4 * nb + sj / 4].get_or_insert([0.0; B * B])[si % 4 * B + sj % 4] = v;
                 }
             }
         }
@@ -156,55 +179,66 @@ impl LinearSolver for BlockLu {
                     }
                 }
             }
-            d_inv.push(d_k);
+            d_inv.push(cols(&d_k));
         }
-        let (mut l, mut l_end, mut u, mut u_end) = (vec![], vec![], vec![], vec![]);
+        let (mut l, mut l_start, mut u, mut u_start) = (vec![], vec![0], vec![], vec![0]);
         for r in 0..nb {
-            l.extend((0..r).filter_map(|c| a[r * nb + c].map(|b| (c as u32, b))));
-            l_end.push(l.len() as u32);
-            u.extend((r + 1..nb).filter_map(|c| a[r * nb + c].map(|b| (c as u32, b))));
-            u_end.push(u.len() as u32);
+            l.extend((0..r).filter_map(|c| a[r * nb + c].map(|b| (c as u32, cols(&b)))));
+            l_start.push(l.len() as u32);
+            u.extend((r + 1..nb).filter_map(|c| a[r * nb + c].map(|b| (c as u32, cols(&b)))));
+            u_start.push(u.len() as u32);
         }
-        let lu = Self { n, slot, l, l_end, u, u_end, d_inv, work: std::cell::RefCell::new(vec![[0.0; B]; nb]) };
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx2 = false;
+        let work = std::cell::RefCell::new(vec![[0.0; 4]; nb]);
+        let lu = Self { n, slot, l, l_start, u, u_start, d_inv, work, avx2 };
         lu.check(matrix)?;
         Ok(lu)
     }
 
     fn solve(&self, rhs: &[f64], x: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is true only when the CPU reported AVX2 (`factorize`).
+            unsafe { self.solve_avx2(rhs, x) };
+            return;
+        }
+        self.solve_lanes(rhs, x)
+    }
+}
+
+impl BlockLu {
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn solve_avx2(&self, rhs: &[f64], x: &mut [f64]) {
+        self.solve_lanes(rhs, x)
+    }
+
+    /// Forward substitution with L, backward with U and the inverted diagonal blocks.
+    #[inline(always)]
+    fn solve_lanes(&self, rhs: &[f64], x: &mut [f64]) {
         let mut y = self.work.borrow_mut();
         let flat = y.as_flattened_mut();
         for (&s, &b) in self.slot.iter().zip(rhs) {
             flat[s as usize] = b;
         }
-        let mut start = 0;
-        for (k, &end) in self.l_end.iter().enumerate() {
-            let mut acc = y[k];
-            for (c, m) in &self.l[start..end as usize] {
-                let p = mul(m, &y[*c as usize]);
-                acc = [acc[0] - p[0], acc[1] - p[1], acc[2] - p[2]];
-            }
+        let row = |start: &[u32], k: usize| start[k] as usize..start[k + 1] as usize;
+        for k in 0..y.len() {
+            let acc = self.l[row(&self.l_start, k)].iter().fold(y[k], |acc, (c, m)| sub(acc, mul(m, &y[*c as usize])));
             y[k] = acc;
-            start = end as usize;
         }
-        let mut end = self.u.len();
         for k in (0..y.len()).rev() {
-            let start = if k == 0 { 0 } else { self.u_end[k - 1] as usize };
-            let mut acc = y[k];
-            for (c, m) in &self.u[start..end] {
-                let p = mul(m, &y[*c as usize]);
-                acc = [acc[0] - p[0], acc[1] - p[1], acc[2] - p[2]];
-            }
+            let acc = self.u[row(&self.u_start, k)].iter().fold(y[k], |acc, (c, m)| sub(acc, mul(m, &y[*c as usize])));
             y[k] = mul(&self.d_inv[k], &acc);
-            end = start;
         }
         let flat = y.as_flattened();
         for (&s, xi) in self.slot.iter().zip(x.iter_mut()) {
             *xi = flat[s as usize];
         }
     }
-}
 
-impl BlockLu {
     /// Nonzero blocks of L and U (diagonal included).
     pub fn blocks(&self) -> usize {
         self.l.len() + self.u.len() + self.d_inv.len()
@@ -238,8 +272,8 @@ mod tests {
 
     /// A chain of 3-node "buses" (each coupled internally and to the next bus) with a one-node
     /// lateral, against dense LU with partial pivoting.
-    #[test]
-    fn agrees_with_dense_lu_on_a_tree_like_system() {
+    /// The tree-like system of the tests: ten 3-node buses in a chain and a one-node lateral.
+    fn tree_like() -> (usize, Vec<f64>) {
         let n = 31;
         let mut g = vec![0.0; n * n];
         for i in 0..n {
@@ -255,6 +289,12 @@ mod tests {
         // The lateral: node 30 hangs off node 13 only.
         g[13 * n + 30] = -3.0;
         g[30 * n + 13] = -3.0;
+        (n, g)
+    }
+
+    #[test]
+    fn agrees_with_dense_lu_on_a_tree_like_system() {
+        let (n, g) = tree_like();
         let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
         let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
         DenseLu::factorize(n, &g).unwrap().solve(&b, &mut x1);
@@ -265,6 +305,24 @@ mod tests {
         }
         assert_eq!(groups(n, &g).len(), 11, "ten buses and the lateral");
         assert!(s.blocks() < 11 * 11 / 2, "{}", s.blocks());
+    }
+
+    /// The AVX2 solve and the portable one give the same solution, bit for bit.
+    #[test]
+    fn vector_solve_is_bit_identical_to_the_portable_one() {
+        let (n, g) = tree_like();
+        let vector = BlockLu::factorize(n, &g).unwrap();
+        let portable = BlockLu { avx2: false, ..vector.clone() };
+        for k in 0..20 {
+            let b: Vec<f64> = (0..n).map(|i| (0.7 * (i + k) as f64).sin() * 10f64.powi(k as i32 % 5)).collect();
+            let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
+            vector.solve(&b, &mut x1);
+            portable.solve(&b, &mut x2);
+            assert_eq!(
+                x1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                x2.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            );
+        }
     }
 
     /// A pivot block that only pivoting between blocks could handle is refused (the network
