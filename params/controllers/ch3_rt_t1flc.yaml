@@ -15,7 +15,7 @@ dfig_rsc_controller:
     ku: 49.3
     output_min_pu: -1.0
     output_max_pu: 1.0
-    derivative_filter_s: 0.0
+    derivative_filter_s: 0.0  # unfiltered: with Kd 0.35 s the loop keeps a small limit cycle (README, Choices)
     fls:
       t_norm: min
       type_reduction: center_of_sets
