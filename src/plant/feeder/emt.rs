@@ -85,6 +85,9 @@ struct TapControl {
 pub struct FeederNetwork {
     circuit: FeederCircuit,
     nodes: Vec<NodeId>,
+    /// The network index of `nodes[0]`: `add` makes the feeder's nodes in one run, so they are
+    /// the network's nodes `first_node..first_node + nodes.len()` and a step's voltages one slice.
+    first_node: usize,
     source: Handle<ThreePhaseSource>,
     /// Every branch, element `k` of the bank being `circuit.branches[k]`.
     branches: Handle<CoupledRl>,
@@ -117,6 +120,7 @@ impl FeederNetwork {
     ) -> Result<Self, PlantError> {
         let w = TAU * circuit.frequency_hz;
         let nodes: Vec<NodeId> = circuit.nodes.iter().map(|n| b.node(format!("{}.{}", n.bus, n.phase))).collect();
+        let first_node = nodes.first().and_then(|n| n.index()).unwrap_or(0);
         let v = &pf.v;
         let map = |port: &PortTerms| -> Vec<(NodeId, f64)> { port.iter().map(|&(i, c)| (nodes[i], c)).collect() };
         let src = &circuit.source;
@@ -177,6 +181,7 @@ impl FeederNetwork {
             b.add(bank);
         }
         let mut load_switches: Vec<(String, SwitchId)> = Vec::new();
+        let mut loads = Vec::with_capacity(circuit.loads.len());
         for (k, l) in circuit.loads.iter().enumerate() {
             let breaker = format!("load.{}", l.load);
             let sw = match load_switches.iter().find(|(n, _)| *n == breaker) {
@@ -188,7 +193,7 @@ impl FeederNetwork {
                 }
             };
             let u = v[l.a] - l.b.map_or(Cplx::default(), |j| v[j]);
-            b.add(FeederLoad::new(
+            loads.push(FeederLoad::new(
                 format!("load.{}.{k}", l.load),
                 nodes[l.a],
                 l.b.map_or(GROUND, |j| nodes[j]),
@@ -199,6 +204,9 @@ impl FeederNetwork {
                 l.law,
                 u,
             )?);
+        }
+        if let Some(bank) = FeederLoad::bank(loads) {
+            b.add(bank);
         }
         let regulators = circuit
             .regulators
@@ -223,6 +231,7 @@ impl FeederNetwork {
         Ok(Self {
             circuit,
             nodes,
+            first_node,
             source,
             branches,
             load_switches,
@@ -243,7 +252,8 @@ impl FeederNetwork {
     /// end of each cycle (when phasor-based measurements are worth taking).
     pub fn after_step(&mut self, net: &mut Network) -> bool {
         let t = net.time_s();
-        self.voltages.push(t, self.nodes.iter().map(|&n| net.voltage(n)));
+        let first = self.first_node;
+        self.voltages.push(t, net.voltages()[first..first + self.nodes.len()].iter().copied());
         let (branches, circuit) = (net.get(self.branches), &self.circuit);
         self.regulator_currents.push(
             t,

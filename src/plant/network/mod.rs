@@ -391,6 +391,11 @@ impl Network {
         self.state
     }
 
+    /// Every node's voltage after the last step [V], by node index.
+    pub fn voltages(&self) -> &[f64] {
+        &self.v
+    }
+
     /// Voltage of node `n` after the last step [V].
     pub fn voltage(&self, n: NodeId) -> f64 {
         n.index().map_or(0.0, |i| self.v[i])
