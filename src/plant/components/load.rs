@@ -10,9 +10,14 @@
 //! In the steady state of the initial operating point the injection is zero and the element is
 //! exactly its impedance; when the voltage moves, the injection makes it follow its law
 //! (DESIGN.md §5: constant-power and constant-current parts as injections updated each step).
+//!
+//! A feeder's load elements are one component ([`Bank`]): they share the frequency and the
+//! step, so one ring holds their past voltages, a row of every element per step, and the
+//! quarter-cycle lookup is found once a step for all of them.
 
 use super::any_component;
 use super::companion::RlCompanion;
+use super::Bank;
 use crate::plant::error::{check, PlantError};
 use crate::plant::feeder::circuit::VoltageLaw;
 use crate::plant::network::{
@@ -32,14 +37,13 @@ enum Reactive {
     Capacitor { g_siemens: f64, history_a: f64, voltage_v: f64, current_a: f64 },
 }
 
-/// One phase element of a feeder load (see the module docs).
+/// One phase element of a feeder load: its terminals, its law and its branch's state.
 #[derive(Debug, Clone)]
-pub struct FeederLoad {
+struct LoadElement {
     name: String,
     a: NodeId,
     b: NodeId,
     switch: Option<SwitchId>,
-    frequency_hz: f64,
     /// `1 / (sqrt 2 v_base)^2`: the estimate's `u^2 + u(t - T/4)^2` in pu^2.
     inv_peak_sq: f64,
     law: VoltageLaw,
@@ -49,17 +53,45 @@ pub struct FeederLoad {
     b_siemens: f64,
     reactive: Reactive,
     initial_u: Cplx,
-    dt_s: f64,
-    /// Past element voltages, a ring of a little more than a quarter cycle.
-    ring: Vec<f64>,
-    head: usize,
-    /// A quarter cycle in steps, as whole steps and the fraction of one more.
-    quarter_steps: (usize, f64),
     scale: f64,
-    filter: f64,
     branch_now_a: f64,
     branch_prev_a: f64,
     injection_a: f64,
+}
+
+impl LoadElement {
+    fn closed(&self, s: SwitchState) -> bool {
+        self.switch.is_none_or(|sw| s.closed(sw))
+    }
+
+    fn reset_reactive(&mut self, u: f64, i: f64, w: f64, dt_s: f64) {
+        self.reactive = if self.b_siemens < 0.0 {
+            let mut l = RlCompanion::new(0.0, -1.0 / (w * self.b_siemens));
+            l.init(dt_s, u, i);
+            Reactive::Inductor(l)
+        } else if self.b_siemens > 0.0 {
+            let g = 2.0 * self.b_siemens / w / dt_s;
+            Reactive::Capacitor { g_siemens: g, history_a: -(g * u + i), voltage_v: u, current_a: i }
+        } else {
+            Reactive::None
+        };
+    }
+}
+
+/// Phase elements of feeder loads, one or a bank of them (see the module docs).
+#[derive(Debug, Clone)]
+pub struct FeederLoad {
+    elements: Vec<LoadElement>,
+    frequency_hz: f64,
+    dt_s: f64,
+    filter: f64,
+    /// Past element voltages: `rows` rows of every element's voltage, a ring of a little more
+    /// than a quarter cycle; row `head` is the previous step's.
+    ring: Vec<f64>,
+    rows: usize,
+    head: usize,
+    /// A quarter cycle in steps, as whole steps and the fraction of one more.
+    quarter_steps: (usize, f64),
 }
 
 impl FeederLoad {
@@ -84,13 +116,11 @@ impl FeederLoad {
         check(y_eq_s.re >= 0.0, &name, "g_siemens", y_eq_s.re, "a load drawing active power")?;
         let scale_0 = law.scale(initial_u.norm() / v_base_v);
         let y = y_eq_s * scale_0;
-        Ok(Self {
+        let element = LoadElement {
             name,
             a,
             b,
             switch,
-            frequency_hz,
-
             inv_peak_sq: 1.0 / (2.0 * v_base_v * v_base_v),
             law,
             scale_0,
@@ -98,124 +128,185 @@ impl FeederLoad {
             b_siemens: y.im,
             reactive: Reactive::None,
             initial_u,
-            dt_s: 0.0,
-            ring: Vec::new(),
-            head: 0,
-            quarter_steps: (0, 0.0),
             scale: scale_0,
-            filter: 0.0,
             branch_now_a: 0.0,
             branch_prev_a: 0.0,
             injection_a: 0.0,
+        };
+        Ok(Self {
+            elements: vec![element],
+            frequency_hz,
+            dt_s: 0.0,
+            filter: 0.0,
+            ring: Vec::new(),
+            rows: 0,
+            head: 0,
+            quarter_steps: (0, 0.0),
         })
     }
+}
 
-    fn closed(&self, s: SwitchState) -> bool {
-        self.switch.is_none_or(|sw| s.closed(sw))
-    }
-
-    /// The current the element draws from `a` to `b` in the last step [A].
-    pub fn current(&self) -> f64 {
-        self.branch_now_a + self.injection_a
-    }
-
-    /// The square of the voltage magnitude estimate [pu^2 of the rated voltage].
-    fn magnitude_sq_pu(&self, u: f64) -> f64 {
-        let n = self.ring.len();
-        let (k, frac) = self.quarter_steps;
-        // ring[head] is the previous step's sample (t - dt); at(j) is t - (j + 1) dt.
-        let at = |j: usize| self.ring[if self.head >= j { self.head - j } else { self.head + n - j }];
-        let delayed = at(k.max(1) - 1) * (1.0 - frac) + at(k) * frac;
-        (u * u + delayed * delayed) * self.inv_peak_sq
-    }
-
-    fn reset_reactive(&mut self, u: f64, i: f64) {
-        let w = TAU * self.frequency_hz;
-        self.reactive = if self.b_siemens < 0.0 {
-            let mut l = RlCompanion::new(0.0, -1.0 / (w * self.b_siemens));
-            l.init(self.dt_s, u, i);
-            Reactive::Inductor(l)
-        } else if self.b_siemens > 0.0 {
-            let g = 2.0 * self.b_siemens / w / self.dt_s;
-            Reactive::Capacitor { g_siemens: g, history_a: -(g * u + i), voltage_v: u, current_a: i }
-        } else {
-            Reactive::None
-        };
+impl Bank for FeederLoad {
+    /// # Panics
+    /// If `other`'s frequency is not this bank's (its elements share one quarter-cycle ring).
+    fn push(&mut self, other: Self) -> usize {
+        assert_eq!(self.frequency_hz, other.frequency_hz, "feeder loads of one bank share the frequency");
+        let first = self.elements.len();
+        self.elements.extend(other.elements);
+        first
     }
 }
 
 impl Component for FeederLoad {
     fn name(&self) -> &str {
-        &self.name
+        &self.elements[0].name
     }
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
-        self.dt_s = ctx.dt_s;
+        let dt = ctx.dt_s;
+        self.dt_s = dt;
         let w = TAU * self.frequency_hz;
-        let quarter = 0.25 / self.frequency_hz / ctx.dt_s;
+        let quarter = 0.25 / self.frequency_hz / dt;
         self.quarter_steps = (quarter.floor() as usize, quarter.fract());
-        let n = quarter.ceil() as usize + 2;
-        // The past quarter cycle of the initial steady state, newest at t = 0.
-        let u0 = self.initial_u;
-        let u = |t: f64| SQRT_2 * (u0 * Cplx::from_polar(1.0, w * t)).re;
-        self.ring = (0..n).map(|j| u(-(j as f64) * ctx.dt_s)).collect();
-        self.ring.reverse();
-        self.head = n - 1;
-        self.filter = 1.0 - (-ctx.dt_s / VOLTAGE_FILTER_S).exp();
-        let y = Cplx::new(self.g_siemens, self.b_siemens);
-        let i = |t: f64| SQRT_2 * (u0 * y * Cplx::from_polar(1.0, w * t)).re;
-        let i_reactive = SQRT_2 * (u0 * Cplx::new(0.0, self.b_siemens)).re;
-        self.reset_reactive(u(0.0), i_reactive);
-        self.branch_now_a = i(0.0);
-        self.branch_prev_a = i(-ctx.dt_s);
+        let (rows, n) = (quarter.ceil() as usize + 2, self.elements.len());
+        (self.rows, self.head) = (rows, rows - 1);
+        self.ring = vec![0.0; rows * n];
+        self.filter = 1.0 - (-dt / VOLTAGE_FILTER_S).exp();
+        for (e, el) in self.elements.iter_mut().enumerate() {
+            // The past quarter cycle of the initial steady state, newest (row `head`) at t = 0.
+            let u0 = el.initial_u;
+            let u = |t: f64| SQRT_2 * (u0 * Cplx::from_polar(1.0, w * t)).re;
+            for r in 0..rows {
+                self.ring[r * n + e] = u(-((rows - 1 - r) as f64) * dt);
+            }
+            let y = Cplx::new(el.g_siemens, el.b_siemens);
+            let i = |t: f64| SQRT_2 * (u0 * y * Cplx::from_polar(1.0, w * t)).re;
+            let i_reactive = SQRT_2 * (u0 * Cplx::new(0.0, el.b_siemens)).re;
+            el.reset_reactive(u(0.0), i_reactive, w, dt);
+            el.branch_now_a = i(0.0);
+            el.branch_prev_a = i(-dt);
+        }
         Ok(())
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, s: SwitchState) {
-        if !self.closed(s) {
-            return;
+        for el in self.elements.iter().filter(|el| el.closed(s)) {
+            let g_reactive = match &el.reactive {
+                Reactive::None => 0.0,
+                Reactive::Inductor(l) => l.g_siemens,
+                Reactive::Capacitor { g_siemens, .. } => *g_siemens,
+            };
+            st.conductance(el.a, el.b, el.g_siemens + g_reactive);
         }
-        let g_reactive = match &self.reactive {
-            Reactive::None => 0.0,
-            Reactive::Inductor(l) => l.g_siemens,
-            Reactive::Capacitor { g_siemens, .. } => *g_siemens,
-        };
-        st.conductance(self.a, self.b, self.g_siemens + g_reactive);
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
-        if !self.closed(ctx.switches) {
-            return;
+        for el in self.elements.iter_mut().filter(|el| el.closed(ctx.switches)) {
+            let history = match &el.reactive {
+                Reactive::None => 0.0,
+                Reactive::Inductor(l) => l.history_a,
+                Reactive::Capacitor { history_a, .. } => *history_a,
+            };
+            let predicted = 2.0 * el.branch_now_a - el.branch_prev_a;
+            el.injection_a = (el.scale / el.scale_0 - 1.0) * predicted;
+            rhs.current(el.a, el.b, history + el.injection_a);
         }
-        let history = match &self.reactive {
-            Reactive::None => 0.0,
-            Reactive::Inductor(l) => l.history_a,
-            Reactive::Capacitor { history_a, .. } => *history_a,
-        };
-        let predicted = 2.0 * self.branch_now_a - self.branch_prev_a;
-        self.injection_a = (self.scale / self.scale_0 - 1.0) * predicted;
-        rhs.current(self.a, self.b, history + self.injection_a);
     }
     fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
-        let u = sol.v(self.a) - sol.v(self.b);
-        let v2_pu = self.magnitude_sq_pu(u);
-        self.head = if self.head + 1 == self.ring.len() { 0 } else { self.head + 1 };
-        self.ring[self.head] = u;
-        if !self.closed(ctx.switches) {
-            self.reset_reactive(u, 0.0);
-            (self.branch_now_a, self.branch_prev_a, self.injection_a) = (0.0, 0.0, 0.0);
-            return;
-        }
-        self.scale += self.filter * (self.law.scale_of_square(v2_pu) - self.scale);
-        let i_reactive = match &mut self.reactive {
-            Reactive::None => 0.0,
-            Reactive::Inductor(l) => l.step(u),
-            Reactive::Capacitor { g_siemens, history_a, voltage_v, current_a } => {
-                *voltage_v = u;
-                *current_a = *g_siemens * u + *history_a;
-                *history_a = -(*g_siemens * u + *current_a);
-                *current_a
+        let (rows, n, head) = (self.rows, self.elements.len(), self.head);
+        let (k, frac) = self.quarter_steps;
+        // Row `head` is the previous step's sample (t - dt); row at(j) is t - (j + 1) dt.
+        let at = |j: usize| if head >= j { head - j } else { head + rows - j };
+        let (near, far) = (at(k.max(1) - 1) * n, at(k) * n);
+        let next = if head + 1 == rows { 0 } else { head + 1 };
+        let (w, dt) = (TAU * self.frequency_hz, self.dt_s);
+        for (e, el) in self.elements.iter_mut().enumerate() {
+            let u = sol.v(el.a) - sol.v(el.b);
+            let delayed = self.ring[near + e] * (1.0 - frac) + self.ring[far + e] * frac;
+            let v2_pu = (u * u + delayed * delayed) * el.inv_peak_sq;
+            self.ring[next * n + e] = u;
+            if !el.closed(ctx.switches) {
+                el.reset_reactive(u, 0.0, w, dt);
+                (el.branch_now_a, el.branch_prev_a, el.injection_a) = (0.0, 0.0, 0.0);
+                continue;
             }
-        };
-        self.branch_prev_a = self.branch_now_a;
-        self.branch_now_a = self.g_siemens * u + i_reactive;
+            el.scale += self.filter * (el.law.scale_of_square(v2_pu) - el.scale);
+            let i_reactive = match &mut el.reactive {
+                Reactive::None => 0.0,
+                Reactive::Inductor(l) => l.step(u),
+                Reactive::Capacitor { g_siemens, history_a, voltage_v, current_a } => {
+                    *voltage_v = u;
+                    *current_a = *g_siemens * u + *history_a;
+                    *history_a = -(*g_siemens * u + *current_a);
+                    *current_a
+                }
+            };
+            el.branch_prev_a = el.branch_now_a;
+            el.branch_now_a = el.g_siemens * u + i_reactive;
+        }
+        self.head = next;
     }
     any_component!();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::components::{SeriesRl, VoltageSource, Waveform};
+    use crate::plant::feeder::model::LoadModel;
+    use crate::plant::network::{NetworkBuilder, GROUND};
+
+    /// Six elements (constant PQ, I and Z; inductive, capacitive and resistive; grounded and
+    /// between two nodes), one of them opened and closed again, stepped through a sag: as one
+    /// bank they give the node voltages of six separate components, bit for bit.
+    #[test]
+    fn a_bank_steps_each_element_as_it_would_alone() {
+        let run = |banked: bool| {
+            let mut b = NetworkBuilder::new();
+            let (src, bus) = (b.bus3("src"), b.bus3("bus"));
+            let sag = b.switch("sag", false);
+            for p in 0..3 {
+                let emf = Waveform::Cosine { amplitude_v: 100.0, frequency_hz: 60.0, phase_rad: -2.1 * p as f64 };
+                b.add(VoltageSource::new(format!("e{p}"), src[p], GROUND, emf, 0.2, 1e-3).unwrap());
+                b.add(SeriesRl::new(format!("z{p}"), src[p], bus[p], 0.5, 2e-3).unwrap());
+            }
+            let poles = bus.iter().map(|&n| (n, GROUND)).collect();
+            b.add(crate::plant::components::Breaker::new("sag", poles, sag, 2.0, 1e9).unwrap());
+            let switch = b.switch("load", true);
+            let law = |model| VoltageLaw { model, vlow_pu: 0.5, vmin_pu: 0.9, vmax_pu: 1.1 };
+            let elements = [
+                (bus[0], GROUND, None, Cplx::new(0.02, -0.01), LoadModel::ConstantPq),
+                (bus[1], GROUND, None, Cplx::new(0.01, 0.005), LoadModel::ConstantI),
+                (bus[2], GROUND, Some(switch), Cplx::new(0.03, 0.0), LoadModel::ConstantZ),
+                (bus[0], bus[1], None, Cplx::new(0.01, -0.02), LoadModel::ConstantPq),
+                (bus[1], bus[2], Some(switch), Cplx::new(0.015, 0.01), LoadModel::ConstantI),
+                (bus[2], bus[0], None, Cplx::new(0.005, -0.001), LoadModel::ConstantZ),
+            ];
+            let loads = elements.iter().enumerate().map(|(k, &(a, n, sw, y, model))| {
+                let u = Cplx::from_polar(70.0, -2.1 * k as f64);
+                FeederLoad::new(format!("l{k}"), a, n, sw, 60.0, y, 70.0, law(model), u).unwrap()
+            });
+            if banked {
+                b.add(FeederLoad::bank(loads).unwrap());
+            } else {
+                loads.for_each(|l| {
+                    b.add(l);
+                });
+            }
+            let mut net = b.build(50e-6).unwrap();
+            let mut out = Vec::new();
+            for step in 0..3000 {
+                match step {
+                    500 => net.set_switch(sag, true),
+                    1000 => net.set_switch(switch, false),
+                    1500 => net.set_switch(sag, false),
+                    2000 => net.set_switch(switch, true),
+                    _ => {}
+                }
+                net.step().unwrap();
+                out.extend(bus.iter().map(|&n| net.voltage(n).to_bits()));
+            }
+            out
+        };
+        let (alone, banked) = (run(false), run(true));
+        assert!(alone.iter().any(|&v| f64::from_bits(v).abs() > 10.0));
+        assert_eq!(alone, banked);
+    }
 }
