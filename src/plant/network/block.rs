@@ -25,6 +25,9 @@ type Lanes = [f64; 4];
 /// A factor block in the solve: its columns.
 type Cols = [Lanes; B];
 
+/// The node of a padded lane.
+const PADDING: u32 = u32::MAX;
+
 /// Relative residual above which a factorization without pivoting is refused.
 const RESIDUAL_TOLERANCE: f64 = 1e-9;
 
@@ -32,12 +35,13 @@ const RESIDUAL_TOLERANCE: f64 = 1e-9;
 #[derive(Debug, Clone)]
 pub struct BlockLu {
     n: usize,
-    /// `slot[i]`: node `i`'s place in the solve, `block position * 4 + lane`.
-    slot: Vec<u32>,
-    /// Strictly lower block L by block rows, (block column, block); row `k` is
-    /// `l[l_start[k]..l_start[k + 1]]`.
-    l: Vec<(u32, Cols)>,
-    l_start: Vec<u32>,
+    /// The nodes of each block position, lane by lane ([`PADDING`] for a padded lane).
+    nodes: Vec<[u32; B]>,
+    /// Strictly lower block L by block columns, (row, column, block), columns ascending and
+    /// each column's rows ascending: the forward substitution is one pass over it, each entry
+    /// subtracted from its row once its column is final, and each row's products subtracted in
+    /// ascending column order, as a row-by-row solve does.
+    l: Vec<(u32, u32, Cols)>,
     /// Strictly upper block U by block rows, as L, and the inverse of every diagonal block.
     u: Vec<(u32, Cols)>,
     u_start: Vec<u32>,
@@ -139,10 +143,12 @@ impl LinearSolver for BlockLu {
         let order = minimum_degree(nb, adj);
         let mut position = vec![0; nb];
         order.iter().enumerate().for_each(|(p, &g)| position[g] = p);
-        let mut slot = vec![0u32; n];
-        for (g, nodes) in groups.iter().enumerate() {
-            for (lane, &i) in nodes.iter().enumerate() {
-                slot[i] = (position[g] * 4 + lane) as u32;
+        let mut slot = vec![0usize; n];
+        let mut nodes = vec![[PADDING; B]; nb];
+        for (g, members) in groups.iter().enumerate() {
+            for (lane, &i) in members.iter().enumerate() {
+                slot[i] = position[g] * 4 + lane;
+                nodes[position[g]][lane] = i as u32;
             }
         }
         // Dense block matrix in elimination order; padded lanes are identity on the diagonal.
@@ -156,7 +162,7 @@ impl LinearSolver for BlockLu {
             for j in 0..n {
                 let v = matrix[i * n + j];
                 if v != 0.0 {
-                    let (si, sj) = (slot[i] as usize, slot[j] as usize);
+                    let (si, sj) = (slot[i], slot[j]);
                     a[si / 4 * nb + sj / 4].get_or_insert([0.0; B * B])[si % 4 * B + sj % 4] = v;
                 }
             }
@@ -181,10 +187,12 @@ impl LinearSolver for BlockLu {
             }
             d_inv.push(cols(&d_k));
         }
-        let (mut l, mut l_start, mut u, mut u_start) = (vec![], vec![0], vec![], vec![0]);
+        let mut l = vec![];
+        for c in 0..nb {
+            l.extend((c + 1..nb).filter_map(|r| a[r * nb + c].map(|b| (r as u32, c as u32, cols(&b)))));
+        }
+        let (mut u, mut u_start) = (vec![], vec![0]);
         for r in 0..nb {
-            l.extend((0..r).filter_map(|c| a[r * nb + c].map(|b| (c as u32, cols(&b)))));
-            l_start.push(l.len() as u32);
             u.extend((r + 1..nb).filter_map(|c| a[r * nb + c].map(|b| (c as u32, cols(&b)))));
             u_start.push(u.len() as u32);
         }
@@ -193,7 +201,7 @@ impl LinearSolver for BlockLu {
         #[cfg(not(target_arch = "x86_64"))]
         let avx2 = false;
         let work = std::cell::RefCell::new(vec![[0.0; 4]; nb]);
-        let lu = Self { n, slot, l, l_start, u, u_start, d_inv, work, avx2 };
+        let lu = Self { n, nodes, l, u, u_start, d_inv, work, avx2 };
         lu.check(matrix)?;
         Ok(lu)
     }
@@ -220,22 +228,25 @@ impl BlockLu {
     #[inline(always)]
     fn solve_lanes(&self, rhs: &[f64], x: &mut [f64]) {
         let mut y = self.work.borrow_mut();
-        let flat = y.as_flattened_mut();
-        for (&s, &b) in self.slot.iter().zip(rhs) {
-            flat[s as usize] = b;
+        for (yk, nodes) in y.iter_mut().zip(&self.nodes) {
+            for (v, &i) in yk.iter_mut().zip(nodes) {
+                *v = rhs.get(i as usize).copied().unwrap_or(0.0);
+            }
         }
-        let row = |start: &[u32], k: usize| start[k] as usize..start[k + 1] as usize;
-        for k in 0..y.len() {
-            let acc = self.l[row(&self.l_start, k)].iter().fold(y[k], |acc, (c, m)| sub(acc, mul(m, &y[*c as usize])));
-            y[k] = acc;
+        for (r, c, m) in &self.l {
+            let p = mul(m, &y[*c as usize]);
+            let r = *r as usize;
+            y[r] = sub(y[r], p);
         }
         for k in (0..y.len()).rev() {
-            let acc = self.u[row(&self.u_start, k)].iter().fold(y[k], |acc, (c, m)| sub(acc, mul(m, &y[*c as usize])));
+            let row = self.u_start[k] as usize..self.u_start[k + 1] as usize;
+            let acc = self.u[row].iter().fold(y[k], |acc, (c, m)| sub(acc, mul(m, &y[*c as usize])));
             y[k] = mul(&self.d_inv[k], &acc);
-        }
-        let flat = y.as_flattened();
-        for (&s, xi) in self.slot.iter().zip(x.iter_mut()) {
-            *xi = flat[s as usize];
+            for (&v, &i) in y[k].iter().zip(&self.nodes[k]) {
+                if let Some(xi) = x.get_mut(i as usize) {
+                    *xi = v;
+                }
+            }
         }
     }
 
@@ -305,6 +316,32 @@ mod tests {
         }
         assert_eq!(groups(n, &g).len(), 11, "ten buses and the lateral");
         assert!(s.blocks() < 11 * 11 / 2, "{}", s.blocks());
+    }
+
+    /// The same chain closed into a ring and cross-linked (a meshed network): elimination
+    /// fills in, rows of L and U get several blocks, and the solve still agrees with dense LU.
+    #[test]
+    fn agrees_with_dense_lu_on_a_meshed_system() {
+        let (n, mut g) = tree_like();
+        for (i, j, y) in [(0, 27, -1.5), (1, 28, -1.5), (2, 29, -1.5), (4, 19, -0.7), (8, 22, -0.9)] {
+            g[i * n + j] = y;
+            g[j * n + i] = y * 1.1;
+            g[i * n + i] -= 2.0 * y;
+            g[j * n + j] -= 2.0 * y;
+        }
+        let b: Vec<f64> = (0..n).map(|i| (1.3 * i as f64).cos()).collect();
+        let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
+        DenseLu::factorize(n, &g).unwrap().solve(&b, &mut x1);
+        let s = BlockLu::factorize(n, &g).unwrap();
+        s.solve(&b, &mut x2);
+        for (a, c) in x1.iter().zip(&x2) {
+            assert!((a - c).abs() < 1e-13, "{a} vs {c}");
+        }
+        let rows_with_several = |start: &[u32]| start.windows(2).filter(|w| w[1] - w[0] > 1).count();
+        assert!(rows_with_several(&s.u_start) > 0, "no fill: the test does not exercise it");
+        let (tree_n, tree) = tree_like();
+        let fill = s.blocks() - BlockLu::factorize(tree_n, &tree).unwrap().blocks();
+        assert!(fill > 10, "{fill} more blocks than the tree");
     }
 
     /// The AVX2 solve and the portable one give the same solution, bit for bit.
