@@ -14,6 +14,7 @@ use std::path::Path;
 use t2grid::control::{Controller, Dq, DqController};
 use t2grid::params::ParamFile;
 use t2grid::plant::dfig_plant::{DfigPlant, DfigPlantParams};
+use t2grid::plant::network::{Factors, LinearSolver, Network};
 use t2grid::scenario::Scenario;
 use t2grid::sim::{self, ControllerPlacement, System};
 
@@ -98,16 +99,37 @@ fn feeder_real_time_factor() {
     }
     let wall = start.elapsed().as_secs_f64();
     println!(
-        "ieee34 feeder alone, 2 s at 50 us: {wall:.3} s wall, {:.1}x faster than real time, {:.2} us per step ({} nodes)",
+        "ieee34 feeder alone, 2 s at 50 us: {wall:.3} s wall, {:.1}x faster than real time, {:.2} us per step ({} nodes), of which the solve {:.2} us",
         2.0 / wall,
         wall / steps as f64 * 1e6,
-        p.network().node_count()
+        p.network().node_count(),
+        solve_us(p.network())
     );
+    let system = System::load_named("ieee34_dfig", Path::new(".")).unwrap();
+    let with_dfig = DfigPlant::new(system.dfig().unwrap().clone(), 50e-6).unwrap();
+    let net = with_dfig.network();
+    println!("ieee34_dfig network ({} nodes): the solve {:.2} us", net.node_count(), solve_us(net));
+}
+
+/// One solve of `net`'s matrix in its present switch state, factorized as the network does
+/// [us]: the network solve's share of a step.
+fn solve_us(net: &Network) -> f64 {
+    let n = net.node_count();
+    let factors = Factors::factorize(n, &net.conductance_matrix()).unwrap();
+    let rhs: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin()).collect();
+    let mut x = vec![0.0; n];
+    let reps = 20_000;
+    let start = std::time::Instant::now();
+    for _ in 0..reps {
+        factors.solve(black_box(&rhs), &mut x);
+        black_box(&mut x);
+    }
+    start.elapsed().as_secs_f64() / reps as f64 * 1e6
 }
 
 /// Per-step cost of a radial chain of `sections` coupled three-phase pi sections behind a
-/// source [us]: how a network step grows with its nodes.
-fn chain_step_us(sections: usize) -> f64 {
+/// source, and of its solve alone [us]: how a network step grows with its nodes.
+fn chain_step_us(sections: usize) -> (f64, f64) {
     use t2grid::plant::components::{Bank, CoupledRl, CoupledShunt, Resistor, ThreePhaseSource};
     use t2grid::plant::network::{NetworkBuilder, GROUND};
     let mut b = NetworkBuilder::new();
@@ -136,7 +158,7 @@ fn chain_step_us(sections: usize) -> f64 {
     for _ in 0..steps {
         net.step().unwrap();
     }
-    start.elapsed().as_secs_f64() / steps as f64 * 1e6
+    (start.elapsed().as_secs_f64() / steps as f64 * 1e6, solve_us(&net))
 }
 
 fn plant(c: &mut Criterion) {
@@ -145,11 +167,8 @@ fn plant(c: &mut Criterion) {
     real_time_factors("ieee34_dfig", &["ch4_pi.yaml", "ch4_it2flc.yaml"]);
     feeder_real_time_factor();
     for sections in [5, 10, 20, 40, 80] {
-        println!(
-            "radial chain of {sections} pi sections ({} nodes): {:.2} us per step",
-            3 * (sections + 1),
-            chain_step_us(sections)
-        );
+        let (step, solve) = chain_step_us(sections);
+        println!("radial chain of {sections} pi sections ({} nodes): {step:.2} us per step, of which the solve {solve:.2} us", 3 * (sections + 1));
     }
     let mut p = DfigPlant::new(DfigPlantParams::default(), 50e-6).unwrap();
     let u = p.steady_rotor_command();

@@ -513,6 +513,11 @@ impl DfigPlant {
         self.net.time_s()
     }
 
+    /// The electrical network (machine, converters, transformer, grid or feeder).
+    pub fn network(&self) -> &Network {
+        &self.net
+    }
+
     /// The controller command that holds the initial steady state (for a bumpless start).
     pub fn steady_rotor_command(&self) -> Dq {
         Dq { d: self.rotor_command.re, q: self.rotor_command.im }

@@ -316,12 +316,7 @@ impl Network {
             self.current = i;
             return Ok(());
         }
-        let n = self.node_names.len();
-        let mut g = vec![0.0; n * n];
-        let mut st = Stamper { n, g: &mut g };
-        for c in &self.components {
-            c.stamp_matrix(&mut st, self.state);
-        }
+        let (n, g) = (self.node_names.len(), self.conductance_matrix());
         let lu = Factors::factorize(n, &g)
             .map_err(|node| PlantError::new(PlantErrorKind::Singular { switch_state: key, node }).at(self.t_s))?;
         self.cache.push((key, lu));
@@ -358,6 +353,18 @@ impl Network {
         });
         self.t_s = ctx.t_s;
         Ok(())
+    }
+
+    /// The nodal conductance matrix of the current switch state [S], dense, row-major, one row
+    /// and column per node: what each switch state's factors are computed from.
+    pub fn conductance_matrix(&self) -> Vec<f64> {
+        let n = self.node_names.len();
+        let mut g = vec![0.0; n * n];
+        let mut st = Stamper { n, g: &mut g };
+        for c in &self.components {
+            c.stamp_matrix(&mut st, self.state);
+        }
+        g
     }
 
     /// Drop every cached factorization: a component changed its matrix stamp (a regulator's tap),
