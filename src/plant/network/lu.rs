@@ -130,12 +130,13 @@ impl LinearSolver for DenseInverse {
 }
 
 /// The factors of one switch state: the explicit inverse for small networks, block sparse LU
-/// above, dense LU with partial pivoting when a matrix needs pivoting between blocks.
+/// for larger or sparse ones, dense LU with partial pivoting when a matrix needs pivoting
+/// between blocks.
 #[derive(Debug, Clone)]
 pub enum Factors {
-    /// `n <= INVERSE_MAX_NODES`.
+    /// `n <= INVERSE_MAX_NODES`, unless block LU is cheaper.
     Inverse(DenseInverse),
-    /// Larger networks.
+    /// Larger networks, and smaller ones sparse enough ([`BLOCK_PRODUCT_COST`]).
     Block(super::block::BlockLu),
     /// Larger networks whose matrix needs pivoting between blocks.
     Lu(DenseLu),
@@ -144,10 +145,20 @@ pub enum Factors {
 /// Largest network solved through the explicit inverse.
 pub const INVERSE_MAX_NODES: usize = 48;
 
+/// The cost of one block of a block LU solve in multiply-adds of the inverse's product (whose
+/// cost is `n^2`): up to [`INVERSE_MAX_NODES`], block LU is used when its blocks cost less.
+/// Measured (benches/plant.rs chains on the 2 GHz EPYC VM): a radial chain of 24 nodes solves
+/// in 0.16 us by the inverse and 0.19 us by 22 blocks, one of 33 nodes in 0.33 and 0.29 us (31
+/// blocks), one of 48 nodes in 0.61 and 0.41 us: the break-even is near 30 multiply-adds a block.
+pub const BLOCK_PRODUCT_COST: usize = 32;
+
 impl LinearSolver for Factors {
     fn factorize(n: usize, matrix: &[f64]) -> Result<Self, usize> {
         if n <= INVERSE_MAX_NODES {
-            DenseInverse::factorize(n, matrix).map(Self::Inverse)
+            match super::block::BlockLu::factorize(n, matrix) {
+                Ok(b) if b.blocks() * BLOCK_PRODUCT_COST < n * n => Ok(Self::Block(b)),
+                _ => DenseInverse::factorize(n, matrix).map(Self::Inverse),
+            }
         } else {
             super::block::BlockLu::factorize(n, matrix)
                 .map(Self::Block)
@@ -191,6 +202,38 @@ mod tests {
         DenseInverse::factorize(3, &g).unwrap().solve(&b, &mut x2);
         for (a, c) in x1.iter().zip(x2) {
             assert!((a - c).abs() < 1e-15);
+        }
+    }
+
+    /// A small dense network solves through the inverse; a chain of 3-node buses of the same
+    /// size through block LU from about 30 nodes (see [`BLOCK_PRODUCT_COST`]); both agree with
+    /// dense LU.
+    #[test]
+    fn small_networks_take_the_cheaper_solver() {
+        let chain = |n: usize| {
+            let mut g = vec![0.0; n * n];
+            for i in 0..n {
+                g[i * n + i] = 10.0;
+                for j in (i / 3 * 3..(i / 3 * 3 + 3).min(n)).filter(|&j| j != i) {
+                    g[i * n + j] = -1.0;
+                }
+                if i + 3 < n {
+                    (g[i * n + i + 3], g[(i + 3) * n + i]) = (-2.5, -2.5);
+                }
+            }
+            g
+        };
+        let dense = |n: usize| (0..n * n).map(|k| if k % (n + 1) == 0 { 3.0 * n as f64 } else { -1.0 }).collect();
+        for (n, g, block) in [(12, chain(12), false), (36, chain(36), true), (36, dense(36), false)] {
+            let f = Factors::factorize(n, &g).unwrap();
+            assert_eq!(matches!(f, Factors::Block(_)), block, "{n} nodes");
+            let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+            let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
+            f.solve(&b, &mut x1);
+            DenseLu::factorize(n, &g).unwrap().solve(&b, &mut x2);
+            for (a, c) in x1.iter().zip(&x2) {
+                assert!((a - c).abs() < 1e-13, "{n} nodes: {a} vs {c}");
+            }
         }
     }
 
