@@ -81,12 +81,12 @@ fn lane(e: usize) -> (usize, usize) {
     (e / LANES, e % LANES)
 }
 
-/// One terminal of a bank's element: a port's node (not ground) and its coefficient, and the
-/// port's place in the flattened lane-major port vectors ([`slot`]).
+/// One terminal of a bank's element: a port's node (not ground: its matrix index) and its
+/// coefficient, and the port's place in the flattened lane-major port vectors ([`slot`]).
 #[derive(Debug, Clone, Copy)]
 struct Terminal {
     slot: usize,
-    node: NodeId,
+    node: usize,
     c: f64,
 }
 
@@ -209,11 +209,9 @@ impl Element for RlElement {
     }
     fn terminals(&self, index: usize) -> Vec<Terminal> {
         let port_terms = self.ports.iter().enumerate().flat_map(|(port, terms)| {
-            terms.iter().filter(|(n, _)| *n != GROUND).map(move |&(node, c)| Terminal {
-                slot: slot(index, port),
-                node,
-                c,
-            })
+            terms
+                .iter()
+                .filter_map(move |&(node, c)| Some(Terminal { slot: slot(index, port), node: node.index()?, c }))
         });
         port_terms.collect()
     }
@@ -354,14 +352,14 @@ impl Component for CoupledRl {
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
         let h = self.h.as_flattened().as_flattened();
         for t in &self.elements.terminals {
-            rhs.current(t.node, GROUND, t.c * h[t.slot]);
+            rhs.to_ground(t.node, t.c * h[t.slot]);
         }
     }
     fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
         let u = self.u.as_flattened_mut().as_flattened_mut();
         u.fill(0.0);
         for t in &self.elements.terminals {
-            u[t.slot] += t.c * sol.v(t.node);
+            u[t.slot] += t.c * sol.at(t.node);
         }
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -441,8 +439,10 @@ impl Element for ShuntElement {
     }
     /// Every node but ground, with coefficient 1.
     fn terminals(&self, index: usize) -> Vec<Terminal> {
-        let nodes = self.nodes[..self.k].iter().enumerate().filter(|(_, n)| **n != GROUND);
-        nodes.map(|(port, &node)| Terminal { slot: slot(index, port), node, c: 1.0 }).collect()
+        let nodes = self.nodes[..self.k].iter().enumerate();
+        nodes
+            .filter_map(|(port, node)| Some(Terminal { slot: slot(index, port), node: node.index()?, c: 1.0 }))
+            .collect()
     }
     fn initial(&mut self) -> (&mut [f64; MAX_PORTS], &mut [f64; MAX_PORTS]) {
         (&mut self.initial_v, &mut self.initial_i)
@@ -513,13 +513,13 @@ impl Component for CoupledShunt {
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
         let h = self.h.as_flattened().as_flattened();
         for t in &self.elements.terminals {
-            rhs.current(t.node, GROUND, h[t.slot]);
+            rhs.to_ground(t.node, h[t.slot]);
         }
     }
     fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
         let v = self.v.as_flattened_mut().as_flattened_mut();
         for t in &self.elements.terminals {
-            v[t.slot] = sol.v(t.node);
+            v[t.slot] = sol.at(t.node);
         }
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {

@@ -139,6 +139,13 @@ pub struct Rhs<'a> {
 }
 
 impl Rhs<'_> {
+    /// A current of `i_a` amperes drawn from the node of matrix index `index` to ground: what
+    /// `current(node, GROUND, i_a)` does, for a caller that keeps the index (a bank's terminals).
+    #[inline]
+    pub fn to_ground(&mut self, index: usize, i_a: f64) {
+        self.i[index] -= i_a;
+    }
+
     /// A current source of `i_a` amperes flowing from node `from` through the source into `to`.
     pub fn current(&mut self, from: NodeId, to: NodeId, i_a: f64) {
         if let Some(k) = from.index() {
@@ -156,6 +163,12 @@ pub struct Solution<'a> {
 }
 
 impl Solution<'_> {
+    /// Voltage of the node of matrix index `index` [V] ([`NodeId::index`]).
+    #[inline]
+    pub fn at(&self, index: usize) -> f64 {
+        self.v[index]
+    }
+
     /// Voltage of `n` to ground [V] (0 for ground).
     pub fn v(&self, n: NodeId) -> f64 {
         n.index().map_or(0.0, |i| self.v[i])
