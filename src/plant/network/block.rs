@@ -227,22 +227,26 @@ impl BlockLu {
     /// Forward substitution with L, backward with U and the inverted diagonal blocks.
     #[inline(always)]
     fn solve_lanes(&self, rhs: &[f64], x: &mut [f64]) {
-        let mut y = self.work.borrow_mut();
-        for (yk, nodes) in y.iter_mut().zip(&self.nodes) {
-            for (v, &i) in yk.iter_mut().zip(nodes) {
+        let mut work = self.work.borrow_mut();
+        // Local slices: the factors cannot alias the work vector, and their lengths and pointers
+        // stay in registers.
+        let (y, nodes, l, u, u_start) = (&mut work[..], &self.nodes[..], &self.l[..], &self.u[..], &self.u_start[..]);
+        for (yk, nk) in y.iter_mut().zip(nodes) {
+            for (v, &i) in yk.iter_mut().zip(nk) {
                 *v = rhs.get(i as usize).copied().unwrap_or(0.0);
             }
         }
-        for (r, c, m) in &self.l {
+        for (r, c, m) in l {
             let p = mul(m, &y[*c as usize]);
             let r = *r as usize;
             y[r] = sub(y[r], p);
         }
-        for k in (0..y.len()).rev() {
-            let row = self.u_start[k] as usize..self.u_start[k + 1] as usize;
-            let acc = self.u[row].iter().fold(y[k], |acc, (c, m)| sub(acc, mul(m, &y[*c as usize])));
-            y[k] = mul(&self.d_inv[k], &acc);
-            for (&v, &i) in y[k].iter().zip(&self.nodes[k]) {
+        let rows = u_start.windows(2).zip(self.d_inv.iter().zip(nodes));
+        for (k, (row, (d_inv, nk))) in rows.enumerate().rev() {
+            let row = &u[row[0] as usize..row[1] as usize];
+            let acc = row.iter().fold(y[k], |acc, (c, m)| sub(acc, mul(m, &y[*c as usize])));
+            y[k] = mul(d_inv, &acc);
+            for (&v, &i) in y[k].iter().zip(nk) {
                 if let Some(xi) = x.get_mut(i as usize) {
                     *xi = v;
                 }
