@@ -12,8 +12,13 @@
 //! The solve keeps each factor block as three columns of four lanes (the fourth zero) and the
 //! work vector as four lanes a block: a block product is three broadcast-multiply-adds of whole
 //! columns, a third of the scalar instructions, with each row's sum in the scalar order
-//! `(m0 x0 + m1 x1) + m2 x2`, so the result is the same bit for bit. On a CPU with AVX2 the
-//! same loops run as 4-lane vectors (run-time check, no FMA).
+//! `(m0 x0 + m1 x1) + m2 x2`, so the vector loop gives the portable loop's bits. On a CPU with
+//! AVX2 the same loops run as 4-lane vectors (run-time check, no FMA).
+//!
+//! The backward substitution `x_k = D_k^-1 (y_k - sum U_kc x_c)` is computed as
+//! `D_k^-1 y_k - sum (D_k^-1 U_kc) x_c`, with `D_k^-1 U_kc` formed at factorization: the product
+//! by `D_k^-1` leaves the chain of dependent block products that runs from the root of the
+//! elimination tree to its leaves (22 blocks deep on the feeder), which bounds the solve's time.
 
 use super::lu::{DenseInverse, LinearSolver};
 
@@ -42,7 +47,8 @@ pub struct BlockLu {
     /// subtracted from its row once its column is final, and each row's products subtracted in
     /// ascending column order, as a row-by-row solve does.
     l: Vec<(u32, u32, Cols)>,
-    /// Strictly upper block U by block rows, as L, and the inverse of every diagonal block.
+    /// The strictly upper blocks `D_k^-1 U_kc` by block rows `k` (as L, by rows), and the inverse
+    /// `D_k^-1` of every diagonal block.
     u: Vec<(u32, Cols)>,
     u_start: Vec<u32>,
     d_inv: Vec<Cols>,
@@ -167,7 +173,8 @@ impl LinearSolver for BlockLu {
                 }
             }
         }
-        let mut d_inv = Vec::with_capacity(nb);
+        // The inverses as columns (for the solve) and row-major (for `D_k^-1 U_kc`).
+        let (mut d_inv, mut d_rows) = (Vec::with_capacity(nb), Vec::with_capacity(nb));
         for k in 0..nb {
             let d = a[k * nb + k].unwrap_or_default();
             let inv = DenseInverse::factorize(B, &d).map_err(|_| groups[order[k]][0])?;
@@ -186,6 +193,7 @@ impl LinearSolver for BlockLu {
                 }
             }
             d_inv.push(cols(&d_k));
+            d_rows.push(d_k);
         }
         let mut l = vec![];
         for c in 0..nb {
@@ -193,7 +201,7 @@ impl LinearSolver for BlockLu {
         }
         let (mut u, mut u_start) = (vec![], vec![0]);
         for r in 0..nb {
-            u.extend((r + 1..nb).filter_map(|c| a[r * nb + c].map(|b| (c as u32, cols(&b)))));
+            u.extend((r + 1..nb).filter_map(|c| a[r * nb + c].map(|b| (c as u32, cols(&mat_mul(&d_rows[r], &b))))));
             u_start.push(u.len() as u32);
         }
         #[cfg(target_arch = "x86_64")]
@@ -244,8 +252,7 @@ impl BlockLu {
         let rows = u_start.windows(2).zip(self.d_inv.iter().zip(nodes));
         for (k, (row, (d_inv, nk))) in rows.enumerate().rev() {
             let row = &u[row[0] as usize..row[1] as usize];
-            let acc = row.iter().fold(y[k], |acc, (c, m)| sub(acc, mul(m, &y[*c as usize])));
-            y[k] = mul(d_inv, &acc);
+            y[k] = row.iter().fold(mul(d_inv, &y[k]), |acc, (c, w)| sub(acc, mul(w, &y[*c as usize])));
             for (&v, &i) in y[k].iter().zip(nk) {
                 if let Some(xi) = x.get_mut(i as usize) {
                     *xi = v;

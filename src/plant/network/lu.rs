@@ -147,10 +147,10 @@ pub const INVERSE_MAX_NODES: usize = 48;
 
 /// The cost of one block of a block LU solve in multiply-adds of the inverse's product (whose
 /// cost is `n^2`): up to [`INVERSE_MAX_NODES`], block LU is used when its blocks cost less.
-/// Measured (benches/plant.rs chains on the 2 GHz EPYC VM): a radial chain of 24 nodes solves
-/// in 0.16 us by the inverse and 0.19 us by 22 blocks, one of 33 nodes in 0.33 and 0.29 us (31
-/// blocks), one of 48 nodes in 0.61 and 0.41 us: the break-even is near 30 multiply-adds a block.
-pub const BLOCK_PRODUCT_COST: usize = 32;
+/// Measured on radial chains (the 2 GHz EPYC VM): 18 nodes solve in 0.10 us either way (16
+/// blocks), 24 nodes in 0.17 us by the inverse and 0.13 us by 22 blocks, 48 nodes in 0.62 and
+/// 0.27 us: the break-even is near 20 multiply-adds a block.
+pub const BLOCK_PRODUCT_COST: usize = 20;
 
 impl LinearSolver for Factors {
     fn factorize(n: usize, matrix: &[f64]) -> Result<Self, usize> {
