@@ -1,6 +1,8 @@
 //! Block sparse LU for the feeder-sized networks. The nodes are grouped into blocks of up to
 //! three (consecutive, mutually coupled nodes: the phases of a bus, as the builders number
-//! them), every block padded to 3x3, and the blocks eliminated in minimum-degree order. Each
+//! them), every block padded to 3x3, and the blocks eliminated children first from the centre
+//! of the tree when they form one (a radial network: no fill, the shallowest elimination tree),
+//! in minimum-degree order otherwise. Each
 //! pivot block is inverted with partial pivoting inside it; there is no pivoting between blocks,
 //! so a factorization is accepted only when the solve of a test system reproduces it.
 //!
@@ -103,6 +105,51 @@ fn groups(n: usize, matrix: &[f64]) -> Vec<Vec<usize>> {
     out
 }
 
+/// The vertices of a connected `n x n` symmetric pattern in breadth-first order from `start`,
+/// with each one's parent (`start` its own; `usize::MAX` for a vertex not reached).
+fn breadth_first(n: usize, adj: &[bool], start: usize) -> (Vec<usize>, Vec<usize>) {
+    let (mut order, mut parent) = (vec![start], vec![usize::MAX; n]);
+    parent[start] = start;
+    let mut next = 0;
+    while let Some(&v) = order.get(next) {
+        next += 1;
+        for w in 0..n {
+            if adj[v * n + w] && parent[w] == usize::MAX {
+                parent[w] = v;
+                order.push(w);
+            }
+        }
+    }
+    (order, parent)
+}
+
+/// When the pattern is a tree (a radial network): every vertex after its children, rooted at
+/// the tree's centre (the middle of a longest path). Each vertex is eliminated with its parent
+/// as its only remaining neighbour, so there is no fill, and the elimination tree is the tree
+/// itself hung from its centre: as shallow as it can be (its radius), which bounds the chain of
+/// dependent block products in a solve. `None` when the pattern is not a tree.
+fn tree_order(n: usize, adj: &[bool]) -> Option<Vec<usize>> {
+    let edges = adj.iter().filter(|&&a| a).count() / 2;
+    if n == 0 || edges + 1 != n {
+        return None;
+    }
+    let (from_any, _) = breadth_first(n, adj, 0);
+    if from_any.len() != n {
+        return None;
+    }
+    // The farthest vertex from any vertex ends a longest path; the farthest from it, the other.
+    let end = from_any[n - 1];
+    let (from_end, parent) = breadth_first(n, adj, end);
+    let mut path = vec![from_end[n - 1]];
+    while let Some(&v) = path.last().filter(|&&v| v != end) {
+        path.push(parent[v]);
+    }
+    let (mut order, _) = breadth_first(n, adj, path[path.len() / 2]);
+    // Breadth-first order reversed: every vertex after all deeper ones, its children among them.
+    order.reverse();
+    Some(order)
+}
+
 /// Greedy minimum degree on a symmetric `n x n` adjacency pattern.
 fn minimum_degree(n: usize, mut adj: Vec<bool>) -> Vec<usize> {
     let mut degree: Vec<usize> = (0..n).map(|i| adj[i * n..(i + 1) * n].iter().filter(|x| **x).count()).collect();
@@ -146,7 +193,7 @@ impl LinearSolver for BlockLu {
                 }
             }
         }
-        let order = minimum_degree(nb, adj);
+        let order = tree_order(nb, &adj).unwrap_or_else(|| minimum_degree(nb, adj));
         let mut position = vec![0; nb];
         order.iter().enumerate().for_each(|(p, &g)| position[g] = p);
         let mut slot = vec![0usize; n];
@@ -327,6 +374,29 @@ mod tests {
         }
         assert_eq!(groups(n, &g).len(), 11, "ten buses and the lateral");
         assert!(s.blocks() < 11 * 11 / 2, "{}", s.blocks());
+    }
+
+    /// Depth of the elimination tree: the longest chain of dependent block rows in a solve.
+    fn elimination_depth(s: &BlockLu) -> usize {
+        let nb = s.d_inv.len();
+        let mut depth = vec![0; nb];
+        for k in 0..nb {
+            // A row's first upper block is its parent in the elimination tree.
+            if let Some(&(parent, _)) = s.u[s.u_start[k] as usize..s.u_start[k + 1] as usize].first() {
+                depth[parent as usize] = depth[parent as usize].max(depth[k] + 1);
+            }
+        }
+        depth.into_iter().max().unwrap_or(0)
+    }
+
+    /// A radial network is eliminated from the centre of its tree: no fill, and the elimination
+    /// tree as deep as the tree's radius (ten buses in a row and a lateral: 5).
+    #[test]
+    fn a_tree_is_eliminated_from_its_centre() {
+        let (n, g) = tree_like();
+        let s = BlockLu::factorize(n, &g).unwrap();
+        assert_eq!(s.u.len(), 10, "one parent block per bus but the root");
+        assert_eq!(elimination_depth(&s), 5);
     }
 
     /// The same chain closed into a ring and cross-linked (a meshed network): elimination
