@@ -361,17 +361,24 @@ mod tests {
         (n, g)
     }
 
+    /// The block LU factors of `g`, after checking that they solve `g x = b` as dense LU with
+    /// partial pivoting does.
+    fn agreeing_with_dense_lu(n: usize, g: &[f64], b: &[f64]) -> BlockLu {
+        let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
+        DenseLu::factorize(n, g).unwrap().solve(b, &mut x1);
+        let s = BlockLu::factorize(n, g).unwrap();
+        s.solve(b, &mut x2);
+        for (a, c) in x1.iter().zip(&x2) {
+            assert!((a - c).abs() < 1e-13, "{a} vs {c}");
+        }
+        s
+    }
+
     #[test]
     fn agrees_with_dense_lu_on_a_tree_like_system() {
         let (n, g) = tree_like();
         let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
-        let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
-        DenseLu::factorize(n, &g).unwrap().solve(&b, &mut x1);
-        let s = BlockLu::factorize(n, &g).unwrap();
-        s.solve(&b, &mut x2);
-        for (a, c) in x1.iter().zip(&x2) {
-            assert!((a - c).abs() < 1e-13, "{a} vs {c}");
-        }
+        let s = agreeing_with_dense_lu(n, &g, &b);
         assert_eq!(groups(n, &g).len(), 11, "ten buses and the lateral");
         assert!(s.blocks() < 11 * 11 / 2, "{}", s.blocks());
     }
@@ -411,13 +418,7 @@ mod tests {
             g[j * n + j] -= 2.0 * y;
         }
         let b: Vec<f64> = (0..n).map(|i| (1.3 * i as f64).cos()).collect();
-        let (mut x1, mut x2) = (vec![0.0; n], vec![0.0; n]);
-        DenseLu::factorize(n, &g).unwrap().solve(&b, &mut x1);
-        let s = BlockLu::factorize(n, &g).unwrap();
-        s.solve(&b, &mut x2);
-        for (a, c) in x1.iter().zip(&x2) {
-            assert!((a - c).abs() < 1e-13, "{a} vs {c}");
-        }
+        let s = agreeing_with_dense_lu(n, &g, &b);
         let rows_with_several = |start: &[u32]| start.windows(2).filter(|w| w[1] - w[0] > 1).count();
         assert!(rows_with_several(&s.u_start) > 0, "no fill: the test does not exercise it");
         let (tree_n, tree) = tree_like();
