@@ -105,8 +105,8 @@ fn groups(n: usize, matrix: &[f64]) -> Vec<Vec<usize>> {
     out
 }
 
-/// The vertices of a connected `n x n` symmetric pattern in breadth-first order from `start`,
-/// with each one's parent (`start` its own; `usize::MAX` for a vertex not reached).
+/// The vertices of an `n x n` symmetric pattern that `start` reaches, in breadth-first order,
+/// and every vertex's parent (`start` its own; `usize::MAX` for a vertex not reached).
 fn breadth_first(n: usize, adj: &[bool], start: usize) -> (Vec<usize>, Vec<usize>) {
     let (mut order, mut parent) = (vec![start], vec![usize::MAX; n]);
     parent[start] = start;
