@@ -15,9 +15,9 @@
 //! stored lane-major, [`LANES`] elements side by side, every element padded to three ports with
 //! zeros, so that the products run as straight loops over the lanes that the compiler
 //! vectorizes (four lanes wide on a CPU with AVX2, detected at run time; no FMA, so the same
-//! roundings); only gathering the port voltages and scattering the history currents go
-//! terminal by terminal. The padding adds exact zeros: a bank steps each element as it would
-//! alone (tested).
+//! roundings); only gathering the port voltages (a port at a time, from its first two
+//! terminals) and scattering the history currents (terminal by terminal) are indexed. The
+//! padding adds exact zeros: a bank steps each element as it would alone (tested).
 
 // Small dense matrices read clearer with indices.
 #![allow(clippy::needless_range_loop)]
@@ -192,11 +192,41 @@ struct RlChunk {
     i: [Lanes; MAX_PORTS],
 }
 
+/// A port voltage from its first two terminals, `ca v[a] + cb v[b]` (a port with one terminal:
+/// `cb = 0`, `b = a`): one store a port instead of a read-modify-write a terminal.
+#[derive(Debug, Clone, Copy)]
+struct PortPair {
+    slot: usize,
+    a: usize,
+    ca: f64,
+    b: usize,
+    cb: f64,
+}
+
+/// The ports' first two terminals as pairs, and the terminals beyond (added after, in order:
+/// the sums of adding one terminal after another).
+fn port_pairs(terminals: &[Terminal]) -> (Vec<PortPair>, Vec<Terminal>) {
+    let (mut pairs, mut extra) = (Vec::<PortPair>::new(), Vec::new());
+    for (k, t) in terminals.iter().enumerate() {
+        let first = k == 0 || terminals[k - 1].slot != t.slot;
+        let second = !first && (k < 2 || terminals[k - 2].slot != t.slot);
+        match pairs.last_mut() {
+            _ if first => pairs.push(PortPair { slot: t.slot, a: t.node, ca: t.c, b: t.node, cb: 0.0 }),
+            Some(p) if second => (p.b, p.cb) = (t.node, t.c),
+            _ => extra.push(*t),
+        }
+    }
+    (pairs, extra)
+}
+
 /// A bank of coupled series R-L multiports (see the module docs).
 #[derive(Debug, Clone)]
 pub struct CoupledRl {
     name: String,
     elements: Elements<RlElement>,
+    /// The port voltages' terms ([`port_pairs`]), from the terminals.
+    pairs: Vec<PortPair>,
+    extra: Vec<Terminal>,
     chunks: Vec<RlChunk>,
     /// Port voltages and history currents, a chunk an entry.
     u: Vec<[Lanes; MAX_PORTS]>,
@@ -247,7 +277,9 @@ impl CoupledRl {
             initial_u: zero,
             initial_i: zero,
         };
-        Ok(Self { name, elements: Elements::one(element), chunks: Vec::new(), u: Vec::new(), h: Vec::new() })
+        let elements = Elements::one(element);
+        let (pairs, extra) = port_pairs(&elements.terminals);
+        Ok(Self { name, elements, pairs, extra, chunks: Vec::new(), u: Vec::new(), h: Vec::new() })
     }
 
     /// The last element takes the network's inductor damping (Dommel's parallel resistor, here
@@ -282,6 +314,7 @@ impl CoupledRl {
         debug_assert_eq!(ports.len(), self.elements.list[element].k);
         self.elements.list[element].ports = ports;
         self.elements.retrace();
+        (self.pairs, self.extra) = port_pairs(&self.elements.terminals);
     }
 }
 
@@ -357,8 +390,10 @@ impl Component for CoupledRl {
     }
     fn post_step(&mut self, sol: &Solution<'_>, _: &StepContext) {
         let u = self.u.as_flattened_mut().as_flattened_mut();
-        u.fill(0.0);
-        for t in &self.elements.terminals {
+        for p in &self.pairs {
+            u[p.slot] = p.ca * sol.at(p.a) + p.cb * sol.at(p.b);
+        }
+        for t in &self.extra {
             u[t.slot] += t.c * sol.at(t.node);
         }
         #[cfg(target_arch = "x86_64")]
@@ -374,7 +409,9 @@ impl Component for CoupledRl {
 
 impl Bank for CoupledRl {
     fn push(&mut self, other: Self) -> usize {
-        self.elements.append(other.elements)
+        let first = self.elements.append(other.elements);
+        (self.pairs, self.extra) = port_pairs(&self.elements.terminals);
+        first
     }
 }
 
@@ -586,6 +623,18 @@ mod tests {
         for (x, y) in a.iter().zip(&c) {
             assert!((x - y).abs() < 1e-9, "{x} vs {y}");
         }
+    }
+
+    /// Ports of one, two and three terminals: the first two of each as a pair (a lone terminal
+    /// paired with a zero coefficient), the third added after.
+    #[test]
+    fn port_pairs_take_the_first_two_terminals_of_each_port() {
+        let t = |slot: usize, node: usize, c: f64| Terminal { slot, node, c };
+        let terminals = [t(0, 5, 1.0), t(0, 6, -1.0), t(0, 7, 0.5), t(4, 2, 1.0), t(8, 3, 2.0), t(8, 1, -2.0)];
+        let (pairs, extra) = port_pairs(&terminals);
+        let got: Vec<_> = pairs.iter().map(|p| (p.slot, p.a, p.ca, p.b, p.cb)).collect();
+        assert_eq!(got, [(0, 5, 1.0, 6, -1.0), (4, 2, 1.0, 2, 0.0), (8, 3, 2.0, 1, -2.0)]);
+        assert_eq!(extra.iter().map(|t| (t.slot, t.node, t.c)).collect::<Vec<_>>(), [(0, 7, 0.5)]);
     }
 
     /// Six elements of one, two and three ports (more than a chunk of lanes) stepped as one bank
