@@ -224,7 +224,8 @@ fn port_pairs(terminals: &[Terminal]) -> (Vec<PortPair>, Vec<Terminal>) {
 pub struct CoupledRl {
     name: String,
     elements: Elements<RlElement>,
-    /// The port voltages' terms ([`port_pairs`]), from the terminals.
+    /// The port voltages' terms ([`port_pairs`]), derived from the terminals in `init` and
+    /// again when an element's ports change.
     pairs: Vec<PortPair>,
     extra: Vec<Terminal>,
     chunks: Vec<RlChunk>,
@@ -278,8 +279,15 @@ impl CoupledRl {
             initial_i: zero,
         };
         let elements = Elements::one(element);
-        let (pairs, extra) = port_pairs(&elements.terminals);
-        Ok(Self { name, elements, pairs, extra, chunks: Vec::new(), u: Vec::new(), h: Vec::new() })
+        Ok(Self {
+            name,
+            elements,
+            pairs: Vec::new(),
+            extra: Vec::new(),
+            chunks: Vec::new(),
+            u: Vec::new(),
+            h: Vec::new(),
+        })
     }
 
     /// The last element takes the network's inductor damping (Dommel's parallel resistor, here
@@ -323,6 +331,7 @@ impl Component for CoupledRl {
         &self.name
     }
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
+        (self.pairs, self.extra) = port_pairs(&self.elements.terminals);
         let n = self.elements.chunks();
         self.chunks = vec![RlChunk::default(); n];
         (self.u, self.h) = (vec![[[0.0; LANES]; MAX_PORTS]; n], vec![[[0.0; LANES]; MAX_PORTS]; n]);
@@ -409,9 +418,7 @@ impl Component for CoupledRl {
 
 impl Bank for CoupledRl {
     fn push(&mut self, other: Self) -> usize {
-        let first = self.elements.append(other.elements);
-        (self.pairs, self.extra) = port_pairs(&self.elements.terminals);
-        first
+        self.elements.append(other.elements)
     }
 }
 

@@ -85,9 +85,6 @@ struct TapControl {
 pub struct FeederNetwork {
     circuit: FeederCircuit,
     nodes: Vec<NodeId>,
-    /// The network index of `nodes[0]`: `add` makes the feeder's nodes in one run, so they are
-    /// the network's nodes `first_node..first_node + nodes.len()` and a step's voltages one slice.
-    first_node: usize,
     source: Handle<ThreePhaseSource>,
     /// Every branch, element `k` of the bank being `circuit.branches[k]`.
     branches: Handle<CoupledRl>,
@@ -120,7 +117,6 @@ impl FeederNetwork {
     ) -> Result<Self, PlantError> {
         let w = TAU * circuit.frequency_hz;
         let nodes: Vec<NodeId> = circuit.nodes.iter().map(|n| b.node(format!("{}.{}", n.bus, n.phase))).collect();
-        let first_node = nodes.first().and_then(|n| n.index()).unwrap_or(0);
         let v = &pf.v;
         let map = |port: &PortTerms| -> Vec<(NodeId, f64)> { port.iter().map(|&(i, c)| (nodes[i], c)).collect() };
         let src = &circuit.source;
@@ -231,7 +227,6 @@ impl FeederNetwork {
         Ok(Self {
             circuit,
             nodes,
-            first_node,
             source,
             branches,
             load_switches,
@@ -252,7 +247,9 @@ impl FeederNetwork {
     /// end of each cycle (when phasor-based measurements are worth taking).
     pub fn after_step(&mut self, net: &mut Network) -> bool {
         let t = net.time_s();
-        let first = self.first_node;
+        // `add` makes the feeder's nodes in one run: they are consecutive network nodes, so a
+        // step's voltages are one slice.
+        let first = self.nodes.first().and_then(|n| n.index()).unwrap_or(0);
         self.voltages.push(t, net.voltages()[first..first + self.nodes.len()].iter().copied());
         let (branches, circuit) = (net.get(self.branches), &self.circuit);
         self.regulator_currents.push(
