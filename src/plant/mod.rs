@@ -7,7 +7,8 @@
 //! - [`components`]: passive and coupled branches, loads, sources, breakers and faults.
 //! - [`feeder`]: distribution feeders from their OpenDSS data (the IEEE 34-bus feeder): circuit,
 //!   power flow, EMT part; [`phasor`]: fundamentals over the last cycle; [`trig`]: an inlined
-//!   `sin_cos` for the rotations of a step.
+//!   `sin_cos` for the rotations of a step; [`lanes`]: the four-lane values of the vectorized
+//!   kernels (a bus's phases, 3x3 blocks as columns).
 //! - the plants: [`dfig_plant`] (a DFIG on a Thevenin grid, the 25 kV feeder or the IEEE feeder)
 //!   and [`feeder_plant`] (a feeder alone).
 //!
@@ -18,6 +19,7 @@ pub mod dfig_plant;
 pub mod drive_train;
 pub mod feeder;
 pub mod feeder_plant;
+pub mod lanes;
 pub mod network;
 pub mod phasor;
 pub mod pll;

@@ -20,6 +20,7 @@ use super::companion::RlCompanion;
 use super::Bank;
 use crate::plant::error::{check, PlantError};
 use crate::plant::feeder::circuit::VoltageLaw;
+use crate::plant::feeder::model::LoadModel;
 use crate::plant::network::{
     Component, InitContext, NodeId, Rhs, Solution, Stamper, StepContext, SwitchId, SwitchState,
 };
@@ -60,6 +61,27 @@ struct LoadElement {
 }
 
 impl LoadElement {
+    /// The bank steps its elements in runs of one law and one kind of reactive branch, so that
+    /// the step's branches on them are taken the same way element after element (interleaved
+    /// laws cost a mispredicted branch an element).
+    fn step_order(&self) -> (u8, u8) {
+        let law = match self.law.model {
+            LoadModel::ConstantZ => 0,
+            LoadModel::ConstantPq => 1,
+            LoadModel::ConstantI => 2,
+        };
+        (
+            law,
+            if self.b_siemens < 0.0 {
+                0
+            } else if self.b_siemens > 0.0 {
+                1
+            } else {
+                2
+            },
+        )
+    }
+
     fn closed(&self, s: SwitchState) -> bool {
         self.switch.is_none_or(|sw| s.closed(sw))
     }
@@ -171,6 +193,7 @@ impl Component for FeederLoad {
         (self.rows, self.head) = (rows, rows - 1);
         self.ring = vec![0.0; rows * n];
         self.filter = 1.0 - (-dt / VOLTAGE_FILTER_S).exp();
+        self.elements.sort_by_key(LoadElement::step_order);
         for (e, el) in self.elements.iter_mut().enumerate() {
             // The past quarter cycle of the initial steady state, newest (row `head`) at t = 0.
             let u0 = el.initial_u;
@@ -250,7 +273,6 @@ impl Component for FeederLoad {
 mod tests {
     use super::*;
     use crate::plant::components::{SeriesRl, VoltageSource, Waveform};
-    use crate::plant::feeder::model::LoadModel;
     use crate::plant::network::{NetworkBuilder, GROUND};
 
     /// Six elements (constant PQ, I and Z; inductive, capacitive and resistive; grounded and
@@ -286,9 +308,12 @@ mod tests {
             if banked {
                 b.add(FeederLoad::bank(loads).unwrap());
             } else {
-                loads.for_each(|l| {
+                // In the bank's order: its injections are added run by run.
+                let mut loads: Vec<_> = loads.collect();
+                loads.sort_by_key(|l| l.elements[0].step_order());
+                for l in loads {
                     b.add(l);
-                });
+                }
             }
             let mut net = b.build(50e-6).unwrap();
             let mut out = Vec::new();

@@ -11,19 +11,25 @@
 //! product `G v_n` a step.
 //!
 //! Each component is a bank of elements stepped together ([`Bank`]): a feeder's
-//! lines are one component, one virtual call a stage. The elements' matrices and state are
-//! stored lane-major, [`LANES`] elements side by side, every element padded to three ports with
-//! zeros, so that the products run as straight loops over the lanes that the compiler
-//! vectorizes (four lanes wide on a CPU with AVX2, detected at run time; no FMA, so the same
-//! roundings); only gathering the port voltages (a port at a time, from its first two
-//! terminals) and scattering the history currents (terminal by terminal) are indexed. The
-//! padding adds exact zeros: a bank steps each element as it would alone (tested).
+//! lines are one component, one virtual call a stage. An element that is three phases on
+//! consecutive nodes (a three-phase line: port `p` from node `x + p` to node `y + p`; a bus's
+//! charging) goes on the bus path: its matrices are kept as columns of four lanes (the phases
+//! and a zero, [`crate::plant::lanes`]), its voltages read and its history currents written as
+//! three consecutive values, with no index per terminal. The other elements (laterals of one or
+//! two phases, transformers with ratio coefficients) are stored lane-major, [`LANES`] elements
+//! of one port count side by side, so that their products run as straight loops over the
+//! lanes; only gathering their port voltages (a port at a time, from its first two terminals)
+//! and scattering their history currents (terminal by terminal) are indexed. Both paths run
+//! four lanes wide on a CPU with AVX2 (detected at run time; no FMA, so the same roundings),
+//! and both form an element's sums in the same order: a bank steps each element as it would
+//! alone (tested), stamping the bus path's elements first, then the lanes'.
 
 // Small dense matrices read clearer with indices.
 #![allow(clippy::needless_range_loop)]
 
 use super::any_component;
 use crate::plant::error::{check, PlantError};
+use crate::plant::lanes::{add, cols, mul, sub, Cols};
 use crate::plant::network::{
     Component, DenseInverse, InitContext, LinearSolver, NodeId, Rhs, Solution, Stamper, StepContext, SwitchState,
     GROUND,
@@ -40,13 +46,17 @@ type Mat = [f64; MAX_PORTS * MAX_PORTS];
 /// One entry of [`LANES`] elements.
 type Lanes = [f64; LANES];
 
-/// `y = m x` in every lane.
+/// `y = m x` in every lane, for elements of `K` ports (the rest of `y` zero): each row summed
+/// in port order, as the sum over three padded ports would be.
 #[inline(always)]
-fn mat_lanes(m: &[Lanes; 9], x: &[Lanes; MAX_PORTS]) -> [Lanes; MAX_PORTS] {
+fn mat_lanes<const K: usize>(m: &[Lanes; 9], x: &[Lanes; MAX_PORTS]) -> [Lanes; MAX_PORTS] {
     let mut y = [[0.0; LANES]; MAX_PORTS];
-    for p in 0..MAX_PORTS {
+    for p in 0..K {
         for l in 0..LANES {
-            y[p][l] = m[p * 3][l] * x[0][l] + m[p * 3 + 1][l] * x[1][l] + m[p * 3 + 2][l] * x[2][l];
+            y[p][l] = m[p * 3][l] * x[0][l];
+            for q in 1..K {
+                y[p][l] += m[p * 3 + q][l] * x[q][l];
+            }
         }
     }
     y
@@ -99,32 +109,60 @@ fn slot(element: usize, port: usize) -> usize {
 
 /// What a bank keeps of each of its elements besides their step state.
 trait Element {
+    /// Where the bus path reads and writes the element: the first node of each group of three.
+    type Bus: Copy;
     /// Number of ports (1 to 3).
     fn port_count(&self) -> usize;
-    /// The element's terminals as element `index` of a bank, port after port.
+    /// The element's terminals as element `index` of a bank's lanes, port after port.
     fn terminals(&self, index: usize) -> Vec<Terminal>;
+    /// Its nodes when the bus path can step it: three phases on consecutive nodes, unit
+    /// coefficients.
+    fn bus(&self) -> Option<Self::Bus>;
     /// Its initial port voltages and port currents.
     fn initial(&mut self) -> (&mut [f64; MAX_PORTS], &mut [f64; MAX_PORTS]);
 }
 
-/// A bank's elements and all their terminals, element after element.
+/// The first of three consecutive matrix indices, when `nodes` are that.
+fn consecutive(nodes: impl IntoIterator<Item = NodeId>) -> Option<usize> {
+    let index: Vec<usize> = nodes.into_iter().map(|n| n.index()).collect::<Option<_>>()?;
+    (index.len() == MAX_PORTS && index.iter().enumerate().all(|(p, &i)| i == index[0] + p)).then(|| index[0])
+}
+
+/// Where a bank steps one of its elements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Place {
+    /// The bus path: entry `k`, one element a vector of its three phases.
+    Bus(usize),
+    /// The lanes: the bank's `k`-th element stepped lane-major, [`LANES`] elements a vector.
+    Lanes(usize),
+}
+
+/// A bank's elements, where each is stepped, and the terminals of those in the lanes.
 #[derive(Debug, Clone)]
 struct Elements<E> {
     list: Vec<E>,
+    place: Vec<Place>,
     terminals: Vec<Terminal>,
+    /// The port count of the elements of each chunk of the lanes.
+    chunk_ports: Vec<usize>,
+    /// The elements in the order the bank stamps them: the bus path's, then the lanes'.
+    order: Vec<usize>,
 }
 
 impl<E: Element> Elements<E> {
     fn one(element: E) -> Self {
-        Self { terminals: element.terminals(0), list: vec![element] }
+        Self {
+            list: vec![element],
+            place: Vec::new(),
+            terminals: Vec::new(),
+            chunk_ports: Vec::new(),
+            order: Vec::new(),
+        }
     }
 
     fn append(&mut self, other: Self) -> usize {
         let first = self.list.len();
-        for (e, element) in other.list.into_iter().enumerate() {
-            self.terminals.extend(element.terminals(first + e));
-            self.list.push(element);
-        }
+        self.list.extend(other.list);
         first
     }
 
@@ -138,15 +176,61 @@ impl<E: Element> Elements<E> {
         }
     }
 
-    /// The terminals again, after an element's ports changed.
-    fn retrace(&mut self) {
-        self.terminals = self.list.iter().enumerate().flat_map(|(e, el)| el.terminals(e)).collect();
+    /// Place every element (on the bus path where it can go, in the lanes otherwise, chunks of
+    /// one port count, fewest ports first) and trace the lanes' terminals; returns the bus
+    /// path's elements and nodes, in order.
+    fn arrange(&mut self) -> Vec<(usize, E::Bus)> {
+        let mut bus = Vec::new();
+        let mut place: Vec<Option<Place>> = self.list.iter().map(|_| None).collect();
+        for (e, el) in self.list.iter().enumerate() {
+            if let Some(nodes) = el.bus() {
+                place[e] = Some(Place::Bus(bus.len()));
+                bus.push((e, nodes));
+            }
+        }
+        (self.terminals, self.chunk_ports) = (Vec::new(), Vec::new());
+        let mut next = 0;
+        for k in 1..=MAX_PORTS {
+            let start = next;
+            for (el, place) in self.list.iter().zip(&mut place) {
+                if place.is_none() && el.port_count() == k {
+                    *place = Some(Place::Lanes(next));
+                    self.terminals.extend(el.terminals(next));
+                    next += 1;
+                }
+            }
+            next = next.next_multiple_of(LANES);
+            self.chunk_ports.extend(std::iter::repeat_n(k, (next - start) / LANES));
+        }
+        self.place = place.into_iter().flatten().collect();
+        let key = |e: &usize| match self.place[*e] {
+            Place::Bus(k) => (0, k),
+            Place::Lanes(k) => (1, k),
+        };
+        self.order = (0..self.list.len()).collect();
+        self.order.sort_by_key(key);
+        bus
     }
 
-    /// Chunks of [`LANES`] elements.
-    fn chunks(&self) -> usize {
-        self.list.len().div_ceil(LANES)
+    /// The elements in the order the bank stamps them ([`Elements::arrange`] first).
+    fn in_order(&self) -> impl Iterator<Item = &E> {
+        self.order.iter().map(|&e| &self.list[e])
     }
+
+    /// Chunks of [`LANES`] elements in the lanes.
+    fn chunks(&self) -> usize {
+        self.chunk_ports.len()
+    }
+}
+
+/// The `k x k` row-major matrix `m` padded to 3x3.
+fn padded(k: usize, m: &Mat) -> Mat {
+    std::array::from_fn(|x| if x / 3 < k && x % 3 < k { m[x / 3 * k + x % 3] } else { 0.0 })
+}
+
+/// Up to three values in a bus vector (the rest zero).
+fn bus_lanes(v: &[f64; MAX_PORTS]) -> Lanes {
+    [v[0], v[1], v[2], 0.0]
 }
 
 /// A component of elements that can be gathered into one bank ([`CoupledRl`], [`CoupledShunt`]):
@@ -174,6 +258,8 @@ struct RlElement {
     r_ohm: Mat,
     l_h: Mat,
     g: Mat,
+    /// `G (2L/dt - R)`: the history's factor on the current.
+    g_k: Mat,
     /// Opted into the network's inductor damping ([`CoupledRl::damped`]).
     damped: bool,
     /// The damping conductance matrix `(dt / 2 alpha) L^-1` across the ports (0 without).
@@ -186,10 +272,22 @@ struct RlElement {
 /// the terminals read and write, are kept apart in [`CoupledRl`]).
 #[derive(Debug, Clone, Default)]
 struct RlChunk {
+    /// The port count of the chunk's elements.
+    ports: usize,
     g: [Lanes; 9],
-    /// `G (2L/dt - R)`: the history's factor on the current.
     g_k: [Lanes; 9],
     i: [Lanes; MAX_PORTS],
+}
+
+/// A series element on the bus path: port `p` from node `x + p` to node `y + p`.
+#[derive(Debug, Clone)]
+struct BusRl {
+    x: usize,
+    y: usize,
+    g: Cols,
+    g_k: Cols,
+    i: Lanes,
+    h: Lanes,
 }
 
 /// A port voltage from its first two terminals, `ca v[a] + cb v[b]` (a port with one terminal:
@@ -224,17 +322,18 @@ fn port_pairs(terminals: &[Terminal]) -> (Vec<PortPair>, Vec<Terminal>) {
 pub struct CoupledRl {
     name: String,
     elements: Elements<RlElement>,
-    /// The port voltages' terms ([`port_pairs`]), derived from the terminals in `init` and
-    /// again when an element's ports change.
+    bus: Vec<BusRl>,
+    /// The lanes' port voltages ([`port_pairs`]), derived from their terminals by `arrange`.
     pairs: Vec<PortPair>,
     extra: Vec<Terminal>,
     chunks: Vec<RlChunk>,
-    /// Port voltages and history currents, a chunk an entry.
+    /// The lanes' port voltages and history currents, a chunk an entry.
     u: Vec<[Lanes; MAX_PORTS]>,
     h: Vec<[Lanes; MAX_PORTS]>,
 }
 
 impl Element for RlElement {
+    type Bus = [usize; 2];
     fn port_count(&self) -> usize {
         self.k
     }
@@ -245,6 +344,14 @@ impl Element for RlElement {
                 .filter_map(move |&(node, c)| Some(Terminal { slot: slot(index, port), node: node.index()?, c }))
         });
         port_terms.collect()
+    }
+    /// Three ports, each `v[x + p] - v[y + p]`.
+    fn bus(&self) -> Option<[usize; 2]> {
+        let unit = self.ports.iter().all(|p| matches!(p[..], [(_, 1.0), (_, -1.0)]));
+        if !unit {
+            return None;
+        }
+        Some([consecutive(self.ports.iter().map(|p| p[0].0))?, consecutive(self.ports.iter().map(|p| p[1].0))?])
     }
     fn initial(&mut self) -> (&mut [f64; MAX_PORTS], &mut [f64; MAX_PORTS]) {
         (&mut self.initial_u, &mut self.initial_i)
@@ -273,15 +380,16 @@ impl CoupledRl {
             r_ohm,
             l_h,
             g: [0.0; 9],
+            g_k: [0.0; 9],
             damped: false,
             g_damping: [0.0; 9],
             initial_u: zero,
             initial_i: zero,
         };
-        let elements = Elements::one(element);
         Ok(Self {
             name,
-            elements,
+            elements: Elements::one(element),
+            bus: Vec::new(),
             pairs: Vec::new(),
             extra: Vec::new(),
             chunks: Vec::new(),
@@ -307,12 +415,58 @@ impl CoupledRl {
         self
     }
 
+    /// Port currents and history currents of `element`.
+    fn state(&self, element: usize) -> ([f64; MAX_PORTS], [f64; MAX_PORTS]) {
+        let h = match self.elements.place[element] {
+            Place::Bus(k) => std::array::from_fn(|p| self.bus[k].h[p]),
+            Place::Lanes(k) => {
+                let (c, l) = lane(k);
+                self.h[c].map(|port| port[l])
+            }
+        };
+        (self.currents(element), h)
+    }
+
+    /// Place the elements ([`Elements::arrange`]) with their currents and histories `state`.
+    fn lay_out(&mut self, state: &[([f64; MAX_PORTS], [f64; MAX_PORTS])]) {
+        let bus = self.elements.arrange();
+        (self.pairs, self.extra) = port_pairs(&self.elements.terminals);
+        let n = self.elements.chunks();
+        self.chunks = self.elements.chunk_ports.iter().map(|&ports| RlChunk { ports, ..Default::default() }).collect();
+        (self.u, self.h) = (vec![[[0.0; LANES]; MAX_PORTS]; n], vec![[[0.0; LANES]; MAX_PORTS]; n]);
+        self.bus = bus
+            .iter()
+            .map(|&(e, [x, y])| {
+                let el = &self.elements.list[e];
+                let (i, h) = &state[e];
+                let (g, g_k) = (cols(&padded(3, &el.g)), cols(&padded(3, &el.g_k)));
+                BusRl { x, y, g, g_k, i: bus_lanes(i), h: bus_lanes(h) }
+            })
+            .collect();
+        for (el, (place, (i, h))) in self.elements.list.iter().zip(self.elements.place.iter().zip(state)) {
+            let Place::Lanes(k) = *place else { continue };
+            let (c, l) = lane(k);
+            let chunk = &mut self.chunks[c];
+            set_lane(&mut chunk.g, l, el.k, &el.g);
+            set_lane(&mut chunk.g_k, l, el.k, &el.g_k);
+            for p in 0..MAX_PORTS {
+                (chunk.i[p][l], self.h[c][p][l]) = (i[p], h[p]);
+            }
+        }
+    }
+
     /// Port currents of `element` after the last step [A] (from the positive-coefficient nodes
     /// of a port to its negative ones: for a transformer, into its low-voltage terminal); 0 for
     /// the ports an element does not have.
+    #[inline]
     pub fn currents(&self, element: usize) -> [f64; MAX_PORTS] {
-        let (c, l) = lane(element);
-        self.chunks[c].i.map(|port| port[l])
+        match self.elements.place[element] {
+            Place::Bus(k) => std::array::from_fn(|p| self.bus[k].i[p]),
+            Place::Lanes(k) => {
+                let (c, l) = lane(k);
+                self.chunks[c].i.map(|port| port[l])
+            }
+        }
     }
 
     /// New port coefficients of `element` (a tap change); the caller refactorizes the network.
@@ -320,9 +474,9 @@ impl CoupledRl {
     /// device.
     pub fn set_ports(&mut self, element: usize, ports: Vec<Vec<(NodeId, f64)>>) {
         debug_assert_eq!(ports.len(), self.elements.list[element].k);
+        let state: Vec<_> = (0..self.elements.list.len()).map(|e| self.state(e)).collect();
         self.elements.list[element].ports = ports;
-        self.elements.retrace();
-        (self.pairs, self.extra) = port_pairs(&self.elements.terminals);
+        self.lay_out(&state);
     }
 }
 
@@ -331,11 +485,8 @@ impl Component for CoupledRl {
         &self.name
     }
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
-        (self.pairs, self.extra) = port_pairs(&self.elements.terminals);
-        let n = self.elements.chunks();
-        self.chunks = vec![RlChunk::default(); n];
-        (self.u, self.h) = (vec![[[0.0; LANES]; MAX_PORTS]; n], vec![[[0.0; LANES]; MAX_PORTS]; n]);
-        for (e, el) in self.elements.list.iter_mut().enumerate() {
+        let mut state = Vec::with_capacity(self.elements.list.len());
+        for el in &mut self.elements.list {
             let k = el.k;
             let (mut z, mut k_minus_r) = ([0.0; 9], [0.0; 9]);
             for x in 0..k * k {
@@ -352,32 +503,23 @@ impl Component for CoupledRl {
             el.g = invert(k, &z).ok_or_else(|| {
                 check(false, &el.name, "r_ohm + 2 l_h / dt", z[0], "an invertible matrix").unwrap_err()
             })?;
-            let mut g_k = [0.0; 9];
             for r in 0..k {
                 for c in 0..k {
-                    g_k[r * k + c] = (0..k).map(|j| el.g[r * k + j] * k_minus_r[j * k + c]).sum();
+                    el.g_k[r * k + c] = (0..k).map(|j| el.g[r * k + j] * k_minus_r[j * k + c]).sum();
                 }
             }
-            let (c, l) = lane(e);
-            let chunk = &mut self.chunks[c];
-            set_lane(&mut chunk.g, l, k, &el.g);
-            set_lane(&mut chunk.g_k, l, k, &g_k);
-            for p in 0..MAX_PORTS {
-                (self.u[c][p][l], chunk.i[p][l]) = (el.initial_u[p], el.initial_i[p]);
-            }
+            // The history of the initial state, `G u + G_k i` as the step forms it.
+            let (u, i) = (bus_lanes(&el.initial_u), bus_lanes(&el.initial_i));
+            let h = add(mul(&cols(&padded(k, &el.g)), &u), mul(&cols(&padded(k, &el.g_k)), &i));
+            state.push((el.initial_i, [h[0], h[1], h[2]]));
         }
-        for ((chunk, u), h) in self.chunks.iter().zip(&self.u).zip(&mut self.h) {
-            let (gu, gki) = (mat_lanes(&chunk.g, u), mat_lanes(&chunk.g_k, &chunk.i));
-            for p in 0..MAX_PORTS {
-                for l in 0..LANES {
-                    h[p][l] = gu[p][l] + gki[p][l];
-                }
-            }
-        }
+        self.lay_out(&state);
         Ok(())
     }
+    /// In the order of [`CoupledRl::stamp_rhs`], so that a bank stamps as its elements would
+    /// one after another.
     fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
-        for el in &self.elements.list {
+        for el in self.elements.in_order() {
             let k = el.k;
             for (p, port_p) in el.ports.iter().enumerate() {
                 for (q, port_q) in el.ports.iter().enumerate() {
@@ -391,7 +533,12 @@ impl Component for CoupledRl {
             }
         }
     }
+    /// The bus path's histories first, then the lanes' terminal by terminal.
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
+        for b in &self.bus {
+            rhs.bus_to_ground(b.x, &b.h);
+            rhs.bus_from_ground(b.y, &b.h);
+        }
         let h = self.h.as_flattened().as_flattened();
         for t in &self.elements.terminals {
             rhs.to_ground(t.node, t.c * h[t.slot]);
@@ -408,10 +555,10 @@ impl Component for CoupledRl {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has just reported AVX2.
-            unsafe { rl_step_avx2(&mut self.chunks, &self.u, &mut self.h) };
+            unsafe { rl_step_avx2(&mut self.bus, sol, &mut self.chunks, &self.u, &mut self.h) };
             return;
         }
-        rl_step(&mut self.chunks, &self.u, &mut self.h);
+        rl_step(&mut self.bus, sol, &mut self.chunks, &self.u, &mut self.h);
     }
     any_component!();
 }
@@ -422,29 +569,58 @@ impl Bank for CoupledRl {
     }
 }
 
-/// Currents and next histories of every series element from its port voltages `u`.
+/// Currents and next histories of every series element: on the bus path from the node
+/// voltages, in the lanes from their port voltages `u`. Each element's sums are the same in
+/// both (`i = G u + h`, then `h = G u + G_k i`).
 #[inline(always)]
-fn rl_step(chunks: &mut [RlChunk], u: &[[Lanes; MAX_PORTS]], h: &mut [[Lanes; MAX_PORTS]]) {
+fn rl_step(
+    bus: &mut [BusRl],
+    sol: &Solution<'_>,
+    chunks: &mut [RlChunk],
+    u: &[[Lanes; MAX_PORTS]],
+    h: &mut [[Lanes; MAX_PORTS]],
+) {
+    for b in bus {
+        let gu = mul(&b.g, &sub(sol.bus(b.x), sol.bus(b.y)));
+        b.i = add(gu, b.h);
+        b.h = add(gu, mul(&b.g_k, &b.i));
+    }
     for ((chunk, u), h) in chunks.iter_mut().zip(u).zip(h) {
-        let gu = mat_lanes(&chunk.g, u);
-        for p in 0..MAX_PORTS {
-            for l in 0..LANES {
-                chunk.i[p][l] = gu[p][l] + h[p][l];
-            }
+        match chunk.ports {
+            1 => rl_chunk::<1>(chunk, u, h),
+            2 => rl_chunk::<2>(chunk, u, h),
+            _ => rl_chunk::<3>(chunk, u, h),
         }
-        let gki = mat_lanes(&chunk.g_k, &chunk.i);
-        for p in 0..MAX_PORTS {
-            for l in 0..LANES {
-                h[p][l] = gu[p][l] + gki[p][l];
-            }
+    }
+}
+
+/// [`rl_step`] for a chunk of `K`-port elements.
+#[inline(always)]
+fn rl_chunk<const K: usize>(chunk: &mut RlChunk, u: &[Lanes; MAX_PORTS], h: &mut [Lanes; MAX_PORTS]) {
+    let gu = mat_lanes::<K>(&chunk.g, u);
+    for p in 0..K {
+        for l in 0..LANES {
+            chunk.i[p][l] = gu[p][l] + h[p][l];
+        }
+    }
+    let gki = mat_lanes::<K>(&chunk.g_k, &chunk.i);
+    for p in 0..K {
+        for l in 0..LANES {
+            h[p][l] = gu[p][l] + gki[p][l];
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn rl_step_avx2(chunks: &mut [RlChunk], u: &[[Lanes; MAX_PORTS]], h: &mut [[Lanes; MAX_PORTS]]) {
-    rl_step(chunks, u, h)
+fn rl_step_avx2(
+    bus: &mut [BusRl],
+    sol: &Solution<'_>,
+    chunks: &mut [RlChunk],
+    u: &[[Lanes; MAX_PORTS]],
+    h: &mut [[Lanes; MAX_PORTS]],
+) {
+    rl_step(bus, sol, chunks, u, h)
 }
 
 /// One shunt element.
@@ -462,8 +638,19 @@ struct ShuntElement {
 /// [`RlChunk`]).
 #[derive(Debug, Clone, Default)]
 struct ShuntChunk {
+    /// The port count of the chunk's elements.
+    ports: usize,
     g: [Lanes; 9],
     i: [Lanes; MAX_PORTS],
+}
+
+/// A shunt element on the bus path: from nodes `x`, `x + 1`, `x + 2` to ground.
+#[derive(Debug, Clone)]
+struct BusShunt {
+    x: usize,
+    g: Cols,
+    i: Lanes,
+    h: Lanes,
 }
 
 /// A bank of coupled shunt capacitances, each from up to three nodes to ground.
@@ -471,13 +658,15 @@ struct ShuntChunk {
 pub struct CoupledShunt {
     name: String,
     elements: Elements<ShuntElement>,
+    bus: Vec<BusShunt>,
     chunks: Vec<ShuntChunk>,
-    /// Node voltages and history currents, a chunk an entry.
+    /// The lanes' node voltages and history currents, a chunk an entry.
     v: Vec<[Lanes; MAX_PORTS]>,
     h: Vec<[Lanes; MAX_PORTS]>,
 }
 
 impl Element for ShuntElement {
+    type Bus = usize;
     fn port_count(&self) -> usize {
         self.k
     }
@@ -487,6 +676,9 @@ impl Element for ShuntElement {
         nodes
             .filter_map(|(port, node)| Some(Terminal { slot: slot(index, port), node: node.index()?, c: 1.0 }))
             .collect()
+    }
+    fn bus(&self) -> Option<usize> {
+        consecutive(self.nodes[..self.k].iter().copied())
     }
     fn initial(&mut self) -> (&mut [f64; MAX_PORTS], &mut [f64; MAX_PORTS]) {
         (&mut self.initial_v, &mut self.initial_i)
@@ -505,7 +697,14 @@ impl CoupledShunt {
         n[..k].copy_from_slice(nodes);
         let zero = [0.0; MAX_PORTS];
         let element = ShuntElement { k, nodes: n, c_f, g: [0.0; 9], initial_v: zero, initial_i: zero };
-        Ok(Self { name, elements: Elements::one(element), chunks: Vec::new(), v: Vec::new(), h: Vec::new() })
+        Ok(Self {
+            name,
+            elements: Elements::one(element),
+            bus: Vec::new(),
+            chunks: Vec::new(),
+            v: Vec::new(),
+            h: Vec::new(),
+        })
     }
 
     /// The last element starts at `t = 0` with node voltages `v_v` and currents `i_a` into the
@@ -521,31 +720,39 @@ impl Component for CoupledShunt {
         &self.name
     }
     fn init(&mut self, ctx: &InitContext) -> Result<(), PlantError> {
+        let bus = self.elements.arrange();
         let n = self.elements.chunks();
-        self.chunks = vec![ShuntChunk::default(); n];
+        self.chunks =
+            self.elements.chunk_ports.iter().map(|&ports| ShuntChunk { ports, ..Default::default() }).collect();
         (self.v, self.h) = (vec![[[0.0; LANES]; MAX_PORTS]; n], vec![[[0.0; LANES]; MAX_PORTS]; n]);
-        for (e, el) in self.elements.list.iter_mut().enumerate() {
+        self.bus.clear();
+        for (el, place) in self.elements.list.iter_mut().zip(&self.elements.place) {
             for x in 0..el.k * el.k {
                 el.g[x] = 2.0 * el.c_f[x] / ctx.dt_s;
             }
-            let (c, l) = lane(e);
-            set_lane(&mut self.chunks[c].g, l, el.k, &el.g);
-            for p in 0..MAX_PORTS {
-                (self.v[c][p][l], self.chunks[c].i[p][l]) = (el.initial_v[p], el.initial_i[p]);
-            }
-        }
-        for ((chunk, v), h) in self.chunks.iter().zip(&self.v).zip(&mut self.h) {
-            let gv = mat_lanes(&chunk.g, v);
-            for p in 0..MAX_PORTS {
-                for l in 0..LANES {
-                    h[p][l] = -(gv[p][l] + chunk.i[p][l]);
+            // The history of the initial state, `-(G v + i)` as the step forms it.
+            let (g, i) = (cols(&padded(el.k, &el.g)), bus_lanes(&el.initial_i));
+            let gv = mul(&g, &bus_lanes(&el.initial_v));
+            let h = std::array::from_fn(|p| -(gv[p] + i[p]));
+            match *place {
+                Place::Bus(k) => {
+                    debug_assert_eq!(k, self.bus.len());
+                    self.bus.push(BusShunt { x: bus[k].1, g, i, h });
+                }
+                Place::Lanes(k) => {
+                    let (c, l) = lane(k);
+                    set_lane(&mut self.chunks[c].g, l, el.k, &el.g);
+                    for p in 0..MAX_PORTS {
+                        (self.chunks[c].i[p][l], self.h[c][p][l]) = (i[p], h[p]);
+                    }
                 }
             }
         }
         Ok(())
     }
+    /// In the order of [`CoupledShunt::stamp_rhs`].
     fn stamp_matrix(&self, st: &mut Stamper<'_>, _: SwitchState) {
-        for el in &self.elements.list {
+        for el in self.elements.in_order() {
             let k = el.k;
             for p in 0..k {
                 for q in 0..k {
@@ -554,7 +761,11 @@ impl Component for CoupledShunt {
             }
         }
     }
+    /// The bus path's histories first, then the lanes' terminal by terminal.
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, _: &StepContext) {
+        for b in &self.bus {
+            rhs.bus_to_ground(b.x, &b.h);
+        }
         let h = self.h.as_flattened().as_flattened();
         for t in &self.elements.terminals {
             rhs.to_ground(t.node, h[t.slot]);
@@ -568,10 +779,10 @@ impl Component for CoupledShunt {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has just reported AVX2.
-            unsafe { shunt_step_avx2(&mut self.chunks, &self.v, &mut self.h) };
+            unsafe { shunt_step_avx2(&mut self.bus, sol, &mut self.chunks, &self.v, &mut self.h) };
             return;
         }
-        shunt_step(&mut self.chunks, &self.v, &mut self.h);
+        shunt_step(&mut self.bus, sol, &mut self.chunks, &self.v, &mut self.h);
     }
     any_component!();
 }
@@ -582,24 +793,53 @@ impl Bank for CoupledShunt {
     }
 }
 
-/// Currents and next histories of every shunt element from its node voltages `v`.
+/// Currents and next histories of every shunt element (`i = G v + h`, `h = -(G v + i)`): on
+/// the bus path from the node voltages, in the lanes from their voltages `v`.
 #[inline(always)]
-fn shunt_step(chunks: &mut [ShuntChunk], v: &[[Lanes; MAX_PORTS]], h: &mut [[Lanes; MAX_PORTS]]) {
+fn shunt_step(
+    bus: &mut [BusShunt],
+    sol: &Solution<'_>,
+    chunks: &mut [ShuntChunk],
+    v: &[[Lanes; MAX_PORTS]],
+    h: &mut [[Lanes; MAX_PORTS]],
+) {
+    for b in bus {
+        let gv = mul(&b.g, &sol.bus(b.x));
+        b.i = add(gv, b.h);
+        let next = add(gv, b.i);
+        b.h = next.map(|x| -x);
+    }
     for ((chunk, v), h) in chunks.iter_mut().zip(v).zip(h) {
-        let gv = mat_lanes(&chunk.g, v);
-        for p in 0..MAX_PORTS {
-            for l in 0..LANES {
-                chunk.i[p][l] = gv[p][l] + h[p][l];
-                h[p][l] = -(gv[p][l] + chunk.i[p][l]);
-            }
+        match chunk.ports {
+            1 => shunt_chunk::<1>(chunk, v, h),
+            2 => shunt_chunk::<2>(chunk, v, h),
+            _ => shunt_chunk::<3>(chunk, v, h),
+        }
+    }
+}
+
+/// [`shunt_step`] for a chunk of `K`-port elements.
+#[inline(always)]
+fn shunt_chunk<const K: usize>(chunk: &mut ShuntChunk, v: &[Lanes; MAX_PORTS], h: &mut [Lanes; MAX_PORTS]) {
+    let gv = mat_lanes::<K>(&chunk.g, v);
+    for p in 0..K {
+        for l in 0..LANES {
+            chunk.i[p][l] = gv[p][l] + h[p][l];
+            h[p][l] = -(gv[p][l] + chunk.i[p][l]);
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn shunt_step_avx2(chunks: &mut [ShuntChunk], v: &[[Lanes; MAX_PORTS]], h: &mut [[Lanes; MAX_PORTS]]) {
-    shunt_step(chunks, v, h)
+fn shunt_step_avx2(
+    bus: &mut [BusShunt],
+    sol: &Solution<'_>,
+    chunks: &mut [ShuntChunk],
+    v: &[[Lanes; MAX_PORTS]],
+    h: &mut [[Lanes; MAX_PORTS]],
+) {
+    shunt_step(bus, sol, chunks, v, h)
 }
 
 #[cfg(test)]
@@ -676,10 +916,18 @@ mod tests {
                 b.add(CoupledShunt::bank(shunts).unwrap());
                 handles.extend((0..6).map(|e| (h, e)));
             } else {
-                // In the bank's order: the lines' injections are added before the shunts'.
-                handles.extend(lines.into_iter().map(|line| (b.add(line), 0)));
-                for shunt in shunts {
-                    b.add(shunt);
+                // In the bank's order: the lines' injections before the shunts'; in each, the
+                // three-phase elements on the bus path first, then the lanes by port count.
+                let order = [0, 3, 5, 1, 4, 2];
+                let mut lines: Vec<_> = lines.into_iter().map(Some).collect();
+                let mut added = [None; 6];
+                for &e in &order {
+                    added[e] = lines[e].take().map(|line| (b.add(line), 0));
+                }
+                handles.extend(added.into_iter().flatten());
+                let mut shunts: Vec<_> = shunts.into_iter().map(Some).collect();
+                for &e in &order {
+                    shunts[e].take().map(|shunt| b.add(shunt));
                 }
             }
             let mut net = b.build(50e-6).unwrap();
@@ -694,7 +942,8 @@ mod tests {
         assert_eq!(run(true), run(false));
     }
 
-    /// The AVX2 kernels round as the portable ones, bit for bit.
+    /// The AVX2 kernels round as the portable ones, bit for bit: the bus path and chunks of
+    /// every port count.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn vector_kernels_are_bit_identical_to_the_portable_ones() {
@@ -702,27 +951,55 @@ mod tests {
             return;
         }
         let x = |k: usize| ((k as f64) * 0.7316).sin() * 10f64.powi((k % 7) as i32 - 3);
+        let four = |o: usize| -> Lanes { std::array::from_fn(|l| if l < 3 { x(o + l) } else { 0.0 }) };
+        let three = |o: usize| -> Cols { std::array::from_fn(|c| four(o + 4 * c)) };
         let lanes =
             |o: usize| std::array::from_fn::<Lanes, MAX_PORTS, _>(|p| std::array::from_fn(|l| x(o + 4 * p + l)));
         let mats = |o: usize| std::array::from_fn::<Lanes, 9, _>(|m| std::array::from_fn(|l| x(o + 4 * m + l)));
-        let rl: Vec<RlChunk> = (0..5).map(|c| RlChunk { g: mats(c), g_k: mats(c + 50), i: lanes(c + 90) }).collect();
-        let sh: Vec<ShuntChunk> = (0..5).map(|c| ShuntChunk { g: mats(c + 7), i: lanes(c + 30) }).collect();
-        let u: Vec<_> = (0..5).map(|c| lanes(c + 200)).collect();
-        let h: Vec<_> = (0..5).map(|c| lanes(c + 300)).collect();
+        let ports = |c: usize| c % MAX_PORTS + 1;
+        let rl: Vec<RlChunk> =
+            (0..6).map(|c| RlChunk { ports: ports(c), g: mats(c), g_k: mats(c + 50), i: lanes(c + 90) }).collect();
+        let sh: Vec<ShuntChunk> =
+            (0..6).map(|c| ShuntChunk { ports: ports(c), g: mats(c + 7), i: lanes(c + 30) }).collect();
+        let bus_rl: Vec<BusRl> = (0..3)
+            .map(|b| BusRl {
+                x: 3 * b,
+                y: 3 * b + 9,
+                g: three(b + 400),
+                g_k: three(b + 500),
+                i: four(b),
+                h: four(b + 600),
+            })
+            .collect();
+        let bus_sh: Vec<BusShunt> =
+            (0..3).map(|b| BusShunt { x: 2 * b, g: three(b + 700), i: four(b), h: four(b + 800) }).collect();
+        let v: Vec<f64> = (0..20).map(|k| x(k + 900)).collect();
+        let sol = Solution::new(&v);
+        let u: Vec<_> = (0..6).map(|c| lanes(c + 200)).collect();
+        let h: Vec<_> = (0..6).map(|c| lanes(c + 300)).collect();
         let bits =
             |c: &[[Lanes; MAX_PORTS]]| c.as_flattened().as_flattened().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let bus_bits = |b: &[(Lanes, Lanes)]| {
+            b.iter().flat_map(|(i, h)| i.iter().chain(h)).map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
         let (mut a, mut b, mut ha, mut hb) = (rl.clone(), rl, h.clone(), h.clone());
-        rl_step(&mut a, &u, &mut ha);
+        let (mut bus_a, mut bus_b) = (bus_rl.clone(), bus_rl);
+        rl_step(&mut bus_a, &sol, &mut a, &u, &mut ha);
         // SAFETY: AVX2 detected above.
-        unsafe { rl_step_avx2(&mut b, &u, &mut hb) };
+        unsafe { rl_step_avx2(&mut bus_b, &sol, &mut b, &u, &mut hb) };
         assert_eq!(bits(&ha), bits(&hb));
         let (ia, ib): (Vec<_>, Vec<_>) = (a.iter().map(|c| c.i).collect(), b.iter().map(|c| c.i).collect());
         assert_eq!(bits(&ia), bits(&ib));
+        let state = |bus: &[BusRl]| bus.iter().map(|b| (b.i, b.h)).collect::<Vec<_>>();
+        assert_eq!(bus_bits(&state(&bus_a)), bus_bits(&state(&bus_b)));
         let (mut a, mut b, mut ha, mut hb) = (sh.clone(), sh, h.clone(), h);
-        shunt_step(&mut a, &u, &mut ha);
+        let (mut bus_a, mut bus_b) = (bus_sh.clone(), bus_sh);
+        shunt_step(&mut bus_a, &sol, &mut a, &u, &mut ha);
         // SAFETY: AVX2 detected above.
-        unsafe { shunt_step_avx2(&mut b, &u, &mut hb) };
+        unsafe { shunt_step_avx2(&mut bus_b, &sol, &mut b, &u, &mut hb) };
         assert_eq!(bits(&ha), bits(&hb));
+        let state = |bus: &[BusShunt]| bus.iter().map(|b| (b.i, b.h)).collect::<Vec<_>>();
+        assert_eq!(bus_bits(&state(&bus_a)), bus_bits(&state(&bus_b)));
     }
 
     #[test]

@@ -23,14 +23,11 @@
 //! elimination tree to its leaves (22 blocks deep on the feeder), which bounds the solve's time.
 
 use super::lu::{DenseInverse, LinearSolver};
+use crate::plant::lanes::{cols, mul, sub, Cols, Lanes};
 
 /// Block size.
 const B: usize = 3;
 type Block = [f64; B * B];
-/// A block's values in the solve: four lanes, the fourth zero.
-type Lanes = [f64; 4];
-/// A factor block in the solve: its columns.
-type Cols = [Lanes; B];
 
 /// The node of a padded lane.
 const PADDING: u32 = u32::MAX;
@@ -58,26 +55,6 @@ pub struct BlockLu {
     work: std::cell::RefCell<Vec<Lanes>>,
     /// The CPU has AVX2 (x86-64): the solve's loops run four lanes wide.
     avx2: bool,
-}
-
-/// `m x`, each row summed as `(m0 x0 + m1 x1) + m2 x2` (module docs).
-#[inline(always)]
-fn mul(m: &Cols, x: &Lanes) -> Lanes {
-    let mut y = [0.0; 4];
-    for r in 0..4 {
-        y[r] = m[0][r] * x[0] + m[1][r] * x[1] + m[2][r] * x[2];
-    }
-    y
-}
-
-#[inline(always)]
-fn sub(a: Lanes, b: Lanes) -> Lanes {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2], a[3] - b[3]]
-}
-
-/// A row-major block as columns.
-fn cols(m: &Block) -> Cols {
-    std::array::from_fn(|c| [m[c], m[B + c], m[2 * B + c], 0.0])
 }
 
 fn mat_mul(a: &Block, b: &Block) -> Block {

@@ -146,6 +146,25 @@ impl Rhs<'_> {
         self.i[index] -= i_a;
     }
 
+    /// Currents `i_a[p]` drawn from the nodes of matrix index `first + p` to ground, `p < 3`
+    /// (three phases of a bus on consecutive nodes).
+    #[inline]
+    pub fn bus_to_ground(&mut self, first: usize, i_a: &[f64; 4]) {
+        let i = &mut self.i[first..first + 3];
+        for p in 0..3 {
+            i[p] -= i_a[p];
+        }
+    }
+
+    /// Currents `i_a[p]` injected from ground into the nodes of matrix index `first + p`, `p < 3`.
+    #[inline]
+    pub fn bus_from_ground(&mut self, first: usize, i_a: &[f64; 4]) {
+        let i = &mut self.i[first..first + 3];
+        for p in 0..3 {
+            i[p] += i_a[p];
+        }
+    }
+
     /// A current source of `i_a` amperes flowing from node `from` through the source into `to`.
     pub fn current(&mut self, from: NodeId, to: NodeId, i_a: f64) {
         if let Some(k) = from.index() {
@@ -162,11 +181,23 @@ pub struct Solution<'a> {
     v: &'a [f64],
 }
 
-impl Solution<'_> {
+impl<'a> Solution<'a> {
+    /// The node voltages `v` [V], by matrix index (what a step hands the components).
+    pub fn new(v: &'a [f64]) -> Self {
+        Self { v }
+    }
+
     /// Voltage of the node of matrix index `index` [V] ([`NodeId::index`]).
     #[inline]
     pub fn at(&self, index: usize) -> f64 {
         self.v[index]
+    }
+
+    /// Voltages of the nodes of matrix index `first`, `first + 1`, `first + 2` [V], and a zero.
+    #[inline]
+    pub fn bus(&self, first: usize) -> [f64; 4] {
+        let v = &self.v[first..first + 3];
+        [v[0], v[1], v[2], 0.0]
     }
 
     /// Voltage of `n` to ground [V] (0 for ground).
