@@ -16,7 +16,6 @@
 //! quarter-cycle lookup is found once a step for all of them.
 
 use super::any_component;
-use super::companion::RlCompanion;
 use super::Bank;
 use crate::plant::error::{check, PlantError};
 use crate::plant::feeder::circuit::VoltageLaw;
@@ -31,11 +30,42 @@ use std::f64::consts::{SQRT_2, TAU};
 /// so that the injection follows a sag within a cycle without ringing on the estimate.
 const VOLTAGE_FILTER_S: f64 = 0.004;
 
-#[derive(Debug, Clone)]
-enum Reactive {
-    None,
-    Inductor(RlCompanion),
-    Capacitor { g_siemens: f64, history_a: f64, voltage_v: f64, current_a: f64 },
+/// The element's reactive branch as a trapezoidal companion, one form for both kinds:
+/// `i = g u + h`, then `h = c_u u + c_i i`. An inductance `L`: `g = dt / 2L`, `c_u = g`,
+/// `c_i = g 2L/dt` (1); a capacitance `C`: `g = 2C / dt`, `c_u = -g`, `c_i = -1`; none: zeros.
+/// The step then has no branch on the kind.
+#[derive(Debug, Clone, Copy, Default)]
+struct Reactive {
+    g_siemens: f64,
+    c_u: f64,
+    c_i: f64,
+    history_a: f64,
+}
+
+impl Reactive {
+    /// The branch of susceptance `b_siemens` at `w` [rad/s] for step `dt_s`, at voltage `u` and
+    /// current `i`.
+    fn new(b_siemens: f64, w: f64, dt_s: f64, u: f64, i: f64) -> Self {
+        let (g, c_u, c_i) = if b_siemens < 0.0 {
+            let k_ohm = 2.0 * (-1.0 / (w * b_siemens)) / dt_s;
+            let g = 1.0 / k_ohm;
+            (g, g, g * k_ohm)
+        } else if b_siemens > 0.0 {
+            let g = 2.0 * b_siemens / w / dt_s;
+            (g, -g, -1.0)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        Self { g_siemens: g, c_u, c_i, history_a: c_u * u + c_i * i }
+    }
+
+    /// Its current at voltage `u`; the history moves on.
+    #[inline]
+    fn step(&mut self, u: f64) -> f64 {
+        let i = self.g_siemens * u + self.history_a;
+        self.history_a = self.c_u * u + self.c_i * i;
+        i
+    }
 }
 
 /// One phase element of a feeder load: its terminals, its law and its branch's state.
@@ -87,16 +117,7 @@ impl LoadElement {
     }
 
     fn reset_reactive(&mut self, u: f64, i: f64, w: f64, dt_s: f64) {
-        self.reactive = if self.b_siemens < 0.0 {
-            let mut l = RlCompanion::new(0.0, -1.0 / (w * self.b_siemens));
-            l.init(dt_s, u, i);
-            Reactive::Inductor(l)
-        } else if self.b_siemens > 0.0 {
-            let g = 2.0 * self.b_siemens / w / dt_s;
-            Reactive::Capacitor { g_siemens: g, history_a: -(g * u + i), voltage_v: u, current_a: i }
-        } else {
-            Reactive::None
-        };
+        self.reactive = Reactive::new(self.b_siemens, w, dt_s, u, i);
     }
 }
 
@@ -148,7 +169,7 @@ impl FeederLoad {
             scale_0,
             g_siemens: y.re,
             b_siemens: y.im,
-            reactive: Reactive::None,
+            reactive: Reactive::default(),
             initial_u,
             scale: scale_0,
             branch_now_a: 0.0,
@@ -212,21 +233,12 @@ impl Component for FeederLoad {
     }
     fn stamp_matrix(&self, st: &mut Stamper<'_>, s: SwitchState) {
         for el in self.elements.iter().filter(|el| el.closed(s)) {
-            let g_reactive = match &el.reactive {
-                Reactive::None => 0.0,
-                Reactive::Inductor(l) => l.g_siemens,
-                Reactive::Capacitor { g_siemens, .. } => *g_siemens,
-            };
-            st.conductance(el.a, el.b, el.g_siemens + g_reactive);
+            st.conductance(el.a, el.b, el.g_siemens + el.reactive.g_siemens);
         }
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
         for el in self.elements.iter_mut().filter(|el| el.closed(ctx.switches)) {
-            let history = match &el.reactive {
-                Reactive::None => 0.0,
-                Reactive::Inductor(l) => l.history_a,
-                Reactive::Capacitor { history_a, .. } => *history_a,
-            };
+            let history = el.reactive.history_a;
             let predicted = 2.0 * el.branch_now_a - el.branch_prev_a;
             el.injection_a = (el.scale / el.scale_0 - 1.0) * predicted;
             rhs.current(el.a, el.b, history + el.injection_a);
@@ -251,16 +263,7 @@ impl Component for FeederLoad {
                 continue;
             }
             el.scale += self.filter * (el.law.scale_of_square(v2_pu) - el.scale);
-            let i_reactive = match &mut el.reactive {
-                Reactive::None => 0.0,
-                Reactive::Inductor(l) => l.step(u),
-                Reactive::Capacitor { g_siemens, history_a, voltage_v, current_a } => {
-                    *voltage_v = u;
-                    *current_a = *g_siemens * u + *history_a;
-                    *history_a = -(*g_siemens * u + *current_a);
-                    *current_a
-                }
-            };
+            let i_reactive = el.reactive.step(u);
             el.branch_prev_a = el.branch_now_a;
             el.branch_now_a = el.g_siemens * u + i_reactive;
         }

@@ -382,7 +382,9 @@ impl Network {
         });
         self.factors()?;
         crate::timed!(crate::profiling::Stage::Solve, self.cache[self.current].1.solve(&self.rhs, &mut self.v));
-        if let Some(i) = self.v.iter().position(|x| !x.is_finite()) {
+        // One pass without a branch a node (a vectorized fold), the node found only on failure.
+        if !self.v.iter().fold(true, |ok, x| ok & x.is_finite()) {
+            let i = self.v.iter().position(|x| !x.is_finite()).unwrap_or(0);
             let kind = PlantErrorKind::Diverged {
                 variable: format!("voltage of node {}", self.node_names[i]),
                 value: self.v[i],
