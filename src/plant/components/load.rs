@@ -93,7 +93,8 @@ struct LoadElement {
 impl LoadElement {
     /// The bank steps its elements in runs of one law and one kind of reactive branch, so that
     /// the step's branches on them are taken the same way element after element (interleaved
-    /// laws cost a mispredicted branch an element).
+    /// laws cost a mispredicted branch an element); constant Z first, which needs no voltage
+    /// estimate and no injection.
     fn step_order(&self) -> (u8, u8) {
         let law = match self.law.model {
             LoadModel::ConstantZ => 0,
@@ -128,8 +129,11 @@ pub struct FeederLoad {
     frequency_hz: f64,
     dt_s: f64,
     filter: f64,
-    /// Past element voltages: `rows` rows of every element's voltage, a ring of a little more
-    /// than a quarter cycle; row `head` is the previous step's.
+    /// Elements `..dependent` are constant Z (sorted first, [`LoadElement::step_order`]): their
+    /// branch is exactly their law, with no voltage estimate or injection.
+    dependent: usize,
+    /// Past voltages of the other elements: `rows` rows of each one's voltage, a ring of a
+    /// little more than a quarter cycle; row `head` is the previous step's.
     ring: Vec<f64>,
     rows: usize,
     head: usize,
@@ -181,6 +185,7 @@ impl FeederLoad {
             frequency_hz,
             dt_s: 0.0,
             filter: 0.0,
+            dependent: 0,
             ring: Vec::new(),
             rows: 0,
             head: 0,
@@ -210,17 +215,21 @@ impl Component for FeederLoad {
         let w = TAU * self.frequency_hz;
         let quarter = 0.25 / self.frequency_hz / dt;
         self.quarter_steps = (quarter.floor() as usize, quarter.fract());
-        let (rows, n) = (quarter.ceil() as usize + 2, self.elements.len());
-        (self.rows, self.head) = (rows, rows - 1);
-        self.ring = vec![0.0; rows * n];
         self.filter = 1.0 - (-dt / VOLTAGE_FILTER_S).exp();
         self.elements.sort_by_key(LoadElement::step_order);
+        let constant_z = |el: &LoadElement| el.law.model == LoadModel::ConstantZ;
+        self.dependent = self.elements.iter().position(|el| !constant_z(el)).unwrap_or(self.elements.len());
+        let (rows, n) = (quarter.ceil() as usize + 2, self.elements.len() - self.dependent);
+        (self.rows, self.head) = (rows, rows - 1);
+        self.ring = vec![0.0; rows * n];
         for (e, el) in self.elements.iter_mut().enumerate() {
             // The past quarter cycle of the initial steady state, newest (row `head`) at t = 0.
             let u0 = el.initial_u;
             let u = |t: f64| SQRT_2 * (u0 * Cplx::from_polar(1.0, w * t)).re;
-            for r in 0..rows {
-                self.ring[r * n + e] = u(-((rows - 1 - r) as f64) * dt);
+            if let Some(e) = e.checked_sub(self.dependent) {
+                for r in 0..rows {
+                    self.ring[r * n + e] = u(-((rows - 1 - r) as f64) * dt);
+                }
             }
             let y = Cplx::new(el.g_siemens, el.b_siemens);
             let i = |t: f64| SQRT_2 * (u0 * y * Cplx::from_polar(1.0, w * t)).re;
@@ -237,7 +246,11 @@ impl Component for FeederLoad {
         }
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
-        for el in self.elements.iter_mut().filter(|el| el.closed(ctx.switches)) {
+        let (constant_z, dependent) = self.elements.split_at_mut(self.dependent);
+        for el in constant_z.iter().filter(|el| el.closed(ctx.switches)) {
+            rhs.current(el.a, el.b, el.reactive.history_a);
+        }
+        for el in dependent.iter_mut().filter(|el| el.closed(ctx.switches)) {
             let history = el.reactive.history_a;
             let predicted = 2.0 * el.branch_now_a - el.branch_prev_a;
             el.injection_a = (el.scale / el.scale_0 - 1.0) * predicted;
@@ -245,14 +258,23 @@ impl Component for FeederLoad {
         }
     }
     fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
-        let (rows, n, head) = (self.rows, self.elements.len(), self.head);
+        let (w, dt) = (TAU * self.frequency_hz, self.dt_s);
+        let (constant_z, dependent) = self.elements.split_at_mut(self.dependent);
+        for el in constant_z {
+            let u = sol.v(el.a) - sol.v(el.b);
+            if el.closed(ctx.switches) {
+                el.reactive.step(u);
+            } else {
+                el.reset_reactive(u, 0.0, w, dt);
+            }
+        }
+        let (rows, n, head) = (self.rows, dependent.len(), self.head);
         let (k, frac) = self.quarter_steps;
         // Row `head` is the previous step's sample (t - dt); row at(j) is t - (j + 1) dt.
         let at = |j: usize| if head >= j { head - j } else { head + rows - j };
         let (near, far) = (at(k.max(1) - 1) * n, at(k) * n);
         let next = if head + 1 == rows { 0 } else { head + 1 };
-        let (w, dt) = (TAU * self.frequency_hz, self.dt_s);
-        for (e, el) in self.elements.iter_mut().enumerate() {
+        for (e, el) in dependent.iter_mut().enumerate() {
             let u = sol.v(el.a) - sol.v(el.b);
             let delayed = self.ring[near + e] * (1.0 - frac) + self.ring[far + e] * frac;
             let v2_pu = (u * u + delayed * delayed) * el.inv_peak_sq;
