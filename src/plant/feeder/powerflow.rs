@@ -5,7 +5,7 @@
 //! steady state and is checked against the OpenDSS solutions in tests/ieee34_powerflow.rs.
 
 use super::circuit::{FeederCircuit, LoadPhase, NodeIx};
-use crate::plant::network::{DenseInverse, DenseLu, LinearSolver};
+use crate::plant::network::{DenseInverse, Factors, LinearSolver};
 use num_complex::Complex64 as Cplx;
 use std::f64::consts::TAU;
 use thiserror::Error;
@@ -139,20 +139,22 @@ pub fn solve_with(
     for l in &circuit.loads {
         y.between(l.a, l.b, l.y_eq_s);
     }
-    // Real form [G -B; B G] [Vr; Vi] = [Ir; Ii].
+    // Real form, node by node: unknowns (Re V_i, Im V_i) at 2i, 2i + 1, so that a bus's unknowns
+    // are consecutive and mutually coupled and the network's own block LU factorizes it (a
+    // radial feeder leaves no fill; dense LU where it would need pivoting between blocks).
     let m = 2 * n;
     let mut real = vec![0.0; m * m];
     for i in 0..n {
         for j in 0..n {
             let yij = y.y[i * n + j];
-            real[i * m + j] = yij.re;
-            real[i * m + n + j] = -yij.im;
-            real[(n + i) * m + j] = yij.im;
-            real[(n + i) * m + n + j] = yij.re;
+            real[2 * i * m + 2 * j] = yij.re;
+            real[2 * i * m + 2 * j + 1] = -yij.im;
+            real[(2 * i + 1) * m + 2 * j] = yij.im;
+            real[(2 * i + 1) * m + 2 * j + 1] = yij.re;
         }
     }
-    let lu = DenseLu::factorize(m, &real).map_err(|row| {
-        let node = &circuit.nodes[row % n];
+    let lu = Factors::factorize(m, &real).map_err(|row| {
+        let node = &circuit.nodes[row / 2];
         PowerFlowError::Singular(format!("{}.{}", node.bus, node.phase))
     })?;
     let mut v = vec![Cplx::default(); n];
@@ -162,30 +164,30 @@ pub fn solve_with(
         rhs.fill(0.0);
         for (&i, e) in src.nodes.iter().zip(&emf) {
             let inj = y_src * e;
-            rhs[i] += inj.re;
-            rhs[n + i] += inj.im;
+            rhs[2 * i] += inj.re;
+            rhs[2 * i + 1] += inj.im;
         }
         if iteration > 1 {
             for inj in injections {
                 let i = (inj.s_va / v[inj.node]).conj();
-                rhs[inj.node] += i.re;
-                rhs[n + inj.node] += i.im;
+                rhs[2 * inj.node] += i.re;
+                rhs[2 * inj.node + 1] += i.im;
             }
             for l in &circuit.loads {
                 let u = element_voltage(l, &v);
                 let comp = l.y_eq_s * u * (1.0 - l.law.scale(u.norm() / l.v_base_v));
-                rhs[l.a] += comp.re;
-                rhs[n + l.a] += comp.im;
+                rhs[2 * l.a] += comp.re;
+                rhs[2 * l.a + 1] += comp.im;
                 if let Some(b) = l.b {
-                    rhs[b] -= comp.re;
-                    rhs[n + b] -= comp.im;
+                    rhs[2 * b] -= comp.re;
+                    rhs[2 * b + 1] -= comp.im;
                 }
             }
         }
         lu.solve(&rhs, &mut x);
         change = 0.0f64;
         for (i, vi) in v.iter_mut().enumerate() {
-            let new = Cplx::new(x[i], x[n + i]);
+            let new = Cplx::new(x[2 * i], x[2 * i + 1]);
             change = change.max((new - *vi).norm() / circuit.v_base_ln_v[i]);
             *vi = new;
         }
