@@ -46,16 +46,6 @@ pub enum TNorm {
     Product,
 }
 
-impl TNorm {
-    #[inline]
-    fn meet(self, a: Interval, b: Interval) -> Interval {
-        match self {
-            Self::Min => a.meet_min(b),
-            Self::Product => a.meet_product(b),
-        }
-    }
-}
-
 /// How the fired rule consequents become `[yl, yr]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TypeReduction {
@@ -326,8 +316,12 @@ pub struct Fls {
     weights: Option<Vec<f64>>,
     /// Output domain grid.
     grid: Vec<f64>,
-    /// Consequent MF grades on the grid, row-major (`grid point`, `term`).
-    grid_grades: Vec<Interval>,
+    /// The consequent terms that are not zero at each grid point, with their grades, point after
+    /// point: point `j` has `grid_grades[grid_start[j]..grid_start[j + 1]]`, terms ascending. A
+    /// term that is zero there adds nothing to the max-join (its meet with a firing strength is
+    /// zero), so the aggregation skips it: a triangular set covers a few points of the grid.
+    grid_grades: Vec<(usize, Interval)>,
+    grid_start: Vec<usize>,
     /// Centroid interval of every consequent term.
     centroids: Vec<Interval>,
     /// The positions of the left end, ascending (consequent centroids' left ends, or peaks).
@@ -467,7 +461,12 @@ impl Fls {
         let step = (ymax - ymin) / (domain_points - 1) as f64;
         let grid: Vec<f64> =
             (0..domain_points).map(|j| if j + 1 == domain_points { ymax } else { ymin + step * j as f64 }).collect();
-        let grid_grades = grid.iter().flat_map(|&y| output.terms.iter().map(move |(_, mf)| mf.eval(y))).collect();
+        let (mut grid_grades, mut grid_start) = (Vec::new(), vec![0]);
+        for &y in &grid {
+            let grades = output.terms.iter().map(|(_, mf)| mf.eval(y)).enumerate();
+            grid_grades.extend(grades.filter(|(_, g)| g.hi > 0.0));
+            grid_start.push(grid_grades.len());
+        }
         let centroids = output
             .terms
             .iter()
@@ -512,6 +511,7 @@ impl Fls {
             weights,
             grid,
             grid_grades,
+            grid_start,
             centroids,
             same_order: left_order == right_order,
             same_points: left_order == right_order && left_x == right_x,
@@ -604,16 +604,10 @@ impl Fls {
             }
             TypeReduction::Centroid => {
                 join_per_consequent(&mut ws.consequents, &ws.firing, &self.consequent_of);
-                let nc = ws.consequents.len();
                 let ng = self.grid.len();
-                for j in 0..ng {
-                    let grades = &self.grid_grades[j * nc..(j + 1) * nc];
-                    let mut agg = Interval::ZERO;
-                    for (f, g) in ws.consequents.iter().zip(grades) {
-                        agg = agg.join_max(self.t_norm.meet(*f, *g));
-                    }
-                    ws.lo_l[j] = agg.lo;
-                    ws.hi_l[j] = agg.hi;
+                match self.t_norm {
+                    TNorm::Min => self.aggregate(ws, Interval::meet_min),
+                    TNorm::Product => self.aggregate(ws, Interval::meet_product),
                 }
                 let p = Points::new(&self.grid, &ws.lo_l[..ng], &ws.hi_l[..ng]);
                 reduction::reduce(self.algorithm, p, p)
@@ -627,6 +621,18 @@ impl Fls {
                 Output { y: centre, yl: centre, yr: centre, fired: false }
             }
         })
+    }
+
+    /// Centroid type reduction's aggregated output set on the grid: at each point the max-join of
+    /// every consequent's meet with its firing interval, into `ws.lo_l`, `ws.hi_l`.
+    #[inline(always)]
+    fn aggregate(&self, ws: &mut Workspace, meet: impl Fn(Interval, Interval) -> Interval) {
+        for (j, bounds) in self.grid_start.windows(2).enumerate() {
+            let agg = self.grid_grades[bounds[0]..bounds[1]]
+                .iter()
+                .fold(Interval::ZERO, |agg, &(c, g)| agg.join_max(meet(ws.consequents[c], g)));
+            (ws.lo_l[j], ws.hi_l[j]) = (agg.lo, agg.hi);
+        }
     }
 
     /// The input variables.
