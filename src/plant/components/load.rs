@@ -101,16 +101,12 @@ impl LoadElement {
             LoadModel::ConstantPq => 1,
             LoadModel::ConstantI => 2,
         };
-        (
-            law,
-            if self.b_siemens < 0.0 {
-                0
-            } else if self.b_siemens > 0.0 {
-                1
-            } else {
-                2
-            },
-        )
+        let reactive = match self.b_siemens {
+            b if b < 0.0 => 0,
+            b if b > 0.0 => 1,
+            _ => 2,
+        };
+        (law, reactive)
     }
 
     fn closed(&self, s: SwitchState) -> bool {

@@ -848,6 +848,46 @@ mod tests {
     use crate::plant::components::{Capacitor, SeriesRl, VoltageSource, Waveform};
     use crate::plant::network::{NetworkBuilder, GROUND};
 
+    /// A tap change that moves a three-phase element off the bus path (its ports re-formed with
+    /// split coefficients, the same port voltages) carries its currents and histories into the
+    /// lanes: the run goes on as if nothing had changed, and the element leaves the bus path.
+    #[test]
+    fn new_ports_move_an_element_between_paths_with_its_state() {
+        let run = |change: bool| {
+            let mut b = NetworkBuilder::new();
+            let (src, bus) = (b.bus3("src"), b.bus3("bus"));
+            for (p, &n) in src.iter().enumerate() {
+                let emf = Waveform::Cosine { amplitude_v: 100.0, frequency_hz: 60.0, phase_rad: -2.1 * p as f64 };
+                b.add(VoltageSource::new(format!("e{p}"), n, GROUND, emf, 0.5, 1e-3).unwrap());
+                b.add(crate::plant::components::Resistor::new(format!("r{p}"), bus[p], GROUND, 20.0).unwrap());
+            }
+            let r = [0.3, 0.1, 0.1, 0.1, 0.3, 0.1, 0.1, 0.1, 0.3];
+            let l = [2e-3, 0.8e-3, 0.7e-3, 0.8e-3, 2e-3, 0.8e-3, 0.7e-3, 0.8e-3, 2e-3];
+            let ports = (0..3).map(|p| vec![(src[p], 1.0), (bus[p], -1.0)]).collect();
+            let line = b.add(CoupledRl::new("line", ports, &r, &l).unwrap());
+            let mut net = b.build(50e-6).unwrap();
+            assert_eq!(net.get(line).elements.place[0], Place::Bus(0));
+            let mut out = Vec::new();
+            for step in 0..600 {
+                if change && step == 300 {
+                    let split = (0..3).map(|p| vec![(src[p], 0.5), (src[p], 0.5), (bus[p], -1.0)]).collect();
+                    net.get_mut(line).set_ports(0, split);
+                    net.invalidate_factors();
+                    assert_eq!(net.get(line).elements.place[0], Place::Lanes(0));
+                }
+                net.step().unwrap();
+                out.extend(bus.iter().map(|&n| net.voltage(n)));
+                out.extend(net.get(line).currents(0));
+            }
+            out
+        };
+        let (kept, changed) = (run(false), run(true));
+        assert!(kept.iter().any(|v| v.abs() > 10.0));
+        for (a, b) in kept.iter().zip(&changed) {
+            assert!((a - b).abs() <= 1e-9 * (1.0 + a.abs()), "{a} vs {b}");
+        }
+    }
+
     /// A one-port CoupledRl and CoupledShunt behave exactly as SeriesRl and Capacitor.
     #[test]
     fn one_port_matches_the_scalar_components() {
