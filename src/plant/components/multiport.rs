@@ -133,7 +133,8 @@ fn consecutive(nodes: impl IntoIterator<Item = NodeId>) -> Option<usize> {
 enum Place {
     /// The bus path: entry `k`, one element a vector of its three phases.
     Bus(usize),
-    /// The lanes: the bank's `k`-th element stepped lane-major, [`LANES`] elements a vector.
+    /// The lanes: position `k` of the lane-major state (chunk `k / LANES`, lane `k % LANES`),
+    /// [`LANES`] elements a vector.
     Lanes(usize),
 }
 
