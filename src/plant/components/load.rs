@@ -91,22 +91,15 @@ struct LoadElement {
 }
 
 impl LoadElement {
-    /// The bank steps its elements in runs of one law and one kind of reactive branch, so that
-    /// the step's branches on them are taken the same way element after element (interleaved
-    /// laws cost a mispredicted branch an element); constant Z first, which needs no voltage
-    /// estimate and no injection.
-    fn step_order(&self) -> (u8, u8) {
-        let law = match self.law.model {
+    /// The bank steps its elements in runs of one law, so that the step's branches on the law
+    /// are taken the same way element after element (interleaved laws cost a mispredicted
+    /// branch an element); constant Z first, which needs no voltage estimate and no injection.
+    fn step_order(&self) -> u8 {
+        match self.law.model {
             LoadModel::ConstantZ => 0,
             LoadModel::ConstantPq => 1,
             LoadModel::ConstantI => 2,
-        };
-        let reactive = match self.b_siemens {
-            b if b < 0.0 => 0,
-            b if b > 0.0 => 1,
-            _ => 2,
-        };
-        (law, reactive)
+        }
     }
 
     fn closed(&self, s: SwitchState) -> bool {

@@ -77,12 +77,10 @@ fn to_mat(k: usize, v: &[f64], name: &str, what: &str) -> Result<Mat, PlantError
     Ok(m)
 }
 
-/// The `k x k` matrix `m`, padded to 3x3 with zeros, into lane `lane` of `out`.
+/// The `k x k` matrix `m`, padded to 3x3 with zeros ([`padded`]), into lane `lane` of `out`.
 fn set_lane(out: &mut [Lanes; 9], lane: usize, k: usize, m: &Mat) {
-    for r in 0..MAX_PORTS {
-        for c in 0..MAX_PORTS {
-            out[r * 3 + c][lane] = if r < k && c < k { m[r * k + c] } else { 0.0 };
-        }
+    for (entry, x) in out.iter_mut().zip(padded(k, m)) {
+        entry[lane] = x;
     }
 }
 
@@ -146,19 +144,11 @@ struct Elements<E> {
     terminals: Vec<Terminal>,
     /// The port count of the elements of each chunk of the lanes.
     chunk_ports: Vec<usize>,
-    /// The elements in the order the bank stamps them: the bus path's, then the lanes'.
-    order: Vec<usize>,
 }
 
 impl<E: Element> Elements<E> {
     fn one(element: E) -> Self {
-        Self {
-            list: vec![element],
-            place: Vec::new(),
-            terminals: Vec::new(),
-            chunk_ports: Vec::new(),
-            order: Vec::new(),
-        }
+        Self { list: vec![element], place: Vec::new(), terminals: Vec::new(), chunk_ports: Vec::new() }
     }
 
     fn append(&mut self, other: Self) -> usize {
@@ -204,18 +194,18 @@ impl<E: Element> Elements<E> {
             self.chunk_ports.extend(std::iter::repeat_n(k, (next - start) / LANES));
         }
         self.place = place.into_iter().flatten().collect();
-        let key = |e: &usize| match self.place[*e] {
-            Place::Bus(k) => (0, k),
-            Place::Lanes(k) => (1, k),
-        };
-        self.order = (0..self.list.len()).collect();
-        self.order.sort_by_key(key);
         bus
     }
 
-    /// The elements in the order the bank stamps them ([`Elements::arrange`] first).
+    /// The elements in the order the bank stamps them: the bus path's, then the lanes' (after
+    /// [`Elements::arrange`]; for the matrix stamp, once a switch state).
     fn in_order(&self) -> impl Iterator<Item = &E> {
-        self.order.iter().map(|&e| &self.list[e])
+        let mut order: Vec<usize> = (0..self.list.len()).collect();
+        order.sort_by_key(|&e| match self.place[e] {
+            Place::Bus(k) => (0, k),
+            Place::Lanes(k) => (1, k),
+        });
+        order.into_iter().map(|e| &self.list[e])
     }
 
     /// Chunks of [`LANES`] elements in the lanes.
