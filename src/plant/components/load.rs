@@ -21,7 +21,7 @@ use crate::plant::error::{check, PlantError};
 use crate::plant::feeder::circuit::VoltageLaw;
 use crate::plant::feeder::model::LoadModel;
 use crate::plant::network::{
-    Component, InitContext, NodeId, Rhs, Solution, Stamper, StepContext, SwitchId, SwitchState,
+    Component, InitContext, NodeId, Rhs, Solution, Stamper, StepContext, SwitchId, SwitchState, GROUND,
 };
 use num_complex::Complex64 as Cplx;
 use std::f64::consts::{SQRT_2, TAU};
@@ -72,9 +72,15 @@ impl Reactive {
 #[derive(Debug, Clone)]
 struct LoadElement {
     name: String,
+    /// Never ground ([`FeederLoad::new`] turns an element from ground around).
     a: NodeId,
     b: NodeId,
-    switch: Option<SwitchId>,
+    /// The matrix indices of `a` and `b` (`ib` unused when `b` is ground), set at `init`.
+    ia: usize,
+    ib: usize,
+    /// The bit of the element's switch in a [`SwitchState`], 0 for an element without one:
+    /// closed when `state & mask == mask`, with no branch on the switch's presence.
+    mask: u64,
     /// `1 / (sqrt 2 v_base)^2`: the estimate's `u^2 + u(t - T/4)^2` in pu^2.
     inv_peak_sq: f64,
     law: VoltageLaw,
@@ -91,19 +97,41 @@ struct LoadElement {
 }
 
 impl LoadElement {
-    /// The bank steps its elements in runs of one law, so that the step's branches on the law
-    /// are taken the same way element after element (interleaved laws cost a mispredicted
-    /// branch an element); constant Z first, which needs no voltage estimate and no injection.
-    fn step_order(&self) -> u8 {
-        match self.law.model {
+    /// The bank steps its elements in runs of one law and one kind of connection (to ground or
+    /// between two nodes), each run a loop of its own with no branch on either; constant Z
+    /// first, which needs no voltage estimate and no injection.
+    fn step_order(&self) -> usize {
+        let law = match self.law.model {
             LoadModel::ConstantZ => 0,
             LoadModel::ConstantPq => 1,
             LoadModel::ConstantI => 2,
+        };
+        2 * law + usize::from(self.b != GROUND)
+    }
+
+    #[inline]
+    fn closed(&self, s: SwitchState) -> bool {
+        s.0 & self.mask == self.mask
+    }
+
+    /// The element's voltage `u_a - u_b` [V]; `DELTA` false for an element to ground.
+    #[inline(always)]
+    fn voltage<const DELTA: bool>(&self, sol: &Solution<'_>) -> f64 {
+        if DELTA {
+            sol.at(self.ia) - sol.at(self.ib)
+        } else {
+            sol.at(self.ia)
         }
     }
 
-    fn closed(&self, s: SwitchState) -> bool {
-        self.switch.is_none_or(|sw| s.closed(sw))
+    /// Draw `i_a` from `a` into `b` (ground unless `DELTA`).
+    #[inline(always)]
+    fn inject<const DELTA: bool>(&self, rhs: &mut Rhs<'_>, i_a: f64) {
+        if DELTA {
+            rhs.between(self.ia, self.ib, i_a);
+        } else {
+            rhs.to_ground(self.ia, i_a);
+        }
     }
 
     fn reset_reactive(&mut self, u: f64, i: f64, w: f64, dt_s: f64) {
@@ -118,9 +146,10 @@ pub struct FeederLoad {
     frequency_hz: f64,
     dt_s: f64,
     filter: f64,
-    /// Elements `..dependent` are constant Z (sorted first, [`LoadElement::step_order`]): their
-    /// branch is exactly their law, with no voltage estimate or injection.
-    dependent: usize,
+    /// The elements sorted by [`LoadElement::step_order`]: run `k` is `starts[k]..starts[k + 1]`.
+    /// Runs 0 and 1 are constant Z: their branch is exactly their law, with no voltage estimate
+    /// or injection; the others, from `starts[2]`, are the voltage-dependent elements.
+    starts: [usize; 7],
     /// Past voltages of the other elements: `rows` rows of each one's voltage, a ring of a
     /// little more than a quarter cycle; row `head` is the previous step's.
     ring: Vec<f64>,
@@ -152,11 +181,15 @@ impl FeederLoad {
         check(y_eq_s.re >= 0.0, &name, "g_siemens", y_eq_s.re, "a load drawing active power")?;
         let scale_0 = law.scale(initial_u.norm() / v_base_v);
         let y = y_eq_s * scale_0;
+        // An element is the same branch either way round: keep the ground terminal second.
+        let (a, b, initial_u) = if a == GROUND { (b, a, -initial_u) } else { (a, b, initial_u) };
         let element = LoadElement {
             name,
             a,
             b,
-            switch,
+            ia: 0,
+            ib: 0,
+            mask: switch.map_or(0, SwitchId::bit),
             inv_peak_sq: 1.0 / (2.0 * v_base_v * v_base_v),
             law,
             scale_0,
@@ -174,7 +207,7 @@ impl FeederLoad {
             frequency_hz,
             dt_s: 0.0,
             filter: 0.0,
-            dependent: 0,
+            starts: [0; 7],
             ring: Vec::new(),
             rows: 0,
             head: 0,
@@ -206,16 +239,22 @@ impl Component for FeederLoad {
         self.quarter_steps = (quarter.floor() as usize, quarter.fract());
         self.filter = 1.0 - (-dt / VOLTAGE_FILTER_S).exp();
         self.elements.sort_by_key(LoadElement::step_order);
-        let constant_z = |el: &LoadElement| el.law.model == LoadModel::ConstantZ;
-        self.dependent = self.elements.iter().position(|el| !constant_z(el)).unwrap_or(self.elements.len());
-        let (rows, n) = (quarter.ceil() as usize + 2, self.elements.len() - self.dependent);
+        for (k, start) in self.starts.iter_mut().enumerate() {
+            *start = self.elements.iter().take_while(|el| el.step_order() < k).count();
+        }
+        for el in &mut self.elements {
+            // Ground is only ever `b` (`new`), and `ib` is not read for a grounded element.
+            (el.ia, el.ib) = (el.a.index().unwrap_or(0), el.b.index().unwrap_or(0));
+        }
+        let dependent = self.starts[2];
+        let (rows, n) = (quarter.ceil() as usize + 2, self.elements.len() - dependent);
         (self.rows, self.head) = (rows, rows - 1);
         self.ring = vec![0.0; rows * n];
         for (e, el) in self.elements.iter_mut().enumerate() {
             // The past quarter cycle of the initial steady state, newest (row `head`) at t = 0.
             let u0 = el.initial_u;
             let u = |t: f64| SQRT_2 * (u0 * Cplx::from_polar(1.0, w * t)).re;
-            if let Some(e) = e.checked_sub(self.dependent) {
+            if let Some(e) = e.checked_sub(dependent) {
                 for r in 0..rows {
                     self.ring[r * n + e] = u(-((rows - 1 - r) as f64) * dt);
                 }
@@ -235,59 +274,134 @@ impl Component for FeederLoad {
         }
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
-        let (constant_z, dependent) = self.elements.split_at_mut(self.dependent);
-        for el in constant_z.iter().filter(|el| el.closed(ctx.switches)) {
-            rhs.current(el.a, el.b, el.reactive.history_a);
-        }
-        for el in dependent.iter_mut().filter(|el| el.closed(ctx.switches)) {
-            let history = el.reactive.history_a;
-            let predicted = 2.0 * el.branch_now_a - el.branch_prev_a;
-            el.injection_a = (el.scale / el.scale_0 - 1.0) * predicted;
-            rhs.current(el.a, el.b, history + el.injection_a);
-        }
+        let s = ctx.switches;
+        let [z, z_delta, pq, pq_delta, i, i_delta] = runs(&mut self.elements, &self.starts);
+        stamp_constant_z::<false>(z, rhs, s);
+        stamp_constant_z::<true>(z_delta, rhs, s);
+        stamp_dependent::<false>(pq, rhs, s);
+        stamp_dependent::<true>(pq_delta, rhs, s);
+        stamp_dependent::<false>(i, rhs, s);
+        stamp_dependent::<true>(i_delta, rhs, s);
     }
     fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
-        let (w, dt) = (TAU * self.frequency_hz, self.dt_s);
-        let (constant_z, dependent) = self.elements.split_at_mut(self.dependent);
-        for el in constant_z {
-            let u = sol.v(el.a) - sol.v(el.b);
-            if el.closed(ctx.switches) {
-                el.reactive.step(u);
-            } else {
-                el.reset_reactive(u, 0.0, w, dt);
-            }
-        }
-        let (rows, n, head) = (self.rows, dependent.len(), self.head);
+        let (s, w, dt) = (ctx.switches, TAU * self.frequency_hz, self.dt_s);
+        let columns = self.elements.len() - self.starts[2];
+        let [z, z_delta, pq, pq_delta, i, i_delta] = runs(&mut self.elements, &self.starts);
+        post_constant_z::<false>(z, sol, s, w, dt);
+        post_constant_z::<true>(z_delta, sol, s, w, dt);
+        let (rows, head) = (self.rows, self.head);
         let (k, frac) = self.quarter_steps;
         // Row `head` is the previous step's sample (t - dt); row at(j) is t - (j + 1) dt.
         let at = |j: usize| if head >= j { head - j } else { head + rows - j };
-        let (near, far) = (at(k.max(1) - 1) * n, at(k) * n);
         let next = if head + 1 == rows { 0 } else { head + 1 };
-        for (e, el) in dependent.iter_mut().enumerate() {
-            let u = sol.v(el.a) - sol.v(el.b);
-            let delayed = self.ring[near + e] * (1.0 - frac) + self.ring[far + e] * frac;
+        let mut delay = Delay { ring: &mut self.ring, columns, rows: [at(k.max(1) - 1), at(k), next], frac };
+        let post = Post { sol, switches: s, filter: self.filter, w, dt };
+        let mut column = 0;
+        column += post.dependent::<false>(pq, LoadModel::ConstantPq, &mut delay, column);
+        column += post.dependent::<true>(pq_delta, LoadModel::ConstantPq, &mut delay, column);
+        column += post.dependent::<false>(i, LoadModel::ConstantI, &mut delay, column);
+        post.dependent::<true>(i_delta, LoadModel::ConstantI, &mut delay, column);
+        self.head = next;
+    }
+    any_component!();
+}
+
+/// The bank's six runs (see [`LoadElement::step_order`]).
+fn runs<'a>(elements: &'a mut [LoadElement], starts: &[usize; 7]) -> [&'a mut [LoadElement]; 6] {
+    let mut rest = elements;
+    std::array::from_fn(|k| {
+        let (run, tail) = std::mem::take(&mut rest).split_at_mut(starts[k + 1] - starts[k]);
+        rest = tail;
+        run
+    })
+}
+
+/// The injections of a run of constant-Z elements: their branch's history.
+fn stamp_constant_z<const DELTA: bool>(run: &[LoadElement], rhs: &mut Rhs<'_>, s: SwitchState) {
+    for el in run.iter().filter(|el| el.closed(s)) {
+        el.inject::<DELTA>(rhs, el.reactive.history_a);
+    }
+}
+
+/// The injections of a run of voltage-dependent elements: history plus the law's correction
+/// on the branch current extrapolated to the step being solved.
+fn stamp_dependent<const DELTA: bool>(run: &mut [LoadElement], rhs: &mut Rhs<'_>, s: SwitchState) {
+    for el in run.iter_mut().filter(|el| el.closed(s)) {
+        let history = el.reactive.history_a;
+        let predicted = 2.0 * el.branch_now_a - el.branch_prev_a;
+        el.injection_a = (el.scale / el.scale_0 - 1.0) * predicted;
+        el.inject::<DELTA>(rhs, history + el.injection_a);
+    }
+}
+
+/// A run of constant-Z elements after the solve: the branch's history moves on.
+fn post_constant_z<const DELTA: bool>(run: &mut [LoadElement], sol: &Solution<'_>, s: SwitchState, w: f64, dt: f64) {
+    for el in run {
+        let u = el.voltage::<DELTA>(sol);
+        if el.closed(s) {
+            el.reactive.step(u);
+        } else {
+            el.reset_reactive(u, 0.0, w, dt);
+        }
+    }
+}
+
+/// The ring of past voltages during a step: `columns` per row, and the rows of the quarter-
+/// cycle delay (the nearer and farther sample, `frac` of the way to the farther) and of this
+/// step's sample.
+struct Delay<'a> {
+    ring: &'a mut [f64],
+    columns: usize,
+    rows: [usize; 3],
+    frac: f64,
+}
+
+/// What a step's post-solve pass over the voltage-dependent runs shares.
+struct Post<'a, 's> {
+    sol: &'a Solution<'s>,
+    switches: SwitchState,
+    filter: f64,
+    w: f64,
+    dt: f64,
+}
+
+impl Post<'_, '_> {
+    /// A run of voltage-dependent elements of law `model`, ring columns from `column`: the
+    /// voltage estimate, the filtered scale, the branch currents. Returns the run's length.
+    #[inline(always)]
+    fn dependent<const DELTA: bool>(
+        &self,
+        run: &mut [LoadElement],
+        model: LoadModel,
+        delay: &mut Delay<'_>,
+        column: usize,
+    ) -> usize {
+        let n = delay.columns;
+        let [near, far, next] = delay.rows.map(|r| r * n + column);
+        for (e, el) in run.iter_mut().enumerate() {
+            let u = el.voltage::<DELTA>(self.sol);
+            let delayed = delay.ring[near + e] * (1.0 - delay.frac) + delay.ring[far + e] * delay.frac;
             let v2_pu = (u * u + delayed * delayed) * el.inv_peak_sq;
-            self.ring[next * n + e] = u;
-            if !el.closed(ctx.switches) {
-                el.reset_reactive(u, 0.0, w, dt);
+            delay.ring[next + e] = u;
+            if !el.closed(self.switches) {
+                el.reset_reactive(u, 0.0, self.w, self.dt);
                 (el.branch_now_a, el.branch_prev_a, el.injection_a) = (0.0, 0.0, 0.0);
                 continue;
             }
-            el.scale += self.filter * (el.law.scale_of_square(v2_pu) - el.scale);
+            el.scale += self.filter * (el.law.scale_of_square_as(model, v2_pu) - el.scale);
             let i_reactive = el.reactive.step(u);
             el.branch_prev_a = el.branch_now_a;
             el.branch_now_a = el.g_siemens * u + i_reactive;
         }
-        self.head = next;
+        run.len()
     }
-    any_component!();
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::plant::components::{SeriesRl, VoltageSource, Waveform};
-    use crate::plant::network::{NetworkBuilder, GROUND};
+    use crate::plant::network::NetworkBuilder;
 
     /// Six elements (constant PQ, I and Z; inductive, capacitive and resistive; grounded and
     /// between two nodes), one of them opened and closed again, stepped through a sag: as one
@@ -347,5 +461,36 @@ mod tests {
         let (alone, banked) = (run(false), run(true));
         assert!(alone.iter().any(|&v| f64::from_bits(v).abs() > 10.0));
         assert_eq!(alone, banked);
+    }
+
+    /// An element given from ground to its node is the element from the node to ground: the
+    /// same node voltages, bit for bit, through a sag.
+    #[test]
+    fn an_element_from_ground_is_turned_around() {
+        let run = |from_ground: bool| {
+            let mut b = NetworkBuilder::new();
+            let (src, bus) = (b.node("src"), b.node("bus"));
+            let emf = Waveform::Cosine { amplitude_v: 100.0, frequency_hz: 60.0, phase_rad: 0.3 };
+            b.add(VoltageSource::new("e", src, GROUND, emf, 0.2, 1e-3).unwrap());
+            b.add(SeriesRl::new("z", src, bus, 0.5, 2e-3).unwrap());
+            let sag = b.switch("sag", false);
+            b.add(crate::plant::components::Breaker::new("sag", vec![(bus, GROUND)], sag, 2.0, 1e9).unwrap());
+            let law = VoltageLaw { model: LoadModel::ConstantPq, vlow_pu: 0.5, vmin_pu: 0.9, vmax_pu: 1.1 };
+            let u = Cplx::from_polar(70.0, 0.3);
+            let y = Cplx::new(0.02, -0.01);
+            let (a, n, u) = if from_ground { (GROUND, bus, -u) } else { (bus, GROUND, u) };
+            b.add(FeederLoad::new("l", a, n, None, 60.0, y, 70.0, law, u).unwrap());
+            let mut net = b.build(50e-6).unwrap();
+            (0..2000)
+                .map(|step| {
+                    if step == 500 {
+                        net.set_switch(sag, true);
+                    }
+                    net.step().unwrap();
+                    net.voltage(bus).to_bits()
+                })
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(run(false), run(true));
     }
 }

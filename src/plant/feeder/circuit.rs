@@ -63,7 +63,14 @@ impl VoltageLaw {
     /// without taking the root where the law does not need it (constant Z; constant PQ above
     /// `vmin_pu`, where the scale is `1 / |V|^2`): a load element's per-step estimate.
     pub fn scale_of_square(&self, v2_pu: f64) -> f64 {
-        match self.model {
+        self.scale_of_square_as(self.model, v2_pu)
+    }
+
+    /// [`VoltageLaw::scale_of_square`] with the model given: a caller that steps a run of one
+    /// model passes it as a constant, and the match folds away.
+    #[inline(always)]
+    pub fn scale_of_square_as(&self, model: LoadModel, v2_pu: f64) -> f64 {
+        match model {
             LoadModel::ConstantZ => 1.0,
             LoadModel::ConstantPq if v2_pu > self.vmin_pu * self.vmin_pu => {
                 1.0 / v2_pu.min(self.vmax_pu * self.vmax_pu)

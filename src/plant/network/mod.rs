@@ -50,6 +50,13 @@ impl NodeId {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct SwitchId(u8);
 
+impl SwitchId {
+    /// The switch's bit in a [`SwitchState`].
+    pub fn bit(self) -> u64 {
+        1 << self.0
+    }
+}
+
 /// Open/closed state of every switch, one bit each (1 = closed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub struct SwitchState(pub u64);
@@ -144,6 +151,14 @@ impl Rhs<'_> {
     #[inline]
     pub fn to_ground(&mut self, index: usize, i_a: f64) {
         self.i[index] -= i_a;
+    }
+
+    /// A current of `i_a` amperes drawn from the node of matrix index `a` into that of `b`: what
+    /// `current(from, to, i_a)` does between two nodes, for a caller that keeps the indices.
+    #[inline]
+    pub fn between(&mut self, a: usize, b: usize, i_a: f64) {
+        self.i[a] -= i_a;
+        self.i[b] += i_a;
     }
 
     /// Currents `i_a[p]` drawn from the nodes of matrix index `first + p` to ground, `p < 3`
