@@ -20,7 +20,13 @@
 //! The backward substitution `x_k = D_k^-1 (y_k - sum U_kc x_c)` is computed as
 //! `D_k^-1 y_k - sum (D_k^-1 U_kc) x_c`, with `D_k^-1 U_kc` formed at factorization: the product
 //! by `D_k^-1` leaves the chain of dependent block products that runs from the root of the
-//! elimination tree to its leaves (22 blocks deep on the feeder), which bounds the solve's time.
+//! elimination tree to its leaves (16 blocks deep on the feeder with the DFIG).
+//!
+//! What bounds the solve now is the number of block products, not that chain: each product
+//! is three broadcasts and three column loads, and the loads of Zen 1's 128-bit units are the
+//! limit. An order by nested dissection (each part's centre after its parts) halved the depth,
+//! 16 -> 9, but added 30 products of fill and was 13 % slower; indexing without bounds checks
+//! changed nothing in time (session 10).
 
 use super::lu::{DenseInverse, LinearSolver};
 use crate::plant::lanes::{cols, mul, sub, Cols, Lanes};
@@ -103,8 +109,8 @@ fn breadth_first(n: usize, adj: &[bool], start: usize) -> (Vec<usize>, Vec<usize
 /// When the pattern is a tree (a radial network): every vertex after its children, rooted at
 /// the tree's centre (the middle of a longest path). Each vertex is eliminated with its parent
 /// as its only remaining neighbour, so there is no fill, and the elimination tree is the tree
-/// itself hung from its centre: as shallow as it can be (its radius), which bounds the chain of
-/// dependent block products in a solve. `None` when the pattern is not a tree.
+/// itself hung from its centre: as shallow as it can be without fill (its radius). `None` when
+/// the pattern is not a tree.
 fn tree_order(n: usize, adj: &[bool]) -> Option<Vec<usize>> {
     let edges = adj.iter().filter(|&&a| a).count() / 2;
     if n == 0 || edges + 1 != n {
