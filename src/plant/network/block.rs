@@ -167,13 +167,17 @@ impl LinearSolver for BlockLu {
         for (g, nodes) in groups.iter().enumerate() {
             nodes.iter().for_each(|&i| block_of[i] = g);
         }
+        // One row-major pass finds the nonzeros; the pattern and the blocks are built from them.
+        let nonzeros: Vec<(usize, usize, f64)> = (0..n)
+            .flat_map(|i| matrix[i * n..(i + 1) * n].iter().enumerate().map(move |(j, &v)| (i, j, v)))
+            .filter(|&(_, _, v)| v != 0.0)
+            .collect();
         let mut adj = vec![false; nb * nb];
-        for i in 0..n {
-            for j in 0..n {
-                let (a, b) = (block_of[i], block_of[j]);
-                if a != b && (matrix[i * n + j] != 0.0 || matrix[j * n + i] != 0.0) {
-                    adj[a * nb + b] = true;
-                }
+        for &(i, j, _) in &nonzeros {
+            let (a, b) = (block_of[i], block_of[j]);
+            if a != b {
+                adj[a * nb + b] = true;
+                adj[b * nb + a] = true;
             }
         }
         let order = tree_order(nb, &adj).unwrap_or_else(|| minimum_degree(nb, adj));
@@ -194,14 +198,9 @@ impl LinearSolver for BlockLu {
             (groups[order[p]].len()..B).for_each(|lane| d[lane * B + lane] = 1.0);
             a[p * nb + p] = Some(d);
         }
-        for i in 0..n {
-            for j in 0..n {
-                let v = matrix[i * n + j];
-                if v != 0.0 {
-                    let (si, sj) = (slot[i], slot[j]);
-                    a[si / 4 * nb + sj / 4].get_or_insert([0.0; B * B])[si % 4 * B + sj % 4] = v;
-                }
-            }
+        for &(i, j, v) in &nonzeros {
+            let (si, sj) = (slot[i], slot[j]);
+            a[si / 4 * nb + sj / 4].get_or_insert([0.0; B * B])[si % 4 * B + sj % 4] = v;
         }
         // The inverses as columns (for the solve) and row-major (for `D_k^-1 U_kc`).
         let (mut d_inv, mut d_rows) = (Vec::with_capacity(nb), Vec::with_capacity(nb));
