@@ -9,6 +9,12 @@ pub type Lanes = [f64; 4];
 /// A 3x3 matrix as its columns (the fourth row zero).
 pub type Cols = [Lanes; 3];
 
+/// A bus's three values (`v.len() == 3`) and the zero lane.
+#[inline(always)]
+pub fn of_bus(v: &[f64]) -> Lanes {
+    [v[0], v[1], v[2], 0.0]
+}
+
 /// `m x`, each row summed as `(m0 x0 + m1 x1) + m2 x2`.
 #[inline(always)]
 pub fn mul(m: &Cols, x: &Lanes) -> Lanes {

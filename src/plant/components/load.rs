@@ -93,7 +93,6 @@ struct LoadElement {
     scale: f64,
     branch_now_a: f64,
     branch_prev_a: f64,
-    injection_a: f64,
 }
 
 impl LoadElement {
@@ -200,7 +199,6 @@ impl FeederLoad {
             scale: scale_0,
             branch_now_a: 0.0,
             branch_prev_a: 0.0,
-            injection_a: 0.0,
         };
         Ok(Self {
             elements: vec![element],
@@ -329,8 +327,8 @@ fn stamp_dependent<const DELTA: bool>(run: &mut [LoadElement], rhs: &mut Rhs<'_>
     for el in run.iter_mut().filter(|el| el.closed(s)) {
         let history = el.reactive.history_a;
         let predicted = 2.0 * el.branch_now_a - el.branch_prev_a;
-        el.injection_a = (el.scale / el.scale_0 - 1.0) * predicted;
-        el.inject::<DELTA>(rhs, history + el.injection_a);
+        let injection_a = (el.scale / el.scale_0 - 1.0) * predicted;
+        el.inject::<DELTA>(rhs, history + injection_a);
     }
 }
 
@@ -385,7 +383,7 @@ impl Post<'_, '_> {
             delay.ring[next + e] = u;
             if !el.closed(self.switches) {
                 el.reset_reactive(u, 0.0, self.w, self.dt);
-                (el.branch_now_a, el.branch_prev_a, el.injection_a) = (0.0, 0.0, 0.0);
+                (el.branch_now_a, el.branch_prev_a) = (0.0, 0.0);
                 continue;
             }
             el.scale += self.filter * (el.law.scale_of_square_as(model, v2_pu) - el.scale);

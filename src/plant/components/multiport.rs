@@ -29,7 +29,7 @@
 
 use super::any_component;
 use crate::plant::error::{check, PlantError};
-use crate::plant::lanes::{add, cols, mul, sub, Cols};
+use crate::plant::lanes::{add, cols, mul, of_bus, sub, Cols};
 use crate::plant::network::{
     Component, DenseInverse, InitContext, LinearSolver, NodeId, Rhs, Solution, Stamper, StepContext, SwitchState,
     GROUND,
@@ -217,11 +217,6 @@ impl<E: Element> Elements<E> {
 /// The `k x k` row-major matrix `m` padded to 3x3.
 fn padded(k: usize, m: &Mat) -> Mat {
     std::array::from_fn(|x| if x / 3 < k && x % 3 < k { m[x / 3 * k + x % 3] } else { 0.0 })
-}
-
-/// Up to three values in a bus vector (the rest zero).
-fn bus_lanes(v: &[f64; MAX_PORTS]) -> Lanes {
-    [v[0], v[1], v[2], 0.0]
 }
 
 /// A component of elements that can be gathered into one bank ([`CoupledRl`], [`CoupledShunt`]):
@@ -431,7 +426,7 @@ impl CoupledRl {
                 let el = &self.elements.list[e];
                 let (i, h) = &state[e];
                 let (g, g_k) = (cols(&padded(3, &el.g)), cols(&padded(3, &el.g_k)));
-                BusRl { x, y, g, g_k, i: bus_lanes(i), h: bus_lanes(h) }
+                BusRl { x, y, g, g_k, i: of_bus(i), h: of_bus(h) }
             })
             .collect();
         for (el, (place, (i, h))) in self.elements.list.iter().zip(self.elements.place.iter().zip(state)) {
@@ -500,7 +495,7 @@ impl Component for CoupledRl {
                 }
             }
             // The history of the initial state, `G u + G_k i` as the step forms it.
-            let (u, i) = (bus_lanes(&el.initial_u), bus_lanes(&el.initial_i));
+            let (u, i) = (of_bus(&el.initial_u), of_bus(&el.initial_i));
             let h = add(mul(&cols(&padded(k, &el.g)), &u), mul(&cols(&padded(k, &el.g_k)), &i));
             state.push((el.initial_i, [h[0], h[1], h[2]]));
         }
@@ -722,8 +717,8 @@ impl Component for CoupledShunt {
                 el.g[x] = 2.0 * el.c_f[x] / ctx.dt_s;
             }
             // The history of the initial state, `-(G v + i)` as the step forms it.
-            let (g, i) = (cols(&padded(el.k, &el.g)), bus_lanes(&el.initial_i));
-            let gv = mul(&g, &bus_lanes(&el.initial_v));
+            let (g, i) = (cols(&padded(el.k, &el.g)), of_bus(&el.initial_i));
+            let gv = mul(&g, &of_bus(&el.initial_v));
             let h = std::array::from_fn(|p| -(gv[p] + i[p]));
             match *place {
                 Place::Bus(k) => {

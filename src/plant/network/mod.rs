@@ -64,15 +64,15 @@ pub struct SwitchState(pub u64);
 impl SwitchState {
     /// Is switch `s` closed?
     pub fn closed(self, s: SwitchId) -> bool {
-        self.0 & (1 << s.0) != 0
+        self.0 & s.bit() != 0
     }
 
     /// This state with switch `s` set.
     pub fn with(self, s: SwitchId, closed: bool) -> Self {
         if closed {
-            Self(self.0 | (1 << s.0))
+            Self(self.0 | s.bit())
         } else {
-            Self(self.0 & !(1 << s.0))
+            Self(self.0 & !s.bit())
         }
     }
 }
@@ -211,8 +211,7 @@ impl<'a> Solution<'a> {
     /// Voltages of the nodes of matrix index `first`, `first + 1`, `first + 2` [V], and a zero.
     #[inline]
     pub fn bus(&self, first: usize) -> [f64; 4] {
-        let v = &self.v[first..first + 3];
-        [v[0], v[1], v[2], 0.0]
+        crate::plant::lanes::of_bus(&self.v[first..first + 3])
     }
 
     /// Voltage of `n` to ground [V] (0 for ground).
