@@ -23,12 +23,20 @@ const NAP: std::time::Duration = std::time::Duration::from_micros(50);
 
 /// One request and its answer at a time, f64s as bits. The request (written by the plant) and
 /// the answer (written by the controller) are on cache lines of their own, so that neither
-/// side's writes evict the line the other spins on.
+/// side's writes evict the line the other spins on; the flags that end the run share a line
+/// that is written only then, and the failure's lock is taken only after a failure, so a
+/// sample moves just the two lines between the cores.
 #[derive(Default)]
 struct Mailbox {
     request: Request,
     answer: Answer,
+    ends: Ends,
     failure: Mutex<Option<ControlError>>,
+}
+
+#[derive(Default)]
+#[repr(align(128))]
+struct Ends {
     /// The plant is done: the controller thread returns.
     stop: AtomicBool,
     /// The controller thread has returned (or panicked): nobody will answer.
@@ -52,6 +60,8 @@ struct Request {
 struct Answer {
     /// Number of the last request answered (written after the answer).
     answered: AtomicU64,
+    /// The controller failed on a request: its error is in [`Mailbox::failure`].
+    failed: AtomicBool,
     command_d: AtomicU64,
     command_q: AtomicU64,
 }
@@ -82,7 +92,7 @@ struct Gone<'a>(&'a Mailbox);
 
 impl Drop for Gone<'_> {
     fn drop(&mut self) {
-        self.0.gone.store(true, Ordering::Release);
+        self.0.ends.gone.store(true, Ordering::Release);
     }
 }
 
@@ -91,7 +101,8 @@ fn serve(mailbox: &Mailbox, controller: &mut dyn Controller) {
     let _gone = Gone(mailbox);
     let (request, answer) = (&mailbox.request, &mailbox.answer);
     let mut done = 0;
-    while let Some(n) = wait_for(|| Some(request.posted.load(Ordering::Acquire)).filter(|&n| n != done), &mailbox.stop)
+    while let Some(n) =
+        wait_for(|| Some(request.posted.load(Ordering::Acquire)).filter(|&n| n != done), &mailbox.ends.stop)
     {
         let f = |a: &AtomicU64| f64::from_bits(a.load(Ordering::Relaxed));
         let input = Dq { d: f(&request.error_d), q: f(&request.error_q) };
@@ -106,7 +117,10 @@ fn serve(mailbox: &Mailbox, controller: &mut dyn Controller) {
                 answer.command_d.store(c.d.to_bits(), Ordering::Relaxed);
                 answer.command_q.store(c.q.to_bits(), Ordering::Relaxed);
             }
-            Err(e) => *mailbox.failure.lock().unwrap_or_else(PoisonError::into_inner) = Some(e),
+            Err(e) => {
+                *mailbox.failure.lock().unwrap_or_else(PoisonError::into_inner) = Some(e);
+                answer.failed.store(true, Ordering::Relaxed);
+            }
         }
         answer.answered.store(n, Ordering::Release);
         done = n;
@@ -136,13 +150,15 @@ impl ControllerThread<'_> {
     fn answer(&mut self) -> Result<Dq, SimError> {
         let (m, n) = (self.mailbox, self.posted);
         let a = &m.answer;
-        let answered = wait_for(|| (a.answered.load(Ordering::Acquire) == n).then_some(()), &m.gone);
+        let answered = wait_for(|| (a.answered.load(Ordering::Acquire) == n).then_some(()), &m.ends.gone);
         if answered.is_none() {
             let message = "the controller thread ended without answering (it panicked)".to_string();
             return Err(SimError::Link { time_s: self.t_s, message });
         }
-        if let Some(source) = m.failure.lock().unwrap_or_else(PoisonError::into_inner).take() {
-            return Err(SimError::Control { time_s: self.t_s, source });
+        if a.failed.load(Ordering::Relaxed) {
+            if let Some(source) = m.failure.lock().unwrap_or_else(PoisonError::into_inner).take() {
+                return Err(SimError::Control { time_s: self.t_s, source });
+            }
         }
         let f = |a: &AtomicU64| f64::from_bits(a.load(Ordering::Relaxed));
         Ok(Dq { d: f(&a.command_d), q: f(&a.command_q) })
@@ -183,7 +199,7 @@ pub fn with_controller_thread<R>(
             .spawn_scoped(scope, || serve(&mailbox, controller))
             .map_err(|e| SimError::Link { time_s: 0.0, message: format!("starting the controller thread: {e}") })?;
         let result = f(&mut ControllerThread { mailbox: &mailbox, posted: 0, t_s: 0.0 });
-        mailbox.stop.store(true, Ordering::Release);
+        mailbox.ends.stop.store(true, Ordering::Release);
         // A panic in the controller has already been reported to `f` as an error.
         let _ = worker.join();
         result
