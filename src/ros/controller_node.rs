@@ -58,7 +58,7 @@ impl ControllerNode {
         let (errors, commands) = control_loop.controller_end(&mut node).map_err(err)?;
         let logger = node.logging_handle();
         let _ = logger_cell.set(node.logging_handle());
-        spin::start(&mut node).map_err(err)?;
+        spin::start(ctx, &mut node).map_err(err)?;
         Ok(Self { controller, errors, commands, logger, _node: node })
     }
 

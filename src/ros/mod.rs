@@ -18,19 +18,80 @@ pub mod topics;
 
 /// A node's background tasks.
 pub mod spin {
-    use ros2_client::dds::Node;
+    use ros2_client::builtin_topics::ros_discovery;
+    use ros2_client::dds::rustdds::{no_key::DataWriter, CDRSerializerAdapter, TopicKind};
+    use ros2_client::dds::{Context, Node};
+    use ros2_client::entities_info::ParticipantEntitiesInfo;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    use std::time::{Duration, Instant};
 
     /// Run `node`'s spinner (parameter services, /clock for sim time, graph bookkeeping) on a
-    /// thread of its own. The spinner ends when the node is dropped.
-    pub fn start(node: &mut Node) -> Result<(), String> {
+    /// thread of its own, and beside it re-announce `ctx`'s nodes on `ros_discovery_info`. The
+    /// spinner ends when the node is dropped, the announcer with it.
+    ///
+    /// ros2-client announces a participant's nodes once, when a node is made; a peer whose
+    /// reader matches during that write can miss the one sample for good (seen with rclpy's
+    /// Fast DDS started before t2grid: `ros2 node list` then lacks a t2grid node for the whole
+    /// run). So the announcement is repeated, every second for ten seconds, then every ten, as
+    /// a peer's graph takes the latest list of each participant.
+    pub fn start(ctx: &Context, node: &mut Node) -> Result<(), String> {
         let spinner = node.spinner().map_err(|e| format!("starting the spinner: {e:?}"))?;
+        let announcer = Announcer::new(ctx)?;
+        let done = Arc::new(AtomicBool::new(false));
+        let spun = Arc::clone(&done);
+        let name = node.fully_qualified_name();
         std::thread::Builder::new()
-            .name(format!("spin {}", node.fully_qualified_name()))
+            .name(format!("spin {name}"))
             .spawn(move || {
                 let _ = futures::executor::block_on(spinner.spin());
+                spun.store(true, Ordering::Release);
             })
             .map_err(|e| format!("starting the spinner thread: {e}"))?;
+        std::thread::Builder::new()
+            .name(format!("announce {name}"))
+            .spawn(move || announcer.run(&done))
+            .map_err(|e| format!("starting the announcer thread: {e}"))?;
         Ok(())
+    }
+
+    /// A second writer of the participant's `ros_discovery_info`.
+    struct Announcer {
+        ctx: Context,
+        writer: DataWriter<ParticipantEntitiesInfo, CDRSerializerAdapter<ParticipantEntitiesInfo>>,
+    }
+
+    impl Announcer {
+        fn new(ctx: &Context) -> Result<Self, String> {
+            let participant = ctx.domain_participant();
+            let err = |e: String| format!("the ros_discovery_info announcer: {e}");
+            let topic = participant
+                .create_topic(
+                    ros_discovery::TOPIC_NAME.to_string(),
+                    ros_discovery::TYPE_NAME.to_string(),
+                    &ros_discovery::QOS_PUB,
+                    TopicKind::NoKey,
+                )
+                .map_err(|e| err(format!("{e:?}")))?;
+            let publisher = participant.create_publisher(&ros_discovery::QOS_PUB).map_err(|e| err(format!("{e:?}")))?;
+            let writer = publisher.create_datawriter_no_key(&topic, None).map_err(|e| err(format!("{e:?}")))?;
+            Ok(Self { ctx: ctx.clone(), writer })
+        }
+
+        /// Announce on the schedule of [`start`] until `done`.
+        fn run(&self, done: &AtomicBool) {
+            let started = Instant::now();
+            let mut next = started + Duration::from_secs(1);
+            while !done.load(Ordering::Acquire) {
+                std::thread::sleep(Duration::from_millis(100));
+                let now = Instant::now();
+                if now >= next {
+                    let _ = self.writer.write(self.ctx.participant_entities_info(), None);
+                    let every = if now - started < Duration::from_secs(10) { 1 } else { 10 };
+                    next = now + Duration::from_secs(every);
+                }
+            }
+        }
     }
 }
 

@@ -99,7 +99,7 @@ impl PlantNode {
             )
             .map_err(|e| err(format!("service /plant/set_breaker: {e:?}")))?;
         let logger = node.logging_handle();
-        spin::start(&mut node).map_err(err)?;
+        spin::start(ctx, &mut node).map_err(err)?;
         let telemetry = Telemetry::new(system.node.telemetry_rate_hz);
         Ok(Self { topics, set_breaker, changes, telemetry, bag: None, logger, node })
     }

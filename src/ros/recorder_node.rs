@@ -143,7 +143,7 @@ impl RecorderNode {
             end_s: None,
             node,
         };
-        spin::start(&mut r.node).map_err(err)?;
+        spin::start(ctx, &mut r.node).map_err(err)?;
         Ok(r)
     }
 

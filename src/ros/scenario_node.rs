@@ -57,7 +57,7 @@ impl ScenarioNode {
         let c = topic(&mut node, "/", "clock", type_names::CLOCK, &telemetry_qos()).map_err(err)?;
         let clock = node.create_subscription(&c, None).map_err(|e| err(format!("/clock: {e:?}")))?;
         let logger = node.logging_handle();
-        spin::start(&mut node).map_err(err)?;
+        spin::start(ctx, &mut node).map_err(err)?;
         Ok(Self { scenario, text, timeline, clock, logger, _node: node })
     }
 
