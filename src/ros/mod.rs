@@ -64,17 +64,12 @@ pub mod spin {
     impl Announcer {
         fn new(ctx: &Context) -> Result<Self, String> {
             let participant = ctx.domain_participant();
-            let err = |e: String| format!("the ros_discovery_info announcer: {e}");
-            let topic = participant
-                .create_topic(
-                    ros_discovery::TOPIC_NAME.to_string(),
-                    ros_discovery::TYPE_NAME.to_string(),
-                    &ros_discovery::QOS_PUB,
-                    TopicKind::NoKey,
-                )
-                .map_err(|e| err(format!("{e:?}")))?;
-            let publisher = participant.create_publisher(&ros_discovery::QOS_PUB).map_err(|e| err(format!("{e:?}")))?;
-            let writer = publisher.create_datawriter_no_key(&topic, None).map_err(|e| err(format!("{e:?}")))?;
+            let err = |e: &dyn std::fmt::Debug| format!("the ros_discovery_info announcer: {e:?}");
+            let q = &ros_discovery::QOS_PUB;
+            let (name, ty) = (ros_discovery::TOPIC_NAME.to_string(), ros_discovery::TYPE_NAME.to_string());
+            let topic = participant.create_topic(name, ty, q, TopicKind::NoKey).map_err(|e| err(&e))?;
+            let publisher = participant.create_publisher(q).map_err(|e| err(&e))?;
+            let writer = publisher.create_datawriter_no_key(&topic, None).map_err(|e| err(&e))?;
             Ok(Self { ctx: ctx.clone(), writer })
         }
 
