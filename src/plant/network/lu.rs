@@ -76,6 +76,9 @@ impl LinearSolver for DenseLu {
 pub struct DenseInverse {
     n: usize,
     inv: Vec<f64>,
+    /// The inverse again, by blocks of four rows (the last padded with zero rows), each block
+    /// column by column: `blocks[(b n + j) 4 + k] = inv[(4 b + k) n + j]`, what the solve reads.
+    blocks: Vec<f64>,
 }
 
 impl DenseInverse {
@@ -98,33 +101,36 @@ impl LinearSolver for DenseInverse {
                 inv[i * n + j] = col[i];
             }
         }
-        Ok(Self { n, inv })
+        let mut blocks = vec![0.0; n.div_ceil(4) * 4 * n];
+        for (i, row) in inv.chunks_exact(n).enumerate() {
+            for (j, &a) in row.iter().enumerate() {
+                blocks[((i / 4) * n + j) * 4 + i % 4] = a;
+            }
+        }
+        Ok(Self { n, inv, blocks })
     }
 
     fn solve(&self, rhs: &[f64], x: &mut [f64]) {
         let n = self.n;
         debug_assert!(rhs.len() == n && x.len() == n);
-        let rhs = &rhs[..n];
-        // Four rows at a time share each load of `rhs` and keep four sums in flight; each row
-        // still sums in column order from -0.0, as `Iterator::sum` does (the same bits).
-        let mut rows = self.inv.chunks_exact(4 * n);
-        let mut xs = x.chunks_exact_mut(4);
-        for (block, xb) in (&mut rows).zip(&mut xs) {
-            let (r0, rest) = block.split_at(n);
-            let (r1, rest) = rest.split_at(n);
-            let (r2, r3) = rest.split_at(n);
-            let mut acc = [-0.0f64; 4];
-            for j in 0..n {
-                let b = rhs[j];
-                acc[0] += r0[j] * b;
-                acc[1] += r1[j] * b;
-                acc[2] += r2[j] * b;
-                acc[3] += r3[j] * b;
-            }
-            xb.copy_from_slice(&acc);
+        if n == 0 {
+            return;
         }
-        for (xi, row) in xs.into_remainder().iter_mut().zip(rows.remainder().chunks_exact(n)) {
-            *xi = row.iter().zip(rhs).map(|(a, b)| a * b).sum();
+        let rhs = &rhs[..n];
+        // Four rows at a time, one column a step: each product is a vector of four rows by one
+        // broadcast `rhs[j]`, four sums in flight. Each row still sums in column order from
+        // -0.0, as `Iterator::sum` does (the same bits as a row-by-row dot product).
+        for (b, xb) in x[..n].chunks_mut(4).enumerate() {
+            let block = &self.blocks[4 * n * b..4 * n * (b + 1)];
+            let mut acc = [-0.0f64; 4];
+            for (col, &r) in block.chunks_exact(4).zip(rhs) {
+                for k in 0..4 {
+                    acc[k] += col[k] * r;
+                }
+            }
+            for (xi, a) in xb.iter_mut().zip(acc) {
+                *xi = a;
+            }
         }
     }
 }
