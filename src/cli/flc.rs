@@ -134,7 +134,7 @@ fn eval(a: EvalArgs) -> Result<()> {
     writeln!(w, "  {:>4}  {:<6}{:<6}-> {:<6}{:>12}{:>12}", "rule", "e", "de", "u", "lower", "upper")?;
     let (inputs, output) = (fls.inputs(), fls.output());
     let mut hidden = 0;
-    for (r, (rule, f)) in fls.rules().iter().zip(ws.firing()).enumerate() {
+    for (r, (rule, f)) in fls.rules().iter().zip(fls.firing(&mut ws)).enumerate() {
         if !a.all && f.hi < 1e-9 {
             hidden += 1;
             continue;

@@ -303,11 +303,15 @@ pub struct Fls {
     /// Consequent term index of every rule, in rule order (centroid type reduction).
     consequent_of: Vec<usize>,
     /// Center of sets and height: the rules of each slot of the left-end order (a consequent),
-    /// ascending, slot after slot; slot `s` holds `slot_rules[slot_start[s]..slot_start[s + 1]]`.
-    /// Each slot's firing sum is gathered in one pass (in rule order: the same sums as adding
-    /// every rule to a zero), straight into the order type reduction reads.
-    slot_rules: Vec<usize>,
+    /// ascending, slot after slot, as the flat grade indices of their antecedents (`n_inputs`
+    /// per rule); slot `s` holds rules `slot_start[s]..slot_start[s + 1]` of that order. Each
+    /// slot's firing sum is formed in one pass, every rule fired as it is added (in rule order:
+    /// the same sums as adding every rule's firing interval to a zero), straight into the order
+    /// type reduction reads; the firing intervals themselves are not stored.
+    slot_antecedents: Vec<usize>,
     slot_start: Vec<usize>,
+    /// The rule weights in the slots' order; `None` when all are 1.
+    slot_weights: Option<Vec<f64>>,
     /// For each slot of the right-end order, the left-end slot of the same consequent.
     right_from_left: Vec<usize>,
     /// Number of second-input terms when the rules are the full two-input table, row-major.
@@ -344,6 +348,8 @@ fn halves(mu: &[f64]) -> (&[f64], &[f64]) {
 pub struct Workspace {
     /// Every term's lower grade, then every term's upper grade.
     mu: Vec<f64>,
+    /// Every term's grades as a pair `[lower, upper]`, what the slot sums read.
+    pairs: Vec<[f64; 2]>,
     firing: Vec<Interval>,
     consequents: Vec<Interval>,
     lo_l: Vec<f64>,
@@ -356,11 +362,6 @@ impl Workspace {
     /// Lower and upper grades of every term.
     fn grades(&self) -> (&[f64], &[f64]) {
         halves(&self.mu)
-    }
-
-    /// Firing interval of every rule of the last evaluation, in rule order.
-    pub fn firing(&self) -> &[Interval] {
-        &self.firing
     }
 
     /// Membership intervals of the last evaluation, input by input, term by term.
@@ -426,6 +427,43 @@ fn join_per_consequent(out: &mut [Interval], firing: &[Interval], consequent_of:
     }
 }
 
+/// The t-norms on `[lower, upper]` pairs, as [`Interval::meet_min`] and
+/// [`Interval::meet_product`] compute them.
+fn meet_min(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [min(a[0], b[0]), min(a[1], b[1])]
+}
+
+fn meet_product(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] * b[0], a[1] * b[1]]
+}
+
+/// Center of sets and height: each slot's firing sum `(lo[s], hi[s])`, every rule fired (the
+/// t-norm `meet` over its `n_in` antecedents' grade pairs, times its weight) as it is added.
+/// One pass, no firing array: the same arithmetic in the same order as firing every rule and
+/// then summing each slot's, so the same bits. The lower and upper ends are one pair, what a
+/// two-lane vector register holds.
+#[inline(always)]
+fn slot_sums(
+    (lo, hi): (&mut [f64], &mut [f64]),
+    (slot_start, antecedents, grades): (&[usize], &[usize], &[[f64; 2]]),
+    n_in: usize,
+    weights: Option<&[f64]>,
+    meet: impl Fn([f64; 2], [f64; 2]) -> [f64; 2],
+) {
+    for ((lo, hi), bounds) in lo.iter_mut().zip(hi.iter_mut()).zip(slot_start.windows(2)) {
+        let mut sum = [0.0; 2];
+        let rules = antecedents[bounds[0] * n_in..bounds[1] * n_in].chunks_exact(n_in);
+        for (r, a) in (bounds[0]..).zip(rules) {
+            let mut f = a[1..].iter().fold(grades[a[0]], |f, &k| meet(f, grades[k]));
+            if let Some(w) = weights {
+                f = [f[0] * w[r], f[1] * w[r]];
+            }
+            sum = [sum[0] + f[0], sum[1] + f[1]];
+        }
+        (*lo, *hi) = (sum[0], sum[1]);
+    }
+}
+
 fn sorted_order(keys: &[f64]) -> Vec<usize> {
     let mut order: Vec<usize> = (0..keys.len()).collect();
     order.sort_by(|&a, &b| keys[a].total_cmp(&keys[b]));
@@ -449,14 +487,15 @@ impl Fls {
             term_offset.push(n);
             n += v.terms.len();
         }
-        let antecedents =
+        let antecedents: Vec<usize> =
             rules.iter().flat_map(|r| r.antecedents.iter().zip(&term_offset).map(|(t, off)| off + t)).collect();
         let table = (inputs.len() == 2).then(|| inputs[1].terms.len()).filter(|&cols| {
             rules.len() == inputs[0].terms.len() * cols
                 && rules.iter().enumerate().all(|(r, rule)| rule.antecedents == [r / cols, r % cols])
         });
         let consequent_of = rules.iter().map(|r| r.consequent).collect();
-        let weights = rules.iter().any(|r| r.weight != 1.0).then(|| rules.iter().map(|r| r.weight).collect());
+        let weights: Option<Vec<f64>> =
+            rules.iter().any(|r| r.weight != 1.0).then(|| rules.iter().map(|r| r.weight).collect());
         let [ymin, ymax] = output.range;
         let step = (ymax - ymin) / (domain_points - 1) as f64;
         let grid: Vec<f64> =
@@ -490,6 +529,10 @@ impl Fls {
             slot_rules.extend((0..rules.len()).filter(|&r| slots[r] == s));
             slot_start.push(slot_rules.len());
         }
+        let n_in = inputs.len();
+        let slot_antecedents =
+            slot_rules.iter().flat_map(|&r| antecedents[r * n_in..(r + 1) * n_in].iter().copied()).collect();
+        let slot_weights = weights.as_ref().map(|w: &Vec<f64>| slot_rules.iter().map(|&r| w[r]).collect());
         let right_from_left = right_order.iter().map(|&c| slot_of(&left_order, c)).collect();
         let left_x = left_order.iter().map(|&i| left_keys[i]).collect();
         let right_x = right_order.iter().map(|&i| right_keys[i]).collect();
@@ -504,8 +547,9 @@ impl Fls {
             term_offset,
             antecedents,
             consequent_of,
-            slot_rules,
+            slot_antecedents,
             slot_start,
+            slot_weights,
             right_from_left,
             table,
             weights,
@@ -526,6 +570,7 @@ impl Fls {
         let n_points = self.grid.len().max(self.output.terms.len());
         Workspace {
             mu: vec![0.0; 2 * n_mu],
+            pairs: vec![[0.0; 2]; n_mu],
             firing: vec![Interval::ZERO; self.rules.len()],
             consequents: vec![Interval::ZERO; self.output.terms.len()],
             lo_l: vec![0.0; n_points],
@@ -564,28 +609,24 @@ impl Fls {
             }
         }
         // 2. Fire: t-norm of the antecedents, times the rule weight (each operator choice its
-        //    own monomorphized loop). Type reduction aggregates per consequent: the sum for
-        //    center of sets and height, the max-join for the centroid of the output set.
-        let n_in = self.inputs.len();
-        match self.t_norm {
-            TNorm::Min => fire(&mut ws.firing, &self.antecedents, n_in, self.table, halves(&ws.mu), Interval::meet_min),
-            TNorm::Product => {
-                fire(&mut ws.firing, &self.antecedents, n_in, self.table, halves(&ws.mu), Interval::meet_product)
-            }
-        }
-        if let Some(w) = &self.weights {
-            ws.firing.iter_mut().zip(w).for_each(|(f, &w)| *f = f.scale(w));
-        }
-        // 3. Type-reduce.
+        //    own monomorphized loop), and 3. type-reduce. Type reduction aggregates per
+        //    consequent: the sum for center of sets and height (formed as the rules fire), the
+        //    max-join for the centroid of the output set.
         let reduced = match self.reduction {
             TypeReduction::CenterOfSets | TypeReduction::Height => {
                 let nc = self.left_x.len();
-                let (lo_l, hi_l) = (&mut ws.lo_l[..nc], &mut ws.hi_l[..nc]);
-                for ((lo, hi), bounds) in lo_l.iter_mut().zip(hi_l.iter_mut()).zip(self.slot_start.windows(2)) {
-                    let sum = self.slot_rules[bounds[0]..bounds[1]]
-                        .iter()
-                        .fold(Interval::ZERO, |acc, &r| acc.sum(ws.firing[r]));
-                    (*lo, *hi) = (sum.lo, sum.hi);
+                let (lo, hi) = halves(&ws.mu);
+                for (p, (&lo, &hi)) in ws.pairs.iter_mut().zip(lo.iter().zip(hi)) {
+                    *p = [lo, hi];
+                }
+                let (n_in, w) = (self.inputs.len(), self.slot_weights.as_deref());
+                let sums = (&self.slot_start[..], &self.slot_antecedents[..], &ws.pairs[..]);
+                let out = (&mut ws.lo_l[..nc], &mut ws.hi_l[..nc]);
+                match (self.t_norm, n_in, w) {
+                    (TNorm::Min, 2, None) => slot_sums(out, sums, 2, None, meet_min),
+                    (TNorm::Product, 2, None) => slot_sums(out, sums, 2, None, meet_product),
+                    (TNorm::Min, _, _) => slot_sums(out, sums, n_in, w, meet_min),
+                    (TNorm::Product, _, _) => slot_sums(out, sums, n_in, w, meet_product),
                 }
                 let left = Points::new(&self.left_x, &ws.lo_l[..nc], &ws.hi_l[..nc]);
                 if self.same_points {
@@ -603,6 +644,7 @@ impl Fls {
                 }
             }
             TypeReduction::Centroid => {
+                self.fire(ws);
                 join_per_consequent(&mut ws.consequents, &ws.firing, &self.consequent_of);
                 let ng = self.grid.len();
                 match self.t_norm {
@@ -621,6 +663,25 @@ impl Fls {
                 Output { y: centre, yl: centre, yr: centre, fired: false }
             }
         })
+    }
+
+    /// Every rule's firing interval at the grades in `ws`, into `ws.firing`.
+    fn fire(&self, ws: &mut Workspace) {
+        let (n_in, grades) = (self.inputs.len(), halves(&ws.mu));
+        match self.t_norm {
+            TNorm::Min => fire(&mut ws.firing, &self.antecedents, n_in, self.table, grades, Interval::meet_min),
+            TNorm::Product => fire(&mut ws.firing, &self.antecedents, n_in, self.table, grades, Interval::meet_product),
+        }
+        if let Some(w) = &self.weights {
+            ws.firing.iter_mut().zip(w).for_each(|(f, &w)| *f = f.scale(w));
+        }
+    }
+
+    /// The firing interval of every rule in the last evaluation with `ws`, in rule order
+    /// (formed again from the grades `ws` keeps: center of sets and height do not store them).
+    pub fn firing<'w>(&self, ws: &'w mut Workspace) -> &'w [Interval] {
+        self.fire(ws);
+        &ws.firing
     }
 
     /// Centroid type reduction's aggregated output set on the grid: at each point the max-join of
@@ -729,7 +790,7 @@ mod tests {
         for k in 0..=40 {
             let x = -1.0 + 0.05 * k as f64;
             let out = fls.eval(&[x], &mut ws).unwrap();
-            let f = ws.firing();
+            let f = fls.firing(&mut ws);
             let w = [f[1].sum(f[3]), f[2], f[0]];
             let (mut yl, mut yr) = (f64::INFINITY, f64::NEG_INFINITY);
             for vertex in 0..8 {
@@ -785,7 +846,7 @@ mod tests {
         .unwrap();
         let mut ws = fls.workspace();
         let out = fls.eval(&[0.5], &mut ws).unwrap();
-        assert!(ws.firing().iter().all(|f| f.lo == 0.0 && f.hi > 0.0));
+        assert!(fls.firing(&mut ws).iter().all(|f| f.lo == 0.0 && f.hi > 0.0));
         // With no lower weight anywhere the ends are the extreme consequents that fire.
         assert_eq!((out.yl, out.yr), (-0.5, 0.5));
     }
