@@ -450,11 +450,15 @@ fn slot_sums(
     weights: Option<&[f64]>,
     meet: impl Fn([f64; 2], [f64; 2]) -> [f64; 2],
 ) {
+    debug_assert!(antecedents.iter().all(|&k| k < grades.len()));
+    // SAFETY: every antecedent index is below `grades.len()`: they index the system's own terms
+    // (built by `Fls::new`), and `eval` checked that the workspace is this system's.
+    let grade = |k: usize| unsafe { *grades.get_unchecked(k) };
     for ((lo, hi), bounds) in lo.iter_mut().zip(hi.iter_mut()).zip(slot_start.windows(2)) {
         let mut sum = [0.0; 2];
         let rules = antecedents[bounds[0] * n_in..bounds[1] * n_in].chunks_exact(n_in);
         for (r, a) in (bounds[0]..).zip(rules) {
-            let mut f = a[1..].iter().fold(grades[a[0]], |f, &k| meet(f, grades[k]));
+            let mut f = a[1..].iter().fold(grade(a[0]), |f, &k| meet(f, grade(k)));
             if let Some(w) = weights {
                 f = [f[0] * w[r], f[1] * w[r]];
             }
@@ -564,9 +568,14 @@ impl Fls {
         })
     }
 
+    /// Number of input terms, over all inputs (the grades an evaluation computes).
+    fn term_count(&self) -> usize {
+        self.inputs.iter().map(|v| v.terms.len()).sum()
+    }
+
     /// Scratch memory for [`Fls::eval`]; make one per thread and reuse it.
     pub fn workspace(&self) -> Workspace {
-        let n_mu: usize = self.inputs.iter().map(|v| v.terms.len()).sum();
+        let n_mu = self.term_count();
         let n_points = self.grid.len().max(self.output.terms.len());
         Workspace {
             mu: vec![0.0; 2 * n_mu],
@@ -594,7 +603,10 @@ impl Fls {
         if let Some((index, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(EvalError::NonFinite { index, value });
         }
-        assert_eq!(ws.firing.len(), self.rules.len(), "workspace of another fuzzy system");
+        assert!(
+            ws.firing.len() == self.rules.len() && ws.pairs.len() == self.term_count(),
+            "workspace of another fuzzy system"
+        );
         // 1. Fuzzify.
         if let Some(g) = &self.gaussians {
             g.fuzzify(x, ws);

@@ -10,6 +10,8 @@ pub(crate) struct RlCompanion {
     /// Companion conductance [S].
     pub g_siemens: f64,
     k_ohm: f64,
+    /// `2L/dt - R` [ohm], what the history update multiplies the current by.
+    k_minus_r_ohm: f64,
     /// History current [A].
     pub history_a: f64,
     /// Branch current after the last step [A].
@@ -27,19 +29,21 @@ impl RlCompanion {
     /// `i0_a` at t = 0.
     pub fn init(&mut self, dt_s: f64, u0_v: f64, i0_a: f64) {
         self.k_ohm = 2.0 * self.l_h / dt_s;
+        self.k_minus_r_ohm = self.k_ohm - self.r_ohm;
         self.g_siemens = 1.0 / (self.r_ohm + self.k_ohm);
         self.current_a = i0_a;
         self.voltage_v = u0_v;
-        self.history_a = if self.l_h > 0.0 { self.g_siemens * (u0_v + (self.k_ohm - self.r_ohm) * i0_a) } else { 0.0 };
+        self.history_a = if self.l_h > 0.0 { self.g_siemens * (u0_v + self.k_minus_r_ohm * i0_a) } else { 0.0 };
     }
 
     /// Change the resistance between steps (a crowbar switching into a machine's rotor): the
     /// conductance and the history are recomputed from the last step's voltage and current.
     pub fn set_resistance(&mut self, r_ohm: f64) {
         self.r_ohm = r_ohm;
+        self.k_minus_r_ohm = self.k_ohm - r_ohm;
         self.g_siemens = 1.0 / (r_ohm + self.k_ohm);
         if self.l_h > 0.0 {
-            self.history_a = self.g_siemens * (self.voltage_v + (self.k_ohm - r_ohm) * self.current_a);
+            self.history_a = self.g_siemens * (self.voltage_v + self.k_minus_r_ohm * self.current_a);
         }
     }
 
@@ -53,7 +57,7 @@ impl RlCompanion {
         self.voltage_v = u_v;
         self.current_a = self.g_siemens * u_v + self.history_a;
         self.history_a =
-            if self.l_h > 0.0 { self.g_siemens * (u_v + (self.k_ohm - self.r_ohm) * self.current_a) } else { 0.0 };
+            if self.l_h > 0.0 { self.g_siemens * (u_v + self.k_minus_r_ohm * self.current_a) } else { 0.0 };
         self.current_a
     }
 }

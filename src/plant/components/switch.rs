@@ -77,6 +77,8 @@ pub struct Fault {
     name: String,
     phases: Vec<NodeId>,
     switches: Vec<SwitchId>,
+    /// The bits of `switches` in a [`SwitchState`].
+    switch_mask: u64,
     g_siemens: f64,
     currents_a: Vec<f64>,
     crossed: Vec<bool>,
@@ -115,6 +117,7 @@ impl Fault {
             name,
             phases,
             switches: switches.to_vec(),
+            switch_mask: switches.iter().fold(0, |m, s| m | s.bit()),
             g_siemens: 1.0 / r_fault_ohm,
             currents_a: vec![0.0; n],
             crossed: vec![false; n],
@@ -151,7 +154,7 @@ impl Component for Fault {
     }
     fn stamp_rhs(&mut self, _: &mut Rhs<'_>, _: &StepContext) {}
     fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
-        let open = !self.switches.iter().any(|&s| ctx.switches.closed(s));
+        let open = ctx.switches.0 & self.switch_mask == 0;
         if open && self.at_rest {
             return;
         }
@@ -186,6 +189,9 @@ impl FaultClearing {
 
     /// After a step: open the phases of clearing faults that passed a current zero.
     pub fn after_step(&mut self, net: &mut Network) {
+        if self.pending.is_empty() {
+            return;
+        }
         for k in 0..self.pending.len() {
             let mut zeros: [Option<SwitchId>; 3] = [None; 3];
             for (slot, s) in zeros.iter_mut().zip(net.get(self.pending[k]).phases_past_current_zero()) {

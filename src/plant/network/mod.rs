@@ -364,12 +364,10 @@ pub struct Network {
 }
 
 impl Network {
-    /// Select the factors of the current switch state, building them on first use.
+    /// Select the factors of the current switch state, building them on first use (a step
+    /// calls this only when the state is not the one in use).
     fn factors(&mut self) -> Result<(), PlantError> {
         let key = self.state.0;
-        if self.cache.get(self.current).is_some_and(|(k, _)| *k == key) {
-            return Ok(());
-        }
         if let Some(i) = self.cache.iter().position(|(k, _)| *k == key) {
             self.current = i;
             return Ok(());
@@ -394,7 +392,9 @@ impl Network {
                 c.stamp_rhs(&mut rhs, &ctx);
             }
         });
-        self.factors()?;
+        if self.cache.get(self.current).is_none_or(|(k, _)| *k != self.state.0) {
+            self.factors()?;
+        }
         crate::timed!(crate::profiling::Stage::Solve, self.cache[self.current].1.solve(&self.rhs, &mut self.v));
         // One pass without a branch a node (a vectorized fold), the node found only on failure.
         if !self.v.iter().fold(true, |ok, x| ok & x.is_finite()) {
