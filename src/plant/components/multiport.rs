@@ -999,7 +999,7 @@ mod tests {
             .collect();
         let bus_sh: Vec<BusShunt> =
             (0..3).map(|b| BusShunt { x: 2 * b, g: three(b + 700), i: four(b), h: four(b + 800) }).collect();
-        let v: Vec<f64> = (0..20).map(|k| x(k + 900)).collect();
+        let v: Vec<f64> = (0..20).map(|k| x(k + 900)).chain([0.0]).collect();
         let sol = Solution::new(&v);
         let u: Vec<_> = (0..6).map(|c| lanes(c + 200)).collect();
         let h: Vec<_> = (0..6).map(|c| lanes(c + 300)).collect();

@@ -36,7 +36,10 @@ use std::marker::PhantomData;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct NodeId(usize);
 
-/// The reference node; stamps to it are skipped in one place ([`Stamper`], [`Rhs`]).
+/// The reference node. Its conductance stamps are dropped ([`Stamper`]); a step's right-hand
+/// side and solution carry one slot past the last node for it (an injection there is dropped,
+/// its voltage is 0), so that [`Rhs::current`] and [`Solution::v`] take any node without a
+/// branch.
 pub const GROUND: NodeId = NodeId(usize::MAX);
 
 impl NodeId {
@@ -181,13 +184,12 @@ impl Rhs<'_> {
     }
 
     /// A current source of `i_a` amperes flowing from node `from` through the source into `to`.
+    #[inline]
     pub fn current(&mut self, from: NodeId, to: NodeId, i_a: f64) {
-        if let Some(k) = from.index() {
-            self.i[k] -= i_a;
-        }
-        if let Some(k) = to.index() {
-            self.i[k] += i_a;
-        }
+        // Ground (usize::MAX) lands in the last slot, which the solve does not read.
+        let ground = self.i.len() - 1;
+        self.i[from.0.min(ground)] -= i_a;
+        self.i[to.0.min(ground)] += i_a;
     }
 }
 
@@ -197,8 +199,10 @@ pub struct Solution<'a> {
 }
 
 impl<'a> Solution<'a> {
-    /// The node voltages `v` [V], by matrix index (what a step hands the components).
+    /// The node voltages `v` [V] by matrix index, then the ground's 0 (what a step hands the
+    /// components).
     pub fn new(v: &'a [f64]) -> Self {
+        debug_assert_eq!(v.last(), Some(&0.0), "the ground's voltage closes a solution");
         Self { v }
     }
 
@@ -215,8 +219,10 @@ impl<'a> Solution<'a> {
     }
 
     /// Voltage of `n` to ground [V] (0 for ground).
+    #[inline]
     pub fn v(&self, n: NodeId) -> f64 {
-        n.index().map_or(0.0, |i| self.v[i])
+        // Ground (usize::MAX) reads the last slot, the ground's 0.
+        self.v[n.0.min(self.v.len() - 1)]
     }
 }
 
@@ -338,8 +344,8 @@ impl NetworkBuilder {
             t_s: 0.0,
             cache: Vec::new(),
             current: 0,
-            rhs: vec![0.0; n],
-            v: vec![0.0; n],
+            rhs: vec![0.0; n + 1],
+            v: vec![0.0; n + 1],
             factorizations: 0,
         };
         net.factors()?;
@@ -358,6 +364,7 @@ pub struct Network {
     /// One factorization per switch state seen, and the one in use.
     cache: Vec<(u64, Factors)>,
     current: usize,
+    /// The right-hand side and the solution, by matrix index, with ground's slot last.
     rhs: Vec<f64>,
     v: Vec<f64>,
     factorizations: usize,
@@ -395,7 +402,11 @@ impl Network {
         if self.cache.get(self.current).is_none_or(|(k, _)| *k != self.state.0) {
             self.factors()?;
         }
-        crate::timed!(crate::profiling::Stage::Solve, self.cache[self.current].1.solve(&self.rhs, &mut self.v));
+        let n = self.node_names.len();
+        crate::timed!(
+            crate::profiling::Stage::Solve,
+            self.cache[self.current].1.solve(&self.rhs[..n], &mut self.v[..n])
+        );
         // One pass without a branch a node (a vectorized fold), the node found only on failure.
         if !self.v.iter().fold(true, |ok, x| ok & x.is_finite()) {
             let i = self.v.iter().position(|x| !x.is_finite()).unwrap_or(0);
@@ -460,7 +471,7 @@ impl Network {
 
     /// Every node's voltage after the last step [V], by node index.
     pub fn voltages(&self) -> &[f64] {
-        &self.v
+        &self.v[..self.node_names.len()]
     }
 
     /// Voltage of node `n` after the last step [V].
