@@ -243,6 +243,50 @@ struct MachinePll {
     i_r: Cplx,
 }
 
+/// The controls' per-step constants, formed once: a step multiplies where the equations divide
+/// (a division takes the time of several multiplications, and a plant step had about fifty).
+#[derive(Debug, Clone, Copy)]
+struct StepConstants {
+    /// `1 / v_base`, `1 / i_base` [1/V, 1/A].
+    per_v: f64,
+    per_i: f64,
+    /// Torque base per newton metre: `T_pu = T_nm * per_torque_nm` [1/(N m)].
+    per_torque_nm: f64,
+    /// `1 / v_dc_rated` [1/V].
+    per_dc_link_v: f64,
+    /// The grid- and rotor-side voltage limits per DC-link volt [pu/V]:
+    /// `m_max / 2 / v_base` and `m_max / 2 * turns_ratio / v_base`.
+    gsc_limit_per_dc_v: f64,
+    rsc_limit_per_dc_v: f64,
+    /// The grid-side choke's reactance on the machine base [pu].
+    x_choke_pu: f64,
+    /// `2 / C_dc` [1/F].
+    two_per_dc_link_c: f64,
+    /// Decoupling (eqs 3.21-3.22): `sigma L_r` and `L_m / L_s` [pu].
+    sigma_lr_pu: f64,
+    lm_per_ls: f64,
+}
+
+impl StepConstants {
+    fn new(p: &DfigPlantParams, bases: &Bases, pole_pairs: f64) -> Self {
+        let lp = &p.machine_pu;
+        let (ls, lr, lm) = (lp.lls + lp.lm, lp.llr + lp.lm, lp.lm);
+        let sigma = 1.0 - lm * lm / (ls * lr);
+        Self {
+            per_v: 1.0 / bases.v,
+            per_i: 1.0 / bases.i,
+            per_torque_nm: (bases.w / pole_pairs) / bases.s,
+            per_dc_link_v: 1.0 / p.dc_link_v,
+            gsc_limit_per_dc_v: p.max_modulation / 2.0 / bases.v,
+            rsc_limit_per_dc_v: p.max_modulation / 2.0 * p.turns_ratio / bases.v,
+            x_choke_pu: p.gsc_choke_l_pu / p.converter_fraction,
+            two_per_dc_link_c: 2.0 / p.dc_link_c_f,
+            sigma_lr_pu: sigma * lr,
+            lm_per_ls: lm / ls,
+        }
+    }
+}
+
 /// The DFIG plant.
 pub struct DfigPlant {
     p: DfigPlantParams,
@@ -281,6 +325,7 @@ pub struct DfigPlant {
     rotor_reference: Cplx,
     /// `e^{j w dt}`: advances the machine frame by one step.
     frame_step: Cplx,
+    k: StepConstants,
 }
 
 impl DfigPlant {
@@ -494,6 +539,7 @@ impl DfigPlant {
             q_ref_pu: q_ref,
             rotor_reference: i_r,
             frame_step: expj(w * dt_s),
+            k: StepConstants::new(&p, &bases, machine.pole_pairs),
             p,
         })
         .map(|mut plant| {
@@ -526,12 +572,10 @@ impl DfigPlant {
     /// Decoupling terms (THESIS.md eqs 3.21-3.22 written for any dq frame):
     /// `j w_slip (sigma L_r i_r + (L_m / L_s) psi_s)`, `psi_s = (v_s - R_s i_s) / j` (pu).
     fn decoupling(&self, i_r: Cplx, i_s: Cplx, v_s: Cplx) -> Cplx {
-        let lp = &self.p.machine_pu;
-        let (ls, lr, lm) = (lp.lls + lp.lm, lp.llr + lp.lm, lp.lm);
-        let sigma = 1.0 - lm * lm / (ls * lr);
-        let psi_s = (v_s - i_s * lp.rs) / Cplx::new(0.0, 1.0);
+        let e = v_s - i_s * self.p.machine_pu.rs;
+        let psi_s = Cplx::new(e.im, -e.re); // e / j
         let slip_w = 1.0 - self.drive.generator_speed_pu;
-        Cplx::new(0.0, slip_w) * (i_r * (sigma * lr) + psi_s * (lm / ls))
+        Cplx::new(0.0, slip_w) * (i_r * self.k.sigma_lr_pu + psi_s * self.k.lm_per_ls)
     }
 
     /// Apply a fault (`"fault_3ph"` or `"fault_slg"`) at once, or clear it: then each phase
@@ -595,10 +639,10 @@ impl DfigPlant {
         let (frame, pll) = (m.frame_rotation(), self.pll.rotation.conj());
         let rot = frame * pll;
         MachinePll {
-            v_s: m.stator_voltage() / self.bases.v * rot,
-            i_s: m.stator_current() / self.bases.i * rot,
+            v_s: m.stator_voltage() * self.k.per_v * rot,
+            i_s: m.stator_current() * self.k.per_i * rot,
             // Rotated by the two factors in turn, as it always was: the same rounding.
-            i_r: m.rotor_current() / self.bases.i * frame * pll,
+            i_r: m.rotor_current() * self.k.per_i * frame * pll,
         }
     }
 
@@ -649,7 +693,7 @@ impl DfigPlant {
         let dt = self.net.dt_s();
         let w = self.bases.w;
         // Mechanics.
-        let torque_e = -self.net.get(self.dfig).torque_nm() / (self.bases.s / (w / self.machine.pole_pairs));
+        let torque_e = -self.net.get(self.dfig).torque_nm() * self.k.per_torque_nm;
         let beta = self.pitch.step(self.drive.generator_speed_pu, dt);
         let t_mech = self.turbine.torque_pu(self.wind_m_s, self.drive.turbine_speed_pu, beta);
         self.drive.step(t_mech, torque_e, dt);
@@ -657,11 +701,11 @@ impl DfigPlant {
         // PLL on the stator bus.
         let gsc = self.net.get(self.gsc);
         let (v_abc, i_abc) = (gsc.bus_voltages(), gsc.currents());
-        let v_bus = self.pll.step(v_abc, dt) / self.bases.v;
+        let v_bus = self.pll.step(v_abc, dt) * self.k.per_v;
         // Grid-side converter: DC voltage and current PI loops, decoupled, in the PLL frame.
-        let vdc_limit = self.p.max_modulation * self.dc_link_v / 2.0 / self.bases.v;
-        let i_g = alpha_beta(i_abc) * self.pll.rotation.conj() / self.bases.i;
-        let e_dc = self.dc_link_v / self.p.dc_link_v - 1.0;
+        let vdc_limit = self.dc_link_v * self.k.gsc_limit_per_dc_v;
+        let i_g = alpha_beta(i_abc) * self.pll.rotation.conj() * self.k.per_i;
+        let e_dc = self.dc_link_v * self.k.per_dc_link_v - 1.0;
         let [kp_dc, ki_dc] = self.p.gsc_dc_pi;
         self.gsc_dc_integral += ki_dc * e_dc * dt;
         let i_limit = self.p.converter_fraction * 1.1;
@@ -670,19 +714,20 @@ impl DfigPlant {
         let [kp_i, ki_i] = self.p.gsc_current_pi;
         let err = i_ref - i_g;
         self.gsc_current_integral += err * (ki_i * dt);
-        let x_choke = self.p.gsc_choke_l_pu / self.p.converter_fraction;
-        let mut e_g = v_bus + err * kp_i + self.gsc_current_integral + Cplx::new(0.0, x_choke) * i_g;
-        if e_g.norm_sqr().sqrt() > vdc_limit {
-            e_g *= vdc_limit / e_g.norm_sqr().sqrt();
+        let mut e_g = v_bus + err * kp_i + self.gsc_current_integral + Cplx::new(0.0, self.k.x_choke_pu) * i_g;
+        let e_g_norm = e_g.norm_sqr().sqrt();
+        if e_g_norm > vdc_limit {
+            e_g *= vdc_limit / e_g_norm;
         }
         let rot_pll = self.pll.rotation;
         self.net.get_mut(self.gsc).set_emf(abc_of(e_g * self.bases.v * rot_pll));
         // Rotor-side converter: command + decoupling, limited by the DC link.
         let MachinePll { v_s, i_s, i_r } = self.machine_pll();
         let mut v_r = self.rotor_command + self.decoupling(i_r, i_s, v_s);
-        let vr_limit = self.p.max_modulation * self.dc_link_v / 2.0 * self.p.turns_ratio / self.bases.v;
-        if v_r.norm_sqr().sqrt() > vr_limit {
-            v_r *= vr_limit / v_r.norm_sqr().sqrt();
+        let vr_limit = self.dc_link_v * self.k.rsc_limit_per_dc_v;
+        let v_r_norm = v_r.norm_sqr().sqrt();
+        if v_r_norm > vr_limit {
+            v_r *= vr_limit / v_r_norm;
         }
         let m = self.net.get_mut(self.dfig);
         m.rotor_speed_rad_s = speed_pu * w;
@@ -701,8 +746,8 @@ impl DfigPlant {
         let p_gsc = self.net.get(self.gsc).emf_power_w();
         let p_chopper = if self.chopper_on { self.dc_link_v * self.dc_link_v / self.p.chopper_r_ohm } else { 0.0 };
         let energy = 0.5 * self.p.dc_link_c_f * self.dc_link_v * self.dc_link_v - (p_rotor + p_gsc + p_chopper) * dt;
-        self.dc_link_v = (2.0 * energy.max(0.0) / self.p.dc_link_c_f).sqrt();
-        self.protection(i_rotor_a.norm_sqr().sqrt() / self.bases.i);
+        self.dc_link_v = (energy.max(0.0) * self.k.two_per_dc_link_c).sqrt();
+        self.protection(i_rotor_a.norm_sqr().sqrt() * self.k.per_i);
         self.clearing.after_step(&mut self.net);
         if !self.dc_link_v.is_finite() || !speed_pu.is_finite() {
             let kind = PlantErrorKind::Diverged { variable: "dc link voltage or speed".into(), value: self.dc_link_v };
@@ -715,7 +760,7 @@ impl DfigPlant {
     /// next step.
     fn protection(&mut self, i_r: f64) {
         let t = self.net.time_s();
-        let v_dc = self.dc_link_v / self.p.dc_link_v;
+        let v_dc = self.dc_link_v * self.k.per_dc_link_v;
         let p = &self.p;
         match self.crowbar_since_s {
             None if i_r > p.crowbar_trigger_current_pu || v_dc > p.crowbar_trigger_dc_pu => {

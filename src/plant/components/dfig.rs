@@ -35,7 +35,8 @@ const J: Cplx = Cplx::new(0.0, 1.0);
 
 /// abc -> stationary space vector `alpha + j beta` (amplitude invariant).
 pub fn alpha_beta(x: [f64; 3]) -> Cplx {
-    Cplx::new((2.0 * x[0] - x[1] - x[2]) / 3.0, (x[1] - x[2]) / 3.0f64.sqrt())
+    const FRAC_1_SQRT_3: f64 = 0.5773502691896258;
+    Cplx::new((2.0 * x[0] - x[1] - x[2]) * (1.0 / 3.0), (x[1] - x[2]) * FRAC_1_SQRT_3)
 }
 
 /// Stationary space vector -> abc.
@@ -150,6 +151,10 @@ pub struct Dfig {
     w_s: f64,
     l_transient_h: f64,
     k_r: f64,
+    /// `1 / L_r` [1/H] and `R_rotor / L_r` of the present crowbar state [1/s]: the rotor
+    /// equations' divisions, formed when the state changes instead of every step.
+    per_lr_h: f64,
+    rr_per_lr_s: f64,
     stator: [RlCompanion; 3],
     g_damping_siemens: f64,
     emf_v: [f64; 3],
@@ -190,6 +195,8 @@ impl Dfig {
             w_s: TAU * p.frequency_hz,
             l_transient_h: p.ls_h() - p.lm_h * k_r,
             k_r,
+            per_lr_h: 1.0 / lr,
+            rr_per_lr_s: p.rr_ohm * (1.0 / lr),
             stator: [RlCompanion::new(p.rs_ohm + k_r * k_r * p.rr_ohm, p.ls_h() - p.lm_h * k_r); 3],
             g_damping_siemens: 0.0,
             emf_v: [0.0; 3],
@@ -262,12 +269,12 @@ impl Dfig {
     }
 
     fn rotor_current_of(&self, psi_r: Cplx, i_s: Cplx) -> Cplx {
-        (psi_r - i_s * self.p.lm_h) / self.p.lr_h()
+        (psi_r - i_s * self.p.lm_h) * self.per_lr_h
     }
 
     /// The EMF behind the transient inductance for a rotor flux.
     fn emf(&self, psi_r: Cplx) -> Cplx {
-        let rr_lr = self.rotor_r() / self.p.lr_h();
+        let rr_lr = self.rr_per_lr_s;
         (self.v_r() - psi_r * rr_lr + J * psi_r * self.rotor_speed_rad_s) * self.k_r
     }
 
@@ -375,6 +382,7 @@ impl Component for Dfig {
         let crowbar = self.crowbar.is_some_and(|c| ctx.switches.closed(c.0));
         if crowbar != self.crowbar_on {
             self.crowbar_on = crowbar;
+            self.rr_per_lr_s = self.rotor_r() * self.per_lr_h;
             let r = self.stator_r(crowbar);
             self.stator.iter_mut().for_each(|b| b.set_resistance(r));
         }
@@ -396,11 +404,12 @@ impl Component for Dfig {
         // Trapezoidal corrector for the rotor flux given the new stator current (linear in
         // psi_r, solved exactly), then an Adams-Bashforth-2 predictor for the next step's EMF.
         let h = 0.5 * ctx.dt_s;
-        let rr_lr = self.rotor_r() / self.p.lr_h();
+        let rr_lr = self.rr_per_lr_s;
         let slip_w = self.w_s - self.rotor_speed_rad_s;
         let forced = self.v_r() + self.i_s * (rr_lr * self.p.lm_h);
         let rhs = self.psi_r + self.dpsi_previous * h + forced * h;
-        let psi_new = rhs / Cplx::new(1.0 + h * rr_lr, h * slip_w);
+        let d = Cplx::new(1.0 + h * rr_lr, h * slip_w);
+        let psi_new = rhs * d.conj() * (1.0 / d.norm_sqr());
         let dpsi_new = self.dpsi(psi_new, self.i_s);
         self.psi_r_predicted = psi_new + dpsi_new * (1.5 * ctx.dt_s) - self.dpsi_previous * (0.5 * ctx.dt_s);
         self.psi_r = psi_new;
