@@ -1,7 +1,8 @@
 //! Plant benchmarks (issue 3 target: `smib`, 10 s at 50 us with the IT2 controller, at least
 //! 100 times faster than real time in process). Prints the real-time factor of a 10 s run per
-//! controller and placement, the controller thread's hand-over cost, then criterion figures for
-//! one step of each stage.
+//! controller and placement (the median and range of runs taken in turn: this VM's host has slow
+//! spells of up to 1.6x), the controller thread's hand-over cost, then criterion figures for one
+//! step of each stage.
 //!
 //! The IEEE 34-bus feeder (issue 6 target: `ieee34_dfig` at 50 us at least 20 times faster than
 //! real time): `ieee34_dfig` 10 s runs, the feeder alone, and how the cost of a network step
@@ -24,33 +25,29 @@ fn controller(file: &str) -> DqController {
 }
 
 /// Real-time factor of a 10 s run with a fault from 5 s to 5.08 s, per controller file and
-/// placement; the per-stage breakdown with `--features profiling`.
-fn real_time_factors(system_name: &str, controllers: &[&str]) {
+/// placement, over `rounds` rounds that take every configuration in turn (so that a slow spell
+/// of the host falls on all of them alike): the median and the range. The per-stage breakdown
+/// with `--features profiling`, from the first round.
+fn real_time_factors(system_name: &str, controllers: &[&str], rounds: usize) {
     let system = System::load_named(system_name, Path::new(".")).unwrap();
     let text = format!("name: bench\nsystem: {system_name}\nduration_s: 10.0\nevents:\n  - {{at_s: 5.0, fault: fault_3ph, on: true}}\n  - {{at_s: 5.08, fault: fault_3ph, on: false}}\n");
     let scenario = Scenario::from_yaml_str(&text, Path::new("bench")).unwrap();
-    for file in controllers {
-        for placement in [ControllerPlacement::SameThread, ControllerPlacement::OwnThread] {
+    let placements = [ControllerPlacement::SameThread, ControllerPlacement::OwnThread];
+    let configs: Vec<_> = controllers.iter().flat_map(|f| placements.map(|p| (*f, p))).collect();
+    let mut walls = vec![Vec::with_capacity(rounds); configs.len()];
+    for round in 0..rounds {
+        for ((file, placement), wall) in configs.iter().zip(&mut walls) {
             let mut c = controller(file);
             t2grid::profiling::take();
             let start = std::time::Instant::now();
-            let trace = sim::run_placed(&system, &scenario, &mut c, placement, |_| {}).unwrap();
-            let wall = start.elapsed().as_secs_f64();
+            let trace = sim::run_placed(&system, &scenario, &mut c, *placement, |_| {}).unwrap();
+            wall.push(start.elapsed().as_secs_f64());
             black_box(trace);
-            let where_ = match placement {
-                ControllerPlacement::SameThread => "controller on the plant's thread",
-                ControllerPlacement::OwnThread => "controller on its own thread",
-            };
-            println!(
-                "{system_name} 10 s at 50 us with {file}, {where_}: {wall:.3} s wall, {:.1}x faster than real time, {:.2} us per step",
-                10.0 / wall,
-                wall / 200_000.0 * 1e6
-            );
             let t = t2grid::profiling::take();
-            if t.solve_s > 0.0 && placement == ControllerPlacement::SameThread {
+            if t.solve_s > 0.0 && round == 0 && *placement == ControllerPlacement::SameThread {
                 let us = |s: f64| s / 200_000.0 * 1e6;
                 println!(
-                    "  per step [us]: stamp {:.3}, solve {:.3}, post-step (machine, branches) {:.3}, plant controls {:.3}, controller {:.3} (timer overhead included)",
+                    "{system_name} with {file}, per step [us]: stamp {:.3}, solve {:.3}, post-step (machine, branches) {:.3}, plant controls {:.3}, controller {:.3} (timer overhead included)",
                     us(t.stamp_s),
                     us(t.solve_s),
                     us(t.post_step_s),
@@ -59,6 +56,21 @@ fn real_time_factors(system_name: &str, controllers: &[&str]) {
                 );
             }
         }
+    }
+    for ((file, placement), wall) in configs.iter().zip(&mut walls) {
+        wall.sort_by(f64::total_cmp);
+        let (median, fastest, slowest) = (wall[wall.len() / 2], wall[0], wall[wall.len() - 1]);
+        let where_ = match placement {
+            ControllerPlacement::SameThread => "controller on the plant's thread",
+            ControllerPlacement::OwnThread => "controller on its own thread",
+        };
+        println!(
+            "{system_name} 10 s at 50 us with {file}, {where_}: {:.1}x faster than real time (median of {rounds}; {:.1}x-{:.1}x), {:.2} us per step",
+            10.0 / median,
+            10.0 / slowest,
+            10.0 / fastest,
+            median / 200_000.0 * 1e6
+        );
     }
 }
 
@@ -162,9 +174,9 @@ fn chain_step_us(sections: usize) -> (f64, f64) {
 }
 
 fn plant(c: &mut Criterion) {
-    real_time_factors("smib", &["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"]);
+    real_time_factors("smib", &["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"], 9);
     hand_over_round_trip();
-    real_time_factors("ieee34_dfig", &["ch4_pi.yaml", "ch4_it2flc.yaml"]);
+    real_time_factors("ieee34_dfig", &["ch4_pi.yaml", "ch4_it2flc.yaml"], 3);
     feeder_real_time_factor();
     for sections in [5, 10, 20, 40, 80] {
         let (step, solve) = chain_step_us(sections);
