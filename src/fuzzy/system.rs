@@ -627,8 +627,8 @@ impl Fls {
         let reduced = match self.reduction {
             TypeReduction::CenterOfSets | TypeReduction::Height => {
                 let nc = self.left_x.len();
-                let (lo, hi) = halves(&ws.mu);
-                for (p, (&lo, &hi)) in ws.pairs.iter_mut().zip(lo.iter().zip(hi)) {
+                let (lower, upper) = halves(&ws.mu);
+                for (p, (&lo, &hi)) in ws.pairs.iter_mut().zip(lower.iter().zip(upper)) {
                     *p = [lo, hi];
                 }
                 let (n_in, w) = (self.inputs.len(), self.slot_weights.as_deref());

@@ -186,7 +186,7 @@ impl Dfig {
         p.validate(&name)?;
         let lr = p.lr_h();
         let k_r = p.lm_h / lr;
-        Ok(Self {
+        let mut machine = Self {
             name,
             bus,
             p,
@@ -196,7 +196,7 @@ impl Dfig {
             l_transient_h: p.ls_h() - p.lm_h * k_r,
             k_r,
             per_lr_h: 1.0 / lr,
-            rr_per_lr_s: p.rr_ohm * (1.0 / lr),
+            rr_per_lr_s: 0.0,
             stator: [RlCompanion::new(p.rs_ohm + k_r * k_r * p.rr_ohm, p.ls_h() - p.lm_h * k_r); 3],
             g_damping_siemens: 0.0,
             emf_v: [0.0; 3],
@@ -210,7 +210,9 @@ impl Dfig {
             pending_history: None,
             crowbar: None,
             crowbar_on: false,
-        })
+        };
+        machine.rr_per_lr_s = machine.rr_per_lr();
+        Ok(machine)
     }
 
     /// Add a crowbar of `r_ohm` (referred to the stator) switched by `switch`.
@@ -228,6 +230,11 @@ impl Dfig {
     /// Rotor circuit resistance: the winding, plus the crowbar while it is on [ohm].
     fn rotor_r(&self) -> f64 {
         self.p.rr_ohm + self.crowbar.filter(|_| self.crowbar_on).map_or(0.0, |c| c.1)
+    }
+
+    /// `R_rotor / L_r` of the present crowbar state [1/s] (kept in `rr_per_lr_s`).
+    fn rr_per_lr(&self) -> f64 {
+        self.rotor_r() * self.per_lr_h
     }
 
     /// The rotor voltage the rotor sees: the converter's, or 0 while the crowbar shorts it.
@@ -382,7 +389,7 @@ impl Component for Dfig {
         let crowbar = self.crowbar.is_some_and(|c| ctx.switches.closed(c.0));
         if crowbar != self.crowbar_on {
             self.crowbar_on = crowbar;
-            self.rr_per_lr_s = self.rotor_r() * self.per_lr_h;
+            self.rr_per_lr_s = self.rr_per_lr();
             let r = self.stator_r(crowbar);
             self.stator.iter_mut().for_each(|b| b.set_resistance(r));
         }
