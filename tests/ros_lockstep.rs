@@ -48,10 +48,10 @@ fn lockstep_over_dds_equals_the_in_process_run() {
         let mut node = ctx.new_node(NodeName::new("/", "dfig_rsc_controller").unwrap(), NodeOptions::new()).unwrap();
         let t_err = node.create_topic(&error_topic2, MessageTypeName::new(ep, et2), &qos()).unwrap();
         let t_cmd = node.create_topic(&command_topic2, MessageTypeName::new(cp, ct2), &qos()).unwrap();
-        let errors = node.create_subscription::<ErrorSignals>(&t_err, None).unwrap();
+        let mut errors = node.create_subscription::<ErrorSignals>(&t_err, None).unwrap();
         let commands = node.create_publisher::<VoltageCommand>(&t_cmd, None).unwrap();
         let c = std::sync::Mutex::new(controller());
-        serve(&c, &errors, &commands, dt, &stop_c)
+        serve(&c, &mut errors, &commands, dt, &stop_c)
     });
 
     // The plant.

@@ -126,7 +126,7 @@ fn load_controller(scenario: &Scenario, choice: &ControllerChoice) -> Result<(Dq
 
 /// Serve `controller` as `/dfig_rsc_controller` until `stop`.
 fn controller_node(controller: DqController, control_period_s: f64, stop: &AtomicBool) -> Result<()> {
-    let node =
+    let mut node =
         ControllerNode::new(&super::ros_context()?, "dfig_rsc_controller", &ControlLoop::dfig_rsc(), controller)?;
     node.serve(control_period_s, stop).map_err(|e| anyhow!("/dfig_rsc_controller: {e}"))
 }

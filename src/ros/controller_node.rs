@@ -63,10 +63,10 @@ impl ControllerNode {
     }
 
     /// Answer the plant's samples until `stop` (or a failure).
-    pub fn serve(&self, control_period_s: f64, stop: &AtomicBool) -> Result<(), String> {
+    pub fn serve(&mut self, control_period_s: f64, stop: &AtomicBool) -> Result<(), String> {
         rosout!(self.logger, LogLevel::Info, "serving a {} controller", self.controller.lock().unwrap().kind().name());
         let controller: &Mutex<dyn Controller> = &*self.controller;
-        let result = serve(controller, &self.errors, &self.commands, control_period_s, stop);
+        let result = serve(controller, &mut self.errors, &self.commands, control_period_s, stop);
         if let Err(e) = &result {
             rosout!(self.logger, LogLevel::Error, "stopped: {e}");
         }

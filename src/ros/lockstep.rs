@@ -10,6 +10,7 @@ use super::msgs::{ErrorSignals, Float64, Header, Time, VoltageCommand};
 use super::record::{first_of_seq, log_time_ns, RunTopic, SharedBag};
 use crate::control::{Controller, Dq};
 use crate::sim::{ControlLink, Fallback, SimError};
+use mio::{Events, Interest, Poll, Token};
 use ros2_client::dds::{Publisher, Subscription};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
@@ -264,22 +265,46 @@ fn system_ns() -> i64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as i64)
 }
 
+/// Spin this long for the next sample before blocking on the reader: in lockstep the next
+/// sample follows at once and a wake-up would slow every exchange; in a realtime run samples are
+/// a control period apart, and a thread that blocks between them is woken ahead of busy ones
+/// when a sample arrives. The spin does not yield: on a busy machine a yield, like a thread that
+/// never blocks, queues behind CPU-bound processes for a time slice (loop delays of milliseconds,
+/// an unstable rotor-current loop).
+const SPIN_BEFORE_BLOCKING: Duration = Duration::from_micros(100);
+/// Longest block on the reader, so that `stop` is seen.
+const BLOCK_AT_MOST: Duration = Duration::from_millis(10);
+
 /// Serve a controller on the controller's end of the link until `stop`: answer each sample once,
 /// and repeated samples from the cache. The controller is locked for each sample only, so its
 /// parameters can change between samples (`ros2 param set`): the next sample uses them.
 pub fn serve(
     controller: &Mutex<dyn Controller>,
-    errors: &Subscription<ErrorSignals>,
+    errors: &mut Subscription<ErrorSignals>,
     commands: &Publisher<VoltageCommand>,
     dt_s: f64,
     stop: &AtomicBool,
 ) -> Result<(), String> {
+    let mut poll = Poll::new().map_err(|e| format!("a poll for the error samples: {e}"))?;
+    poll.registry()
+        .register(errors, Token(0), Interest::READABLE)
+        .map_err(|e| format!("registering the error samples' reader: {e}"))?;
+    let mut events = Events::with_capacity(4);
     let mut last: Option<VoltageCommand> = None;
+    let mut idle_since = Instant::now();
     while !stop.load(Ordering::Relaxed) {
         let Some((e, _)) = errors.take().map_err(|e| format!("take: {e:?}"))? else {
-            std::thread::yield_now();
+            if idle_since.elapsed() < SPIN_BEFORE_BLOCKING {
+                std::hint::spin_loop();
+            } else {
+                match poll.poll(&mut events, Some(BLOCK_AT_MOST)) {
+                    Err(e) if e.kind() != std::io::ErrorKind::Interrupted => return Err(format!("poll: {e}")),
+                    _ => {}
+                }
+            }
             continue;
         };
+        idle_since = Instant::now();
         let answer = match &last {
             Some(c) if c.seq == e.seq => c.clone(),
             Some(c) if c.seq > e.seq && e.seq != 0 => continue, // stale duplicate

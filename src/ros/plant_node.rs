@@ -210,20 +210,24 @@ impl TelemetrySink for PlantTopics {
     }
 }
 
-/// Wait for `deadline`, calling `idle` every 50 us or so (so that arriving commands are timed
-/// when they arrive); sleeping, not spinning, leaves the cores to the DDS threads.
-fn wait_until(deadline: Instant, mut idle: impl FnMut()) {
-    loop {
-        idle();
-        let now = Instant::now();
-        if now >= deadline {
-            return;
-        }
-        let left = deadline - now;
-        if left > Duration::from_micros(120) {
-            std::thread::sleep(Duration::from_micros(50));
-        } else {
-            std::thread::yield_now();
-        }
+/// How far ahead of a deadline the plant stops sleeping and spins instead: a sleep on these
+/// machines overshoots by up to about this much.
+const SLEEP_MARGIN: Duration = Duration::from_micros(100);
+
+/// Wait for `deadline`: take what has arrived (`idle`), sleep to within [`SLEEP_MARGIN`] of it
+/// in one go, then spin until it passes.
+/// - One sleep a control period, not a poll every 50 us, leaves the cores to the controller and
+///   the DDS threads (a polling plant took 60 % of a core at 1 kHz). The loop delays do not
+///   need the polling: each command is timed by RustDDS's reception stamp.
+/// - The spin does not yield: on a busy machine a yield hands the core to a CPU-bound process
+///   for its whole time slice, and the plant was late by a millisecond at the median.
+fn wait_until(deadline: Instant, idle: impl FnOnce()) {
+    idle();
+    let left = deadline.saturating_duration_since(Instant::now());
+    if left > SLEEP_MARGIN {
+        std::thread::sleep(left - SLEEP_MARGIN);
+    }
+    while Instant::now() < deadline {
+        std::hint::spin_loop();
     }
 }

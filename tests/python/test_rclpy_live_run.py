@@ -27,7 +27,11 @@ class Latest:
 
     def __init__(self, node, ty, topic, qos=10):
         self.msgs = []
-        node.create_subscription(ty, topic, self.msgs.append, qos)
+        self.node = node
+        self.sub = node.create_subscription(ty, topic, self.msgs.append, qos)
+
+    def close(self):
+        self.node.destroy_subscription(self.sub)
 
     @property
     def last(self):
@@ -46,9 +50,10 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     out = tmp_path / "run"
     # A 1 kHz control loop: at the default 10 kHz a realtime loop over DDS on two cores, with
     # rclpy echoing every topic beside it, holds stale commands too often (README: performance).
-    run = t2grid("run", scenario, "--controller", "it2", "--realtime", "-p", "control_period_s:=1e-3", "--out", out,
-                 "--bag", tmp_path / "bag",
-                 log=tmp_path / "run.log")
+    # Telemetry at 250 Hz and the control loop's echo ended once seen: a Python executor taking
+    # every 1 kHz topic needs a core of its own, which two cores cannot spare beside the loop.
+    run = t2grid("run", scenario, "--controller", "it2", "--realtime", "-p", "control_period_s:=1e-3",
+                 "-p", "telemetry_rate_hz:=250", "--out", out, "--bag", tmp_path / "bag", log=tmp_path / "run.log")
     node = ros.node("t2grid_lab")
 
     # The graph, as `ros2 node list`, `ros2 topic list -t`, `ros2 service list -t` show it.
@@ -74,12 +79,9 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     rosout = Latest(node, Log, "/rosout", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     clock = Latest(node, Clock, "/clock")
     state = Latest(node, DfigState, "/dfig/state")
-    errors = Latest(node, ErrorSignals, "/dfig/rsc/error")
-    commands = Latest(node, VoltageCommand, "/dfig/rsc/command")
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     breakers = Latest(node, BreakerState, "/plant/breakers", latched)
     timeline = Latest(node, String, "/scenario/timeline", latched)
-    loop_delay = Latest(node, Float64, "/dfig/rsc/loop_delay", 100)
     wind = node.create_publisher(Float64, "/dfig/wind_speed", 10)
     set_breaker = node.create_client(SetBreaker, "/plant/set_breaker")
     params = AsyncParameterClient(node, "dfig_rsc_controller")
@@ -87,14 +89,13 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     assert params.wait_for_services(timeout_sec=10)
 
     # Every topic arrives with sensible values.
-    wait_for(lambda: len(state.msgs) > 200 and len(clock.msgs) > 50 and breakers.last, 10, "telemetry")
-    wait_for(lambda: len(errors.msgs) > 50 and len(commands.msgs) > 50, 10, "the control loop")
+    wait_for(lambda: len(state.msgs) > 50 and len(clock.msgs) > 50 and breakers.last, 10, "telemetry")
     # The start-up transient of the plant (README: the plant) has settled by t = 1.5 s.
     wait_for(lambda: clock.last.clock.sec + clock.last.clock.nanosec * 1e-9 > 1.5, 10, "t = 1.5 s")
     stamps = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clock.msgs[-50:]]
     assert all(b > a for a, b in zip(stamps, stamps[1:])), "/clock must advance"
     # Means over the last 0.2 s: a realtime loop on a loaded machine wobbles sample to sample.
-    recent = state.msgs[-200:]
+    recent = state.msgs[-50:]
     mean = lambda f: sum(f(m) for m in recent) / len(recent)  # noqa: E731
     assert 0.95 < mean(lambda m: m.stator_voltage_pu) < 1.05 and 0.45 < mean(lambda m: m.stator_p_pu) < 0.8
     assert 0.9 < mean(lambda m: m.dc_link_pu) < 1.1 and 1.0 < mean(lambda m: m.speed_pu) < 1.3
@@ -102,12 +103,19 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     assert s.wind_m_s == 12.0 and not s.crowbar_on
     assert abs(s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 - stamps[-1]) < 0.5
     assert breakers.last.names[:2] == ["fault_3ph", "fault_slg"] and not any(breakers.last.closed)
+    # The control loop's topics, echoed for a while.
+    errors = Latest(node, ErrorSignals, "/dfig/rsc/error")
+    commands = Latest(node, VoltageCommand, "/dfig/rsc/command")
+    loop_delay = Latest(node, Float64, "/dfig/rsc/loop_delay", 100)
+    wait_for(lambda: len(errors.msgs) > 50 and len(commands.msgs) > 50, 10, "the control loop")
     seqs = [e.seq for e in errors.msgs[-20:]]
     assert seqs == sorted(seqs) and seqs[0] > 0
     assert commands.last.seq > 0 and -1.0 <= commands.last.d <= 1.0
     wait_for(lambda: timeline.last and len(loop_delay.msgs) > 50, 10, "/scenario/timeline and /dfig/rsc/loop_delay")
     assert timeline.last.data == scenario.read_text()
     assert all(0.0 < m.data < 0.5 for m in loop_delay.msgs[-50:]), [m.data for m in loop_delay.msgs[-50:]]
+    for echo in (errors, commands, loop_delay):
+        echo.close()
 
     # Parameters: the controller's file is there; bad values are refused with their reason.
     got = wait_future(params.get_parameters(["ku", "ke", "controller_type"]), 10, "get_parameters").values
