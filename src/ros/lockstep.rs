@@ -265,13 +265,15 @@ fn system_ns() -> i64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as i64)
 }
 
-/// Spin this long for the next sample before blocking on the reader: in lockstep the next
-/// sample follows at once and a wake-up would slow every exchange; in a realtime run samples are
-/// a control period apart, and a thread that blocks between them is woken ahead of busy ones
-/// when a sample arrives. The spin does not yield: on a busy machine a yield, like a thread that
-/// never blocks, queues behind CPU-bound processes for a time slice (loop delays of milliseconds,
-/// an unstable rotor-current loop).
-const SPIN_BEFORE_BLOCKING: Duration = Duration::from_micros(100);
+/// The longest wait from an answer to the next sample after which the controller still polls
+/// for the following one (yielding) rather than block on the reader. A lockstep plant sends
+/// its next sample within the round trip (about 120 us at 10 kHz): polling answers it at once,
+/// where a wake-up would add to every exchange. A realtime plant sends one a control period
+/// apart (1 ms at 1 kHz): a thread that blocks between them is woken ahead of busy ones when a
+/// sample arrives, where a polling one queues behind CPU-bound processes for their time slice
+/// at every yield (on a loaded machine: loop delays of milliseconds, an unstable rotor-current
+/// loop), and it leaves the cores to the plant and the DDS threads.
+const POLLING_GAP: Duration = Duration::from_micros(300);
 /// Longest block on the reader, so that `stop` is seen.
 const BLOCK_AT_MOST: Duration = Duration::from_millis(10);
 
@@ -291,11 +293,11 @@ pub fn serve(
         .map_err(|e| format!("registering the error samples' reader: {e}"))?;
     let mut events = Events::with_capacity(4);
     let mut last: Option<VoltageCommand> = None;
-    let mut idle_since = Instant::now();
+    let (mut idle_since, mut poll_for) = (Instant::now(), POLLING_GAP);
     while !stop.load(Ordering::Relaxed) {
         let Some((e, _)) = errors.take().map_err(|e| format!("take: {e:?}"))? else {
-            if idle_since.elapsed() < SPIN_BEFORE_BLOCKING {
-                std::hint::spin_loop();
+            if idle_since.elapsed() < poll_for {
+                std::thread::yield_now();
             } else {
                 match poll.poll(&mut events, Some(BLOCK_AT_MOST)) {
                     Err(e) if e.kind() != std::io::ErrorKind::Interrupted => return Err(format!("poll: {e}")),
@@ -304,6 +306,7 @@ pub fn serve(
             }
             continue;
         };
+        poll_for = if idle_since.elapsed() <= POLLING_GAP { POLLING_GAP } else { Duration::ZERO };
         idle_since = Instant::now();
         let answer = match &last {
             Some(c) if c.seq == e.seq => c.clone(),
