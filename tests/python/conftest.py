@@ -6,6 +6,7 @@ that ./scripts/ros_venv makes (with ros_ws/install/setup.bash sourced for t2grid
 
 import itertools
 import os
+import signal
 import subprocess
 import threading
 import time
@@ -91,10 +92,17 @@ def t2grid(domain):
         return p
 
     yield start
+    # Ctrl-C first, as a user would stop a run: t2grid writes the trace and closes the bag, which
+    # is what there is to look at when a test failed midway. Killed only if it does not stop.
     for p in procs:
         if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    for p in procs:
+        try:
+            p.wait(timeout=10)
+        except subprocess.TimeoutExpired:
             p.kill()
-        p.wait()
+            p.wait()
 
 
 def wait_for(predicate, timeout, what):
