@@ -134,8 +134,8 @@ pub enum ControllerPlacement {
 
 impl ControllerPlacement {
     /// The controller's own thread for a fuzzy controller when this machine has two cores or
-    /// more; a PI costs less than handing its samples over (benches/plant.rs, session 13's
-    /// medians: 89-108x on the plant's thread, 86-87x on its own).
+    /// more; a PI costs less than handing its samples over (benches/plant.rs, medians of
+    /// session 14's two runs: 157.4x on the plant's thread, 153.7x and 156.5x on its own).
     pub fn for_controller(kind: ControllerKind) -> Self {
         match (kind, std::thread::available_parallelism()) {
             (ControllerKind::T1Flc | ControllerKind::It2Flc, Ok(n)) if n.get() >= 2 => Self::OwnThread,
