@@ -1,12 +1,10 @@
-//! Plant benchmarks (issue 3 target: `smib`, 10 s at 50 us with the IT2 controller, at least
-//! 100 times faster than real time in process). Prints the real-time factor of a 10 s run per
-//! controller and placement (the median and range of runs taken in turn: this VM's host has slow
-//! spells of up to 1.6x), the controller thread's hand-over cost, then criterion figures for one
-//! step of each stage.
-//!
-//! The IEEE 34-bus feeder (issue 6 target: `ieee34_dfig` at 50 us at least 20 times faster than
-//! real time): `ieee34_dfig` 10 s runs, the feeder alone, and how the cost of a network step
-//! grows with its nodes (a radial chain of coupled three-phase pi sections).
+//! Plant benchmarks. Prints the real-time factor of a 10 s run of `smib` and `ieee34_dfig` per
+//! controller and placement of the controller, idle and beside one and two CPU-bound processes
+//! the bench starts itself (the median and range of runs taken in turn: a virtual machine's host
+//! has slow spells), with the ratio to the run on one core; the controller thread's hand-over
+//! cost; the IEEE 34-bus feeder alone and how the cost of a network step grows with its nodes (a
+//! radial chain of coupled three-phase pi sections); then criterion figures for one step of each
+//! stage.
 //!
 //! Run: `cargo bench --bench plant`; add `--features profiling` for the per-stage breakdown.
 
@@ -24,54 +22,101 @@ fn controller(file: &str) -> DqController {
     DqController::from_params(map).unwrap()
 }
 
+/// CPU-bound processes beside the benchmark (`sh` busy loops), as a user's machine has them;
+/// killed when dropped.
+struct BusyProcesses(Vec<std::process::Child>);
+
+impl BusyProcesses {
+    fn start(n: usize) -> Self {
+        let spawn = || std::process::Command::new("sh").args(["-c", "while :; do :; done"]).spawn().expect("sh");
+        let busy = Self((0..n).map(|_| spawn()).collect());
+        // Let the scheduler place them before anything is timed.
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        busy
+    }
+}
+
+impl Drop for BusyProcesses {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// The placements compared, with the number of rounds each gets under load (the forced own
+/// thread is tens of times slower there: one round tells).
+const PLACEMENTS: [(ControllerPlacement, &str); 3] = [
+    (ControllerPlacement::SameThread, "plant's thread (one core)"),
+    (ControllerPlacement::Adaptive, "adaptive (what runs use)"),
+    (ControllerPlacement::OwnThread, "own thread, always"),
+];
+
 /// Real-time factor of a 10 s run with a fault from 5 s to 5.08 s, per controller file and
-/// placement, over `rounds` rounds that take every configuration in turn (so that a slow spell
-/// of the host falls on all of them alike): the median and the range. The per-stage breakdown
-/// with `--features profiling`, from the first round.
+/// placement, idle and beside one and two busy processes, each the median of `rounds` rounds
+/// that take every configuration in turn (so that a slow spell of the host falls on all of
+/// them alike), with the range and the ratio to the plant's thread (one core) under the same
+/// load. The per-stage breakdown with `--features profiling`, from the first idle round.
 fn real_time_factors(system_name: &str, controllers: &[&str], rounds: usize) {
     let system = System::load_named(system_name, Path::new(".")).unwrap();
     let text = format!("name: bench\nsystem: {system_name}\nduration_s: 10.0\nevents:\n  - {{at_s: 5.0, fault: fault_3ph, on: true}}\n  - {{at_s: 5.08, fault: fault_3ph, on: false}}\n");
     let scenario = Scenario::from_yaml_str(&text, Path::new("bench")).unwrap();
-    let placements = [ControllerPlacement::SameThread, ControllerPlacement::OwnThread];
-    let configs: Vec<_> = controllers.iter().flat_map(|f| placements.map(|p| (*f, p))).collect();
-    let mut walls = vec![Vec::with_capacity(rounds); configs.len()];
-    for round in 0..rounds {
-        for ((file, placement), wall) in configs.iter().zip(&mut walls) {
-            let mut c = controller(file);
-            t2grid::profiling::take();
-            let start = std::time::Instant::now();
-            let trace = sim::run_placed(&system, &scenario, &mut c, *placement, |_| {}).unwrap();
-            wall.push(start.elapsed().as_secs_f64());
-            black_box(trace);
-            let t = t2grid::profiling::take();
-            if t.solve_s > 0.0 && round == 0 && *placement == ControllerPlacement::SameThread {
-                let us = |s: f64| s / 200_000.0 * 1e6;
-                println!(
-                    "{system_name} with {file}, per step [us]: stamp {:.3}, solve {:.3}, post-step (machine, branches) {:.3}, plant controls {:.3}, controller {:.3} (timer overhead included)",
-                    us(t.stamp_s),
-                    us(t.solve_s),
-                    us(t.post_step_s),
-                    us(t.plant_controls_s),
-                    us(t.controller_s)
-                );
+    let configs: Vec<_> = controllers.iter().flat_map(|f| PLACEMENTS.map(|(p, name)| (*f, p, name))).collect();
+    // factors[config][load]: (median, slowest, fastest) real-time factor.
+    let mut factors = vec![[(f64::NAN, f64::NAN, f64::NAN); 3]; configs.len()];
+    for busy in 0..3 {
+        let _load = BusyProcesses::start(busy);
+        let mut walls = vec![Vec::with_capacity(rounds); configs.len()];
+        for round in 0..rounds {
+            for ((file, placement, _), wall) in configs.iter().zip(&mut walls) {
+                if busy > 0 && *placement == ControllerPlacement::OwnThread && round > 0 {
+                    continue;
+                }
+                let mut c = controller(file);
+                t2grid::profiling::take();
+                let start = std::time::Instant::now();
+                let trace = sim::run_placed(&system, &scenario, &mut c, *placement, |_| {}).unwrap();
+                wall.push(start.elapsed().as_secs_f64());
+                black_box(trace);
+                let t = t2grid::profiling::take();
+                if t.solve_s > 0.0 && round == 0 && busy == 0 && *placement == ControllerPlacement::SameThread {
+                    let us = |s: f64| s / 200_000.0 * 1e6;
+                    println!(
+                        "{system_name} with {file}, per step [us]: stamp {:.3}, solve {:.3}, post-step (machine, branches) {:.3}, plant controls {:.3}, controller {:.3} (timer overhead included)",
+                        us(t.stamp_s),
+                        us(t.solve_s),
+                        us(t.post_step_s),
+                        us(t.plant_controls_s),
+                        us(t.controller_s)
+                    );
+                }
             }
         }
+        for (wall, f) in walls.iter_mut().zip(&mut factors) {
+            wall.sort_by(f64::total_cmp);
+            f[busy] = (10.0 / wall[wall.len() / 2], 10.0 / wall[wall.len() - 1], 10.0 / wall[0]);
+        }
     }
-    for ((file, placement), wall) in configs.iter().zip(&mut walls) {
-        wall.sort_by(f64::total_cmp);
-        let (median, fastest, slowest) = (wall[wall.len() / 2], wall[0], wall[wall.len() - 1]);
-        let where_ = match placement {
-            ControllerPlacement::SameThread => "controller on the plant's thread",
-            ControllerPlacement::OwnThread => "controller on its own thread",
+    println!("{system_name}, 10 s at 50 us with a three-phase fault: real-time factor, median of {rounds} (range; ratio to the plant's thread under the same load)");
+    println!(
+        "{:<22} {:<26} {:>30} {:>30} {:>30}",
+        "controller", "placement", "idle", "one busy process", "two busy processes"
+    );
+    for (i, ((file, placement, name), f)) in configs.iter().zip(&factors).enumerate() {
+        let one_core = &factors[i - PLACEMENTS.iter().position(|(p, _)| p == placement).unwrap()];
+        let cell = |load: usize| {
+            let (median, lo, hi) = f[load];
+            format!("{median:.1}x ({lo:.1}-{hi:.1}; {:.2})", median / one_core[load].0)
         };
-        println!(
-            "{system_name} 10 s at 50 us with {file}, {where_}: {:.1}x faster than real time (median of {rounds}; {:.1}x-{:.1}x), {:.2} us per step",
-            10.0 / median,
-            10.0 / slowest,
-            10.0 / fastest,
-            median / 200_000.0 * 1e6
-        );
+        println!("{file:<22} {name:<26} {:>30} {:>30} {:>30}", cell(0), cell(1), cell(2));
     }
+    let one_core_median = factors[controllers.len() * PLACEMENTS.len() - PLACEMENTS.len()][0].0;
+    println!(
+        "{system_name} with {}, one core, idle: {:.2} us per step",
+        controllers.last().unwrap(),
+        10.0 / one_core_median / 200_000.0 * 1e6
+    );
 }
 
 /// The hand-over of a sample to a controller on its own thread and back, with a PI (whose own
@@ -81,7 +126,7 @@ fn hand_over_round_trip() {
     use t2grid::sim::ControlLink;
     let mut c = controller("ch3_rt_pi.yaml");
     let samples = 200_000;
-    let wall = sim::with_controller_thread(&mut c, |link| {
+    let wall = sim::with_controller_thread(&mut c, false, |link| {
         link.initialize(Dq { d: 0.0, q: 0.0 })?;
         let start = std::time::Instant::now();
         for k in 0..samples {
@@ -174,7 +219,7 @@ fn chain_step_us(sections: usize) -> (f64, f64) {
 }
 
 fn plant(c: &mut Criterion) {
-    real_time_factors("smib", &["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"], 9);
+    real_time_factors("smib", &["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"], 7);
     hand_over_round_trip();
     real_time_factors("ieee34_dfig", &["ch4_pi.yaml", "ch4_it2flc.yaml"], 3);
     feeder_real_time_factor();

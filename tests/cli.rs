@@ -168,15 +168,36 @@ fn unknown_scenarios_and_bad_scenario_files_are_named() {
 }
 
 #[test]
-fn reproduce_ch3_writes_a_report_for_every_scenario() {
+fn reproduce_ch3_writes_a_report_for_every_scenario_the_same_for_any_number_of_jobs() {
     let dir = tempfile::tempdir().unwrap();
-    let o = t2grid(&["reproduce", "ch3", "--no-bag", "--out", dir.path().to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    let run = |jobs: &str| {
+        let out = dir.path().join(format!("jobs{jobs}"));
+        let o = t2grid(&["reproduce", "ch3", "--no-bag", "--jobs", jobs, "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        (out, stdout(&o))
+    };
+    let (one, printed_one) = run("1");
+    let (three, printed_three) = run("3");
+    let report = std::fs::read_to_string(one.join("report.md")).unwrap();
     for s in ["ch3_three_phase_fault", "ch3_slg_fault", "ch3_wind_step", "ch3_remote_sag", "ch3_load_loss"] {
         assert!(report.contains(s), "{s} missing from the report");
-        assert!(dir.path().join(s).join("responses.png").exists(), "{s} plots");
+        assert!(one.join(s).join("responses.png").exists(), "{s} plots");
+        for entry in std::fs::read_dir(one.join(s)).unwrap() {
+            let name = entry.unwrap().file_name();
+            let (a, b) = (std::fs::read(one.join(s).join(&name)).unwrap(), std::fs::read(three.join(s).join(&name)));
+            assert!(b.is_ok_and(|b| a == b), "{s}/{name:?} differs between one job and three");
+        }
     }
+    let same = |text: &str, out: &Path| text.replace(out.to_str().unwrap(), "OUT");
+    assert_eq!(same(&printed_one, &one), same(&printed_three, &three));
+    assert_eq!(
+        std::fs::read_to_string(three.join("report.md")).unwrap().replace("jobs3", "jobs1"),
+        report,
+        "report.md"
+    );
+    let zero = t2grid(&["compare", "ch3_three_phase_fault", "--no-bag", "--jobs", "0"]);
+    assert_eq!(zero.status.code(), Some(2));
+    assert!(stderr(&zero).contains("--jobs 0"), "{}", stderr(&zero));
 }
 
 #[test]

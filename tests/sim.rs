@@ -92,10 +92,11 @@ fn the_controller_on_its_own_thread_gives_the_same_trace_bit_for_bit() {
     for delay in [1, 2, 0] {
         system.config.command_delay_periods = delay;
         let same = sim::run(&system, &scenario(), &mut it2(), |_| {}).unwrap();
-        let own =
-            sim::run_placed(&system, &scenario(), &mut it2(), sim::ControllerPlacement::OwnThread, |_| {}).unwrap();
-        assert_eq!(same.rows.len(), own.rows.len());
-        assert!(same == own, "command delay {delay}: the traces differ");
+        for placement in [sim::ControllerPlacement::OwnThread, sim::ControllerPlacement::Adaptive] {
+            let other = sim::run_placed(&system, &scenario(), &mut it2(), placement, |_| {}).unwrap();
+            assert_eq!(same.rows.len(), other.rows.len());
+            assert!(same == other, "command delay {delay}, {placement:?}: the traces differ");
+        }
     }
     // The HIL link's quantization on the way too.
     system.config.command_delay_periods = 1;

@@ -65,6 +65,21 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
+/// How many runs go at once.
+#[derive(Debug, clap::Args)]
+pub struct JobsArg {
+    /// Runs at once (default: one per core). The output is the same for any number.
+    #[arg(long, short = 'j', value_name = "N")]
+    jobs: Option<usize>,
+}
+
+impl JobsArg {
+    /// The pool of worker threads.
+    pub(crate) fn pool(&self) -> Result<t2grid::sim::Jobs> {
+        Ok(t2grid::sim::Jobs::new(self.jobs)?)
+    }
+}
+
 /// The ROS 2 context of this process: `ROS_DOMAIN_ID`, and loopback only with
 /// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`.
 fn ros_context() -> Result<ros2_client::dds::Context> {

@@ -5,13 +5,13 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
-use t2grid::control::{Controller, DqController};
+use t2grid::control::DqController;
 use t2grid::metrics::{thesis_feeder_values, thesis_values, RunMetrics};
 use t2grid::params::ParamFile;
 use t2grid::plot::{time_series, Panel};
 use t2grid::ros::record::{run_in_process, FeederRecorder, RunBag};
 use t2grid::scenario::Scenario;
-use t2grid::sim::{self, ControllerPlacement, System, Trace};
+use t2grid::sim::{self, ControllerPlacement, Jobs, System, Trace};
 
 /// Which controller closes the rotor-side current loops.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -80,6 +80,8 @@ pub struct CompareArgs {
     /// Write no bags (by default each run leaves one in bags/).
     #[arg(long)]
     no_bag: bool,
+    #[command(flatten)]
+    jobs: super::JobsArg,
 }
 
 fn controller_file(scenario: &Scenario, kind: Kind) -> PathBuf {
@@ -146,20 +148,31 @@ pub(super) fn scenario_text(name_or_path: &str) -> Result<String> {
     std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))
 }
 
-/// Run one scenario with one controller, with a progress bar, writing its bag into `bag`; a
-/// fuzzy controller on its own thread when there is a core for it (the same trace, sooner).
-fn run_one(system: &System, scenario: &Scenario, text: &str, file: &Path, bag: Option<&Path>) -> Result<Trace> {
-    let (_, map) = ParamFile::load(file)?.only_node()?;
-    let mut controller = DqController::from_params(map)?;
-    let bar = ProgressBar::new((scenario.duration_s * 10.0).round() as u64);
+/// A progress bar over `total_s` simulated seconds (of one run or of a whole job).
+fn progress_bar(total_s: f64, message: String) -> ProgressBar {
+    let bar = ProgressBar::new((total_s * 10.0).round() as u64);
     bar.set_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} x0.1 s simulated")
             .unwrap_or(ProgressStyle::default_bar()),
     );
-    bar.set_message(format!("{} / {}", scenario.name, file.display()));
-    let progress = |t: f64| bar.set_position((t * 10.0) as u64);
+    bar.set_message(message);
+    bar
+}
+
+/// Run one scenario with one controller, writing its bag into `bag`, the controller where
+/// `placement` puts it; `progress(t)` every simulated 0.1 s.
+fn run_one(
+    system: &System,
+    scenario: &Scenario,
+    text: &str,
+    file: &Path,
+    bag: Option<&Path>,
+    placement: ControllerPlacement,
+    progress: impl FnMut(f64),
+) -> Result<Trace> {
+    let (_, map) = ParamFile::load(file)?.only_node()?;
+    let mut controller = DqController::from_params(map)?;
     let context = || format!("running {} with {}", scenario.name, file.display());
-    let placement = ControllerPlacement::for_controller(controller.kind());
     let trace = match bag {
         Some(dir) => {
             // Bad input leaves no bag behind.
@@ -174,7 +187,6 @@ fn run_one(system: &System, scenario: &Scenario, text: &str, file: &Path, bag: O
         }
         None => sim::run_placed(system, scenario, &mut controller, placement, progress).with_context(context)?,
     };
-    bar.finish_and_clear();
     Ok(trace)
 }
 
@@ -206,7 +218,12 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     let file = a.choice.file(&scenario);
     let started = std::time::Instant::now();
     let bag = a.bag.dir(&scenario.name, a.choice.controller.name());
-    let trace = run_one(&system, &scenario, &scenario_text(&a.scenario)?, &file, bag.as_deref())?;
+    let bar = progress_bar(scenario.duration_s, format!("{} / {}", scenario.name, file.display()));
+    let progress = |t: f64| bar.set_position((t * 10.0) as u64);
+    let text = scenario_text(&a.scenario)?;
+    let placement = ControllerPlacement::for_run(1);
+    let trace = run_one(&system, &scenario, &text, &file, bag.as_deref(), placement, progress)?;
+    bar.finish_and_clear();
     if let Some(dir) = &bag {
         println!("bag: {}", dir.display());
     }
@@ -219,12 +236,7 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
 /// `--buses-csv`.
 fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<()> {
     let started = std::time::Instant::now();
-    let bar = ProgressBar::new((scenario.duration_s * 10.0).round() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} x0.1 s simulated")
-            .unwrap_or(ProgressStyle::default_bar()),
-    );
-    bar.set_message(scenario.name.clone());
+    let bar = progress_bar(scenario.duration_s, scenario.name.clone());
     let progress = |t: f64| bar.set_position((t * 10.0) as u64);
     let context = || format!("running {}", scenario.name);
     // Bad input leaves no bag behind.
@@ -349,7 +361,9 @@ pub fn run_compare(a: CompareArgs) -> Result<()> {
             Path::new(&a.scenario).file_stem().map_or(a.scenario.clone(), |s| s.to_string_lossy().into_owned())
         ))
     });
-    print!("{}", compare(&a.scenario, &out, !a.no_bag)?);
+    let comparison = Comparison::plan(&a.scenario, out, !a.no_bag)?;
+    let table = compare_all(std::slice::from_ref(&comparison), &a.jobs.pool()?)?;
+    print!("{}", table[0]);
     Ok(())
 }
 
@@ -364,6 +378,8 @@ pub struct ReproduceArgs {
     /// Write no bags (by default each run leaves one in bags/).
     #[arg(long)]
     no_bag: bool,
+    #[command(flatten)]
+    jobs: super::JobsArg,
 }
 
 /// Every scenario of the chapter x every controller: one report directory.
@@ -376,9 +392,11 @@ pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
     if scenarios.is_empty() {
         bail!("no {} scenarios in params/scenarios", a.chapter);
     }
+    let comparisons =
+        scenarios.iter().map(|s| Comparison::plan(s, out.join(s), !a.no_bag)).collect::<Result<Vec<_>>>()?;
+    let tables = compare_all(&comparisons, &a.jobs.pool()?)?;
     let mut report = format!("# t2grid reproduce {}\n\nEvery scenario with PI, type-1 and type-2; ours | the thesis's (- where it gives no number).\n\n", a.chapter);
-    for s in &scenarios {
-        let table = compare(s, &out.join(s), !a.no_bag)?;
+    for (s, table) in scenarios.iter().zip(&tables) {
         println!("{table}");
         report.push_str(&format!("```\n{table}```\n\nPlots: {s}/responses.png\n\n"));
     }
@@ -388,177 +406,242 @@ pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
     Ok(())
 }
 
-/// Run the three controllers on a scenario, write the comparison files into `out`, return the table.
-fn compare(scenario_name: &str, out: &Path, bags_on: bool) -> Result<String> {
-    let (scenario, system) = load(scenario_name)?;
-    let text = scenario_text(scenario_name)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let mut bags = Vec::new();
-    let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
-    let mut rows = Vec::new();
-    for kind in [Kind::Pi, Kind::T1, Kind::It2] {
-        let bag = bags_on.then(|| default_bag_dir(&scenario.name, kind.name()));
-        let trace = run_one(&system, &scenario, &text, &controller_file(&scenario, kind), bag.as_deref())?;
-        bags.extend(bag);
-        bail_if_interrupted()?;
-        write_trace(&trace, &out.join(format!("trace_{}.csv", kind.name())))?;
-        let m = RunMetrics::of(&trace, on, off);
-        rows.push((kind, m, trace));
+/// One scenario run with PI, type-1 and type-2, and where its files go.
+struct Comparison {
+    scenario: Scenario,
+    system: System,
+    text: String,
+    out: PathBuf,
+    /// The controllers, each with its parameter file and bag (if any).
+    runs: Vec<(Kind, PathBuf, Option<PathBuf>)>,
+}
+
+impl Comparison {
+    /// Read the scenario and its system, choose the bags' directories: nothing runs yet.
+    fn plan(scenario_name: &str, out: PathBuf, bags_on: bool) -> Result<Self> {
+        let (scenario, system) = load(scenario_name)?;
+        let text = scenario_text(scenario_name)?;
+        let runs = [Kind::Pi, Kind::T1, Kind::It2]
+            .map(|kind| {
+                let bag = bags_on.then(|| default_bag_dir(&scenario.name, kind.name()));
+                (kind, controller_file(&scenario, kind), bag)
+            })
+            .into();
+        Ok(Self { scenario, system, text, out, runs })
     }
-    if rows.is_empty() {
-        bail!("no controller ran");
+}
+
+/// Run every run of `comparisons` on `jobs` (one progress bar for all), then write each
+/// comparison's files; the tables in the order of `comparisons`.
+fn compare_all(comparisons: &[Comparison], jobs: &Jobs) -> Result<Vec<String>> {
+    let runs: Vec<(usize, usize)> =
+        comparisons.iter().enumerate().flat_map(|(c, cmp)| (0..cmp.runs.len()).map(move |r| (c, r))).collect();
+    let total_s: f64 = runs.iter().map(|&(c, _)| comparisons[c].scenario.duration_s).sum();
+    let what = match comparisons {
+        [one] => one.scenario.name.clone(),
+        all => format!("{} scenarios", all.len()),
+    };
+    let bar = progress_bar(total_s, format!("{what}, {} runs on {} jobs", runs.len(), jobs.threads().min(runs.len())));
+    let placement = jobs.placement(runs.len());
+    let traces = jobs.map(&runs, |&(c, r)| {
+        let cmp = &comparisons[c];
+        let (_, file, bag) = &cmp.runs[r];
+        let mut shown = 0;
+        let step = |t: f64| {
+            let at = (t * 10.0) as u64;
+            if at > shown {
+                bar.inc(at - shown);
+                shown = at;
+            }
+        };
+        let trace = run_one(&cmp.system, &cmp.scenario, &cmp.text, file, bag.as_deref(), placement, step);
+        bar.inc(((cmp.scenario.duration_s * 10.0).round() as u64).saturating_sub(shown));
+        trace
+    });
+    bar.finish_and_clear();
+    let mut traces = traces.into_iter();
+    let mut per_comparison = Vec::with_capacity(comparisons.len());
+    for cmp in comparisons {
+        per_comparison
+            .push(cmp.runs.iter().map(|_| traces.next().expect("a trace per run")).collect::<Result<Vec<_>>>()?);
     }
-    let mut table = format!("{} - {}\n", scenario.name, scenario.description);
-    let head = [
-        "V during fault",
-        "DC link peak",
-        "stator I settling",
-        "rotor I settling",
-        "rotor I peak",
-        "P settling",
-        "ISE",
-    ];
-    let units = [
-        "[pu] ours|thesis",
-        "[pu] ours|thesis",
-        "[s] ours|thesis",
-        "[s] ours|thesis",
-        "[pu]",
-        "[s] ours|thesis",
-        "[pu2 s]",
-    ];
-    for h in [head, units] {
-        table.push_str(&format!(
-            "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13}{:>17}{:>10}\n",
-            "", h[0], h[1], h[2], h[3], h[4], h[5], h[6]
-        ));
-    }
-    let mut csv = String::from("controller,voltage_during_fault_pu,thesis_voltage_pu,dc_link_peak_pu,thesis_dc_link_peak_pu,stator_current_settling_s,thesis_stator_settling_s,rotor_current_settling_s,thesis_rotor_settling_s,rotor_current_peak_pu,power_settling_s,thesis_power_settling_s,ise\n");
-    let mut json = Vec::new();
-    for (kind, m, _) in &rows {
-        let t = thesis_values(&scenario.name, kind.name());
-        let th = |i: usize| fmt(t[i]);
-        table.push_str(&format!(
-            "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13.3}{:>17}{:>10.4}\n",
-            kind.name(),
-            format!("{}|{}", fmt(m.voltage_during_fault_pu), th(0)),
-            format!("{:.3}|{}", m.dc_link_peak_pu, th(1)),
-            format!("{}|{}", fmt(m.stator_current_settling_s), th(2)),
-            format!("{}|{}", fmt(m.rotor_current_settling_s), th(3)),
-            m.rotor_current_peak_pu,
-            format!("{}|{}", fmt(m.power_settling_s), th(4)),
-            m.ise
-        ));
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            kind.name(),
-            fmt(m.voltage_during_fault_pu),
-            th(0),
-            m.dc_link_peak_pu,
-            th(1),
-            fmt(m.stator_current_settling_s),
-            th(2),
-            fmt(m.rotor_current_settling_s),
-            th(3),
-            m.rotor_current_peak_pu,
-            fmt(m.power_settling_s),
-            th(4),
-            m.ise
-        ));
-        json.push(serde_json::json!({"controller": kind.name(), "metrics": m, "thesis": t}));
-    }
-    // The feeder around the DFIG (chapter 4).
-    if rows.iter().any(|(_, m, _)| m.feeder.is_some()) {
-        let t = thesis_feeder_values(&scenario.name);
-        table.push_str(&format!(
-            "{:<6}{:>24}{:>22}{:>20}{:>20}\n{:<6}{:>24}{:>22}{:>20}{:>20}\n",
-            "feeder",
-            "bus 800 V fault|thesis",
-            "bus 890 V fault|end",
-            "grid P end|thesis",
-            "grid Q end|thesis",
-            "",
+    bail_if_interrupted()?;
+    let work: Vec<(&Comparison, Vec<Trace>)> = comparisons.iter().zip(per_comparison).collect();
+    jobs.map(&work, |(cmp, traces)| cmp.write(traces)).into_iter().collect()
+}
+
+impl Comparison {
+    /// Write the comparison's traces, table, CSV, JSON and plot into its directory; the table.
+    fn write(&self, traces: &[Trace]) -> Result<String> {
+        let (scenario, out) = (&self.scenario, &self.out);
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
+        let mut rows = Vec::new();
+        for ((kind, _, _), trace) in self.runs.iter().zip(traces) {
+            write_trace(trace, &out.join(format!("trace_{}.csv", kind.name())))?;
+            rows.push((*kind, RunMetrics::of(trace, on, off), trace));
+        }
+        let bags: Vec<&PathBuf> = self.runs.iter().filter_map(|r| r.2.as_ref()).collect();
+        if rows.is_empty() {
+            bail!("no controller ran");
+        }
+        let mut table = format!("{} - {}\n", scenario.name, scenario.description);
+        let head = [
+            "V during fault",
+            "DC link peak",
+            "stator I settling",
+            "rotor I settling",
+            "rotor I peak",
+            "P settling",
+            "ISE",
+        ];
+        let units = [
+            "[pu] ours|thesis",
+            "[pu] ours|thesis",
+            "[s] ours|thesis",
+            "[s] ours|thesis",
             "[pu]",
-            "[pu] (thesis end)",
-            "[MW]",
-            "[Mvar]"
-        ));
+            "[s] ours|thesis",
+            "[pu2 s]",
+        ];
+        for h in [head, units] {
+            table.push_str(&format!(
+                "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13}{:>17}{:>10}\n",
+                "", h[0], h[1], h[2], h[3], h[4], h[5], h[6]
+            ));
+        }
+        let mut csv = String::from("controller,voltage_during_fault_pu,thesis_voltage_pu,dc_link_peak_pu,thesis_dc_link_peak_pu,stator_current_settling_s,thesis_stator_settling_s,rotor_current_settling_s,thesis_rotor_settling_s,rotor_current_peak_pu,power_settling_s,thesis_power_settling_s,ise\n");
+        let mut json = Vec::new();
         for (kind, m, _) in &rows {
-            if let Some(f) = m.feeder {
-                table.push_str(&format!(
-                    "{:<6}{:>24}{:>22}{:>20}{:>20}\n",
-                    kind.name(),
-                    format!("{}|{}", fmt(f.substation_v_during_pu), fmt(t[0])),
-                    format!("{}|{:.3} ({})", fmt(f.fault_bus_v_during_pu), f.fault_bus_v_end_pu, fmt(t[1])),
-                    format!("{:.3}|{}", f.substation_p_end_mw, fmt(t[2])),
-                    format!("{:.3}|{}", f.substation_q_end_mvar, fmt(t[3])),
-                ));
+            let t = thesis_values(&scenario.name, kind.name());
+            let th = |i: usize| fmt(t[i]);
+            table.push_str(&format!(
+                "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13.3}{:>17}{:>10.4}\n",
+                kind.name(),
+                format!("{}|{}", fmt(m.voltage_during_fault_pu), th(0)),
+                format!("{:.3}|{}", m.dc_link_peak_pu, th(1)),
+                format!("{}|{}", fmt(m.stator_current_settling_s), th(2)),
+                format!("{}|{}", fmt(m.rotor_current_settling_s), th(3)),
+                m.rotor_current_peak_pu,
+                format!("{}|{}", fmt(m.power_settling_s), th(4)),
+                m.ise
+            ));
+            csv.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                kind.name(),
+                fmt(m.voltage_during_fault_pu),
+                th(0),
+                m.dc_link_peak_pu,
+                th(1),
+                fmt(m.stator_current_settling_s),
+                th(2),
+                fmt(m.rotor_current_settling_s),
+                th(3),
+                m.rotor_current_peak_pu,
+                fmt(m.power_settling_s),
+                th(4),
+                m.ise
+            ));
+            json.push(serde_json::json!({"controller": kind.name(), "metrics": m, "thesis": t}));
+        }
+        // The feeder around the DFIG (chapter 4).
+        if rows.iter().any(|(_, m, _)| m.feeder.is_some()) {
+            let t = thesis_feeder_values(&scenario.name);
+            table.push_str(&format!(
+                "{:<6}{:>24}{:>22}{:>20}{:>20}\n{:<6}{:>24}{:>22}{:>20}{:>20}\n",
+                "feeder",
+                "bus 800 V fault|thesis",
+                "bus 890 V fault|end",
+                "grid P end|thesis",
+                "grid Q end|thesis",
+                "",
+                "[pu]",
+                "[pu] (thesis end)",
+                "[MW]",
+                "[Mvar]"
+            ));
+            for (kind, m, _) in &rows {
+                if let Some(f) = m.feeder {
+                    table.push_str(&format!(
+                        "{:<6}{:>24}{:>22}{:>20}{:>20}\n",
+                        kind.name(),
+                        format!("{}|{}", fmt(f.substation_v_during_pu), fmt(t[0])),
+                        format!("{}|{:.3} ({})", fmt(f.fault_bus_v_during_pu), f.fault_bus_v_end_pu, fmt(t[1])),
+                        format!("{:.3}|{}", f.substation_p_end_mw, fmt(t[2])),
+                        format!("{:.3}|{}", f.substation_q_end_mvar, fmt(t[3])),
+                    ));
+                }
             }
         }
-    }
-    // Ride-through against every grid-code curve (params/grid_codes/*.csv).
-    let mut curves: Vec<PathBuf> = std::fs::read_dir("params/grid_codes")
-        .map(|d| {
-            d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "csv")).collect()
-        })
-        .unwrap_or_default();
-    curves.sort();
-    if on < off || scenario.name.contains("fault") || scenario.name.contains("sag") {
-        for path in &curves {
-            let curve = t2grid::metrics::RideThroughCurve::load(path).map_err(anyhow::Error::msg)?;
-            let verdicts: Vec<String> = rows
-                .iter()
-                .map(|(k, _, tr)| {
-                    let v = curve.check(tr, on);
-                    format!(
-                        "{} {} (worst margin {:+.3} pu at {:.3} s)",
-                        k.name(),
-                        if v.pass { "pass" } else { "FAIL" },
-                        v.worst_margin_pu,
-                        v.worst_at_s
-                    )
-                })
-                .collect();
-            table.push_str(&format!("ride-through {}: {}\n", curve.name, verdicts.join("; ")));
+        // Ride-through against every grid-code curve (params/grid_codes/*.csv).
+        let mut curves: Vec<PathBuf> = std::fs::read_dir("params/grid_codes")
+            .map(|d| {
+                d.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+                    .collect()
+            })
+            .unwrap_or_default();
+        curves.sort();
+        if on < off || scenario.name.contains("fault") || scenario.name.contains("sag") {
+            for path in &curves {
+                let curve = t2grid::metrics::RideThroughCurve::load(path).map_err(anyhow::Error::msg)?;
+                let verdicts: Vec<String> = rows
+                    .iter()
+                    .map(|(k, _, tr)| {
+                        let v = curve.check(tr, on);
+                        format!(
+                            "{} {} (worst margin {:+.3} pu at {:.3} s)",
+                            k.name(),
+                            if v.pass { "pass" } else { "FAIL" },
+                            v.worst_margin_pu,
+                            v.worst_at_s
+                        )
+                    })
+                    .collect();
+                table.push_str(&format!("ride-through {}: {}\n", curve.name, verdicts.join("; ")));
+            }
         }
+        std::fs::write(out.join("comparison.csv"), csv)?;
+        std::fs::write(out.join("comparison.json"), serde_json::to_string_pretty(&json)?)?;
+        let series = |f: fn(&t2grid::sim::TraceRow) -> f64| -> Vec<(&str, Vec<(f64, f64)>)> {
+            rows.iter().map(|(k, _, tr)| (k.name(), tr.rows.iter().map(|r| (r.t_s, f(r))).collect())).collect()
+        };
+        let mut panels = vec![
+            Panel { title: "stator voltage", y_label: "pu", series: series(|r| r.stator_voltage_pu) },
+            Panel { title: "active power to the grid", y_label: "pu", series: series(|r| r.total_p_pu) },
+            Panel { title: "stator reactive power", y_label: "pu", series: series(|r| r.stator_q_pu) },
+            Panel { title: "DC link voltage", y_label: "pu", series: series(|r| r.dc_link_pu) },
+            Panel { title: "rotor current", y_label: "pu", series: series(|r| r.rotor_current_pu) },
+        ];
+        // On a feeder (chapter 4): the substation and fault buses and the grid's power.
+        if rows.iter().all(|(_, m, _)| m.feeder.is_some()) {
+            panels.extend([
+                Panel {
+                    title: "substation bus (800) voltage",
+                    y_label: "pu",
+                    series: series(|r| r.feeder.map_or(f64::NAN, |f| f.substation_v_pu)),
+                },
+                Panel {
+                    title: "fault bus (890) voltage",
+                    y_label: "pu",
+                    series: series(|r| r.feeder.map_or(f64::NAN, |f| f.fault_bus_v_pu)),
+                },
+                Panel {
+                    title: "active power from the grid",
+                    y_label: "MW",
+                    series: series(|r| r.feeder.map_or(f64::NAN, |f| f.substation_p_mw)),
+                },
+            ]);
+        }
+        time_series(&out.join("responses.png"), &panels)?;
+        table.push_str(&format!(
+            "wrote {}/comparison.csv, comparison.json, responses.png and the traces\n",
+            out.display()
+        ));
+        let bags: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
+        if !bags.is_empty() {
+            table.push_str(&format!("bags: {}\n", bags.join(", ")));
+        }
+        Ok(table)
     }
-    std::fs::write(out.join("comparison.csv"), csv)?;
-    std::fs::write(out.join("comparison.json"), serde_json::to_string_pretty(&json)?)?;
-    let series = |f: fn(&t2grid::sim::TraceRow) -> f64| -> Vec<(&str, Vec<(f64, f64)>)> {
-        rows.iter().map(|(k, _, tr)| (k.name(), tr.rows.iter().map(|r| (r.t_s, f(r))).collect())).collect()
-    };
-    let mut panels = vec![
-        Panel { title: "stator voltage", y_label: "pu", series: series(|r| r.stator_voltage_pu) },
-        Panel { title: "active power to the grid", y_label: "pu", series: series(|r| r.total_p_pu) },
-        Panel { title: "stator reactive power", y_label: "pu", series: series(|r| r.stator_q_pu) },
-        Panel { title: "DC link voltage", y_label: "pu", series: series(|r| r.dc_link_pu) },
-        Panel { title: "rotor current", y_label: "pu", series: series(|r| r.rotor_current_pu) },
-    ];
-    // On a feeder (chapter 4): the substation and fault buses and the grid's power.
-    if rows.iter().all(|(_, m, _)| m.feeder.is_some()) {
-        panels.extend([
-            Panel {
-                title: "substation bus (800) voltage",
-                y_label: "pu",
-                series: series(|r| r.feeder.map_or(f64::NAN, |f| f.substation_v_pu)),
-            },
-            Panel {
-                title: "fault bus (890) voltage",
-                y_label: "pu",
-                series: series(|r| r.feeder.map_or(f64::NAN, |f| f.fault_bus_v_pu)),
-            },
-            Panel {
-                title: "active power from the grid",
-                y_label: "MW",
-                series: series(|r| r.feeder.map_or(f64::NAN, |f| f.substation_p_mw)),
-            },
-        ]);
-    }
-    time_series(&out.join("responses.png"), &panels)?;
-    table.push_str(&format!("wrote {}/comparison.csv, comparison.json, responses.png and the traces\n", out.display()));
-    let bags: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
-    if !bags.is_empty() {
-        table.push_str(&format!("bags: {}\n", bags.join(", ")));
-    }
-    Ok(table)
 }

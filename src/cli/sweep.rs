@@ -21,6 +21,8 @@ pub struct SweepArgs {
     /// Output directory (default out/sweep-CONFIG).
     #[arg(long)]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    jobs: super::JobsArg,
 }
 
 #[derive(Debug, Args)]
@@ -55,7 +57,8 @@ pub fn run_sweep(a: SweepArgs) -> Result<()> {
             .unwrap_or(ProgressStyle::default_bar()),
     );
     let started = std::time::Instant::now();
-    let results = sweep.run(shard, || bar.inc(1));
+    let jobs = a.jobs.pool()?;
+    let results = jobs.install(|| sweep.run(shard, || bar.inc(1)));
     bar.finish_and_clear();
     let name =
         if shard.1 == 1 { "sweep.csv".to_string() } else { format!("sweep_shard_{}_of_{}.csv", shard.0, shard.1) };

@@ -20,6 +20,8 @@ pub struct TuneArgs {
     /// Seed, instead of the config's.
     #[arg(long)]
     seed: Option<u64>,
+    #[command(flatten)]
+    jobs: super::JobsArg,
 }
 
 pub fn run_tune(a: TuneArgs) -> Result<()> {
@@ -60,9 +62,12 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         ProgressStyle::with_template("{msg} [{bar:40}] generation {pos}/{len} ({elapsed} elapsed, {eta} left)")
             .unwrap_or(ProgressStyle::default_bar()),
     );
-    let result = tune(&config, |st| {
-        bar.set_position(st.generation as u64);
-        bar.set_message(format!("best ISE {:.6}", st.best));
+    let jobs = a.jobs.pool()?;
+    let result = jobs.install(|| {
+        tune(&config, |st| {
+            bar.set_position(st.generation as u64);
+            bar.set_message(format!("best ISE {:.6}", st.best));
+        })
     })?;
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();

@@ -268,7 +268,9 @@ pub fn run_in_process(
         |inner: &mut dyn ControlLink| record_run(system, scenario, RecordingLink::new(inner, bag), stop, progress);
     match placement {
         ControllerPlacement::SameThread => run(&mut InProcess(controller)),
-        ControllerPlacement::OwnThread => with_controller_thread(controller, |link| run(link)),
+        ControllerPlacement::OwnThread | ControllerPlacement::Adaptive => {
+            with_controller_thread(controller, placement == ControllerPlacement::Adaptive, |link| run(link))
+        }
     }
 }
 

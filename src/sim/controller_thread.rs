@@ -6,20 +6,55 @@
 //!
 //! A sample period is a few microseconds of wall time, far below what a parked thread takes to
 //! wake, so both sides wait by spinning on one atomic each, yield to the scheduler after
-//! [`SPINS`] rounds (a machine with fewer free cores than threads still progresses) and sleep
-//! after [`YIELDS`] more (the other side is busy elsewhere: writing files, a long pause), so
-//! that a waiting side does not hold a core.
+//! [`SPINS`] rounds and sleep after [`YIELDS`] more (the other side is busy elsewhere: writing
+//! files, a long pause), so that a waiting side does not hold a core.
+//!
+//! That pays only while both threads have a core each. When another program takes one, every
+//! hand-over waits for the scheduler and a run on two threads is tens of times slower than on
+//! one. So the link is adaptive ([`with_controller_thread`] with `adaptive`): it times windows
+//! of [`WINDOW_SAMPLES`] samples, the controller called on the plant's thread and on its own
+//! in turn, keeps the thread only while its windows are measurably faster, and otherwise calls
+//! the controller on the plant's thread, the controller thread parked (no core used), trying
+//! the thread again after a back-off. Where the controller computes changes no number of the
+//! run: only its speed.
 
 use super::{ControlLink, SimError};
 use crate::control::{ControlError, Controller, Dq};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Mutex, PoisonError};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicU8, Ordering};
+use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::time::Instant;
 
 /// Spin rounds before a waiting side starts yielding its core.
 const SPINS: u32 = 2_000;
 /// Yields before a waiting side sleeps [`NAP`] at a time.
 const YIELDS: u32 = 2_000;
 const NAP: std::time::Duration = std::time::Duration::from_micros(50);
+
+/// Samples in one timed window of an adaptive link (0.1 s simulated at a 100 us period, about
+/// a millisecond of wall time): long enough that a clock read per window costs nothing, short
+/// enough that a window with a stalled hand-over is left soon.
+const WINDOW_SAMPLES: u32 = 1_000;
+/// The thread is kept while its windows take less than this share of the last window on the
+/// plant's thread: it must measurably help.
+const KEEP_BELOW: f64 = 0.95;
+/// Samples between two looks at the clock in a window on the controller's thread.
+const CHECK_SAMPLES: u32 = 16;
+/// A window on the controller's thread is cut short when its first samples took this many
+/// times their share of the window it must beat.
+const LOSING: f64 = 1.5;
+/// Windows on the controller's thread before the plant's thread is timed again (the load of
+/// the machine, and the plant's own cost, change during a run).
+const RECHECK_WINDOWS: u32 = 64;
+/// Windows on the plant's thread after the thread lost, doubled after each further loss up to
+/// [`MAX_BACKOFF_WINDOWS`].
+const FIRST_BACKOFF_WINDOWS: u32 = 8;
+const MAX_BACKOFF_WINDOWS: u32 = 1_024;
+
+/// What a request asks of the controller thread.
+const SAMPLE: u8 = 0;
+const INITIALIZE: u8 = 1;
+/// Let go of the controller and wait, parked, for the next request.
+const PARK: u8 = 2;
 
 /// One request and its answer at a time, f64s as bits. The request (written by the plant) and
 /// the answer (written by the controller) are on cache lines of their own, so that neither
@@ -48,8 +83,8 @@ struct Ends {
 struct Request {
     /// Number of the last request posted (written after its payload).
     posted: AtomicU64,
-    /// An initialization (its `d`, `q` the steady command) or a sample.
-    initialize: AtomicBool,
+    /// [`SAMPLE`], [`INITIALIZE`] (its `d`, `q` the steady command) or [`PARK`].
+    kind: AtomicU8,
     error_d: AtomicU64,
     error_q: AtomicU64,
     dt_s: AtomicU64,
@@ -96,30 +131,58 @@ impl Drop for Gone<'_> {
     }
 }
 
-/// The controller thread: answer each request until the plant stops.
-fn serve(mailbox: &Mailbox, controller: &mut dyn Controller) {
+type Shared<'c> = Mutex<&'c mut dyn Controller>;
+
+fn lock<'s, 'c>(shared: &'s Shared<'c>) -> MutexGuard<'s, &'c mut dyn Controller> {
+    shared.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// The controller thread: answer each request until the plant stops. It starts parked, without
+/// the controller, and holds the controller's lock from its first request to the next
+/// [`PARK`], so a sample takes no lock.
+fn serve(mailbox: &Mailbox, shared: &Shared<'_>) {
     let _gone = Gone(mailbox);
-    let (request, answer) = (&mailbox.request, &mailbox.answer);
+    let (request, answer, stop) = (&mailbox.request, &mailbox.answer, &mailbox.ends.stop);
     let mut done = 0;
-    while let Some(n) =
-        wait_for(|| Some(request.posted.load(Ordering::Acquire)).filter(|&n| n != done), &mailbox.ends.stop)
-    {
-        let f = |a: &AtomicU64| f64::from_bits(a.load(Ordering::Relaxed));
-        let input = Dq { d: f(&request.error_d), q: f(&request.error_q) };
-        let result = if request.initialize.load(Ordering::Relaxed) {
-            controller.initialize(input);
-            Ok(input)
+    let mut held = None;
+    loop {
+        let next = || Some(request.posted.load(Ordering::Acquire)).filter(|&n| n != done);
+        let n = if held.is_some() {
+            wait_for(next, stop)
         } else {
-            controller.step(input, f(&request.dt_s))
-        };
-        match result {
-            Ok(c) => {
-                answer.command_d.store(c.d.to_bits(), Ordering::Relaxed);
-                answer.command_q.store(c.q.to_bits(), Ordering::Relaxed);
+            loop {
+                if let Some(n) = next() {
+                    break Some(n);
+                }
+                if stop.load(Ordering::Acquire) {
+                    break None;
+                }
+                std::thread::park();
             }
-            Err(e) => {
-                *mailbox.failure.lock().unwrap_or_else(PoisonError::into_inner) = Some(e);
-                answer.failed.store(true, Ordering::Relaxed);
+        };
+        let Some(n) = n else { return };
+        let kind = request.kind.load(Ordering::Relaxed);
+        if kind == PARK {
+            held = None;
+        } else {
+            let controller = held.get_or_insert_with(|| lock(shared));
+            let f = |a: &AtomicU64| f64::from_bits(a.load(Ordering::Relaxed));
+            let input = Dq { d: f(&request.error_d), q: f(&request.error_q) };
+            let result = if kind == INITIALIZE {
+                controller.initialize(input);
+                Ok(input)
+            } else {
+                controller.step(input, f(&request.dt_s))
+            };
+            match result {
+                Ok(c) => {
+                    answer.command_d.store(c.d.to_bits(), Ordering::Relaxed);
+                    answer.command_q.store(c.q.to_bits(), Ordering::Relaxed);
+                }
+                Err(e) => {
+                    *mailbox.failure.lock().unwrap_or_else(PoisonError::into_inner) = Some(e);
+                    answer.failed.store(true, Ordering::Relaxed);
+                }
             }
         }
         answer.answered.store(n, Ordering::Release);
@@ -127,18 +190,132 @@ fn serve(mailbox: &Mailbox, controller: &mut dyn Controller) {
     }
 }
 
+/// Where the samples of an adaptive link go, and for how many more windows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stretch {
+    /// On the plant's thread; the last of these windows is the reference the thread must beat.
+    Local { windows_left: u32 },
+    /// On the controller's thread, while its windows beat `reference_s`.
+    Threaded { windows_left: u32, reference_s: f64 },
+}
+
+/// The adaptive link's clock and decisions ([`WINDOW_SAMPLES`] and the constants beside it).
+struct Adaptation {
+    /// `Instant::now`, or a test's clock.
+    clock: fn() -> Instant,
+    stretch: Stretch,
+    samples_in_window: u32,
+    window_started: Instant,
+    backoff_windows: u32,
+    windows_threaded: u64,
+    windows_local: u64,
+}
+
+impl Adaptation {
+    fn new(clock: fn() -> Instant) -> Self {
+        Self {
+            clock,
+            // The first window warms the caches, the second is the reference.
+            stretch: Stretch::Local { windows_left: 2 },
+            samples_in_window: 0,
+            window_started: clock(),
+            backoff_windows: FIRST_BACKOFF_WINDOWS,
+            windows_threaded: 0,
+            windows_local: 0,
+        }
+    }
+
+    /// Count a sample; at the end of a window, where the next one goes. A window on the
+    /// controller's thread is also cut short, every [`CHECK_SAMPLES`] samples, as soon as it is
+    /// clearly losing: under load one such window would cost tens of milliseconds.
+    fn tick(&mut self) -> Stretch {
+        self.samples_in_window += 1;
+        let Stretch::Threaded { windows_left, reference_s } = self.stretch else {
+            if self.samples_in_window < WINDOW_SAMPLES {
+                return self.stretch;
+            }
+            let window_s = self.restart_window();
+            self.windows_local += 1;
+            self.stretch = match self.stretch {
+                Stretch::Local { windows_left } if windows_left > 1 => {
+                    Stretch::Local { windows_left: windows_left - 1 }
+                }
+                _ => Stretch::Threaded { windows_left: RECHECK_WINDOWS, reference_s: window_s },
+            };
+            return self.stretch;
+        };
+        let n = self.samples_in_window;
+        if n < WINDOW_SAMPLES && !n.is_multiple_of(CHECK_SAMPLES) {
+            return self.stretch;
+        }
+        let share = f64::from(n) / f64::from(WINDOW_SAMPLES);
+        let elapsed_s = ((self.clock)() - self.window_started).as_secs_f64();
+        let losing = elapsed_s >= KEEP_BELOW * reference_s * if n < WINDOW_SAMPLES { LOSING * share } else { 1.0 };
+        if !losing && n < WINDOW_SAMPLES {
+            return self.stretch;
+        }
+        self.restart_window();
+        self.windows_threaded += 1;
+        self.stretch = if losing {
+            let windows_left = self.backoff_windows;
+            self.backoff_windows = (2 * self.backoff_windows).min(MAX_BACKOFF_WINDOWS);
+            Stretch::Local { windows_left }
+        } else {
+            self.backoff_windows = FIRST_BACKOFF_WINDOWS;
+            match windows_left {
+                0 | 1 => Stretch::Local { windows_left: 1 },
+                n => Stretch::Threaded { windows_left: n - 1, reference_s },
+            }
+        };
+        self.stretch
+    }
+
+    /// Start a new window; the one that ends [s].
+    fn restart_window(&mut self) -> f64 {
+        let now = (self.clock)();
+        let window_s = (now - self.window_started).as_secs_f64();
+        self.window_started = now;
+        self.samples_in_window = 0;
+        window_s
+    }
+}
+
+/// How an adaptive run shared its windows between the two places ([`ControllerThread::usage`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ThreadUsage {
+    /// Timed windows with the controller on its own thread.
+    pub windows_threaded: u64,
+    /// Timed windows with the controller on the plant's thread.
+    pub windows_local: u64,
+}
+
 /// The plant's end of a controller on its own thread (made by [`with_controller_thread`]).
-pub struct ControllerThread<'a> {
-    mailbox: &'a Mailbox,
+pub struct ControllerThread<'s, 'c> {
+    mailbox: &'s Mailbox,
+    shared: &'s Shared<'c>,
+    worker: &'s std::thread::Thread,
+    /// The controller, while the plant's thread calls it (the controller thread parked).
+    local: Option<MutexGuard<'s, &'c mut dyn Controller>>,
+    /// The controller thread is parked (or about to be): the next request wakes it.
+    parked: bool,
     posted: u64,
     /// Simulation time of the request in flight [s], for its error.
     t_s: f64,
+    adaptation: Option<Adaptation>,
 }
 
-impl ControllerThread<'_> {
-    fn post(&mut self, initialize: bool, input: Dq, dt_s: f64, t_s: f64) {
+impl ControllerThread<'_, '_> {
+    /// How the run's windows were shared, for an adaptive link; `None` for one that always
+    /// uses the thread.
+    pub fn usage(&self) -> Option<ThreadUsage> {
+        self.adaptation
+            .as_ref()
+            .map(|a| ThreadUsage { windows_threaded: a.windows_threaded, windows_local: a.windows_local })
+    }
+
+    fn post(&mut self, kind: u8, input: Dq, dt_s: f64, t_s: f64) {
         let r = &self.mailbox.request;
-        r.initialize.store(initialize, Ordering::Relaxed);
+        r.kind.store(kind, Ordering::Relaxed);
         r.error_d.store(input.d.to_bits(), Ordering::Relaxed);
         r.error_q.store(input.q.to_bits(), Ordering::Relaxed);
         r.dt_s.store(dt_s.to_bits(), Ordering::Relaxed);
@@ -163,21 +340,53 @@ impl ControllerThread<'_> {
         let f = |a: &AtomicU64| f64::from_bits(a.load(Ordering::Relaxed));
         Ok(Dq { d: f(&a.command_d), q: f(&a.command_q) })
     }
+
+    /// Take the controller onto the plant's thread (nothing is in flight).
+    fn come_home(&mut self) -> Result<(), SimError> {
+        if self.local.is_none() {
+            self.post(PARK, Dq::default(), 0.0, self.t_s);
+            self.answer()?;
+            self.parked = true;
+            self.local = Some(lock(self.shared));
+        }
+        Ok(())
+    }
+
+    /// Hand a request to the controller thread, waking it if it is parked.
+    fn post_away(&mut self, kind: u8, input: Dq, dt_s: f64, t_s: f64) {
+        self.local = None;
+        self.post(kind, input, dt_s, t_s);
+        if self.parked {
+            self.parked = false;
+            self.worker.unpark();
+        }
+    }
 }
 
-impl ControlLink for ControllerThread<'_> {
+impl ControlLink for ControllerThread<'_, '_> {
     fn initialize(&mut self, steady_command: Dq) -> Result<(), SimError> {
-        self.post(true, steady_command, 0.0, 0.0);
+        if let Some(local) = self.local.as_mut() {
+            local.initialize(steady_command);
+            return Ok(());
+        }
+        self.post_away(INITIALIZE, steady_command, 0.0, 0.0);
         self.answer().map(|_| ())
     }
 
     fn exchange(&mut self, seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Dq, SimError> {
-        self.send(seq, t_s, error, dt_s)?;
-        self.receive()
+        match self.send(seq, t_s, error, dt_s)? {
+            Some(command) => Ok(command),
+            None => self.receive(),
+        }
     }
 
     fn send(&mut self, _seq: u64, t_s: f64, error: Dq, dt_s: f64) -> Result<Option<Dq>, SimError> {
-        self.post(false, error, dt_s, t_s);
+        if let Some(Stretch::Local { .. }) = self.adaptation.as_mut().map(Adaptation::tick) {
+            self.come_home()?;
+            let local = self.local.as_mut().expect("the controller is on the plant's thread");
+            return local.step(error, dt_s).map(Some).map_err(|source| SimError::Control { time_s: t_s, source });
+        }
+        self.post_away(SAMPLE, error, dt_s, t_s);
         Ok(None)
     }
 
@@ -186,22 +395,105 @@ impl ControlLink for ControllerThread<'_> {
     }
 }
 
-/// Run `f` with `controller` on its own thread behind the link it is given; the thread ends
-/// when `f` returns. A panic of the controller is the run's error, not a hang.
+/// Run `f` with `controller` behind a link to a thread of its own; the thread ends when `f`
+/// returns. With `adaptive` the link calls the controller on the plant's thread whenever that
+/// is the faster place (the module's doc); without, every sample goes to the thread. A panic of
+/// the controller on its thread is the run's error, not a hang.
 pub fn with_controller_thread<R>(
     controller: &mut dyn Controller,
-    f: impl FnOnce(&mut ControllerThread<'_>) -> Result<R, SimError>,
+    adaptive: bool,
+    f: impl FnOnce(&mut ControllerThread<'_, '_>) -> Result<R, SimError>,
 ) -> Result<R, SimError> {
+    clocked(controller, adaptive.then_some(Instant::now as fn() -> Instant), f)
+}
+
+/// [`with_controller_thread`], adaptive by `clock` when there is one.
+fn clocked<R>(
+    controller: &mut dyn Controller,
+    clock: Option<fn() -> Instant>,
+    f: impl FnOnce(&mut ControllerThread<'_, '_>) -> Result<R, SimError>,
+) -> Result<R, SimError> {
+    let adaptive = clock.is_some();
     let mailbox = Mailbox::default();
+    let shared: Shared<'_> = Mutex::new(controller);
     std::thread::scope(|scope| {
         let worker = std::thread::Builder::new()
             .name("controller".into())
-            .spawn_scoped(scope, || serve(&mailbox, controller))
+            .spawn_scoped(scope, || serve(&mailbox, &shared))
             .map_err(|e| SimError::Link { time_s: 0.0, message: format!("starting the controller thread: {e}") })?;
-        let result = f(&mut ControllerThread { mailbox: &mailbox, posted: 0, t_s: 0.0 });
+        let mut link = ControllerThread {
+            mailbox: &mailbox,
+            shared: &shared,
+            worker: worker.thread(),
+            local: adaptive.then(|| lock(&shared)),
+            parked: true,
+            posted: 0,
+            t_s: 0.0,
+            adaptation: clock.map(Adaptation::new),
+        };
+        let result = f(&mut link);
+        drop(link);
         mailbox.ends.stop.store(true, Ordering::Release);
+        worker.thread().unpark();
         // A panic in the controller has already been reported to `f` as an error.
         let _ = worker.join();
         result
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{ControllerKind, DqController};
+    use crate::params::{ParamMap, ParamValue};
+    use std::time::Duration;
+
+    /// A clock the test moves: nanoseconds since `START`.
+    static NOW_NS: AtomicU64 = AtomicU64::new(0);
+    static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+
+    fn test_clock() -> Instant {
+        *START.get_or_init(Instant::now) + Duration::from_nanos(NOW_NS.load(Ordering::Relaxed))
+    }
+
+    fn pi() -> DqController {
+        let mut map = ParamMap::default();
+        map.set("controller_type", ParamValue::String("pi".into()));
+        map.set("kp", ParamValue::Double(1.387));
+        map.set("ti_s", ParamValue::Double(0.028));
+        DqController::from_params(map).unwrap()
+    }
+
+    #[test]
+    fn the_adaptive_link_moves_the_controller_both_ways_and_every_command_is_the_direct_one() {
+        let (mut away, mut direct) = (pi(), pi());
+        assert_eq!(away.kind(), ControllerKind::Pi);
+        let samples = 60 * WINDOW_SAMPLES as u64;
+        let usage = clocked(&mut away, Some(test_clock), |link| {
+            link.initialize(Dq { d: 0.1, q: -0.2 })?;
+            direct.initialize(Dq { d: 0.1, q: -0.2 });
+            for k in 1..=samples {
+                let local = link.local.is_some();
+                // A sample costs 1 us on the plant's thread; on the controller's, 0.5 us in
+                // the first stretches and 3 us from the 20th window on: the link must take the
+                // thread, then give it up.
+                let window = k / u64::from(WINDOW_SAMPLES);
+                let cost_ns = if local {
+                    1_000
+                } else if window < 20 {
+                    500
+                } else {
+                    3_000
+                };
+                NOW_NS.fetch_add(cost_ns, Ordering::Relaxed);
+                let error = Dq { d: (k as f64 * 1e-3).sin(), q: (k as f64 * 7e-4).cos() };
+                let got = link.exchange(k, k as f64 * 1e-4, error, 1e-4)?;
+                assert_eq!(got, direct.step(error, 1e-4).unwrap(), "sample {k}");
+            }
+            Ok(link.usage().unwrap())
+        })
+        .unwrap();
+        assert!(usage.windows_threaded >= 10, "{usage:?}");
+        assert!(usage.windows_local >= 30, "{usage:?}");
+    }
 }

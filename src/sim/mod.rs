@@ -6,14 +6,16 @@
 
 mod controller_thread;
 pub mod feeder;
+mod jobs;
 mod system;
 mod trace;
 
-pub use controller_thread::{with_controller_thread, ControllerThread};
+pub use controller_thread::{with_controller_thread, ControllerThread, ThreadUsage};
+pub use jobs::{Jobs, JobsError};
 pub use system::{AnalogChannel, Fallback, NodeSettings, PlantParams, SimConfig, System};
 pub use trace::{RunEvent, Trace, TraceRow};
 
-use crate::control::{ControlError, Controller, ControllerKind, Dq};
+use crate::control::{ControlError, Controller, Dq};
 use crate::plant::dfig_plant::DfigPlant;
 use crate::plant::{PlantError, PlantErrorKind};
 use crate::scenario::{Action, Event, Scenario};
@@ -120,25 +122,31 @@ impl ControlLink for InProcess<'_> {
     }
 }
 
-/// Where an in-process run's controller computes.
+/// Where an in-process run's controller computes. Every placement gives the same trace, bit
+/// for bit; they differ only in speed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ControllerPlacement {
     /// Called by the plant's thread between steps.
     #[default]
     SameThread,
-    /// On a thread of its own, concurrently with the plant's steps ([`ControllerThread`]):
-    /// the same trace, faster on a machine with a core to spare, when the command applies a
-    /// period or more after its sample (`command_delay_periods` >= 1, the default).
+    /// On a thread of its own for every sample, concurrently with the plant's steps
+    /// ([`ControllerThread`]), when the command applies a period or more after its sample
+    /// (`command_delay_periods` >= 1, the default). Faster with a core to spare, far slower
+    /// without one: for benchmarks and tests; runs use [`ControllerPlacement::Adaptive`].
     OwnThread,
+    /// On its own thread while that measurably beats the plant's thread, on the plant's thread
+    /// otherwise, decided as the run goes (src/sim/controller_thread.rs): never much slower
+    /// than [`ControllerPlacement::SameThread`], whatever else the machine is doing.
+    Adaptive,
 }
 
 impl ControllerPlacement {
-    /// The controller's own thread for a fuzzy controller when this machine has two cores or
-    /// more; a PI costs less than handing its samples over (benches/plant.rs, medians of
-    /// session 14's two runs: 157.4x on the plant's thread, 153.7x and 156.5x on its own).
-    pub fn for_controller(kind: ControllerKind) -> Self {
-        match (kind, std::thread::available_parallelism()) {
-            (ControllerKind::T1Flc | ControllerKind::It2Flc, Ok(n)) if n.get() >= 2 => Self::OwnThread,
+    /// The placement for one of `concurrent_runs` runs going on at once in this process: the
+    /// adaptive thread when the machine has a core beyond one per run, the plant's thread
+    /// otherwise (a second thread per run would take a core another run of the job needs).
+    pub fn for_run(concurrent_runs: usize) -> Self {
+        match std::thread::available_parallelism() {
+            Ok(n) if n.get() > concurrent_runs.max(1) => Self::Adaptive,
             _ => Self::SameThread,
         }
     }
@@ -165,8 +173,9 @@ pub fn run_placed(
 ) -> Result<Trace, SimError> {
     match placement {
         ControllerPlacement::SameThread => run_with(system, scenario, &mut InProcess(controller), progress),
-        ControllerPlacement::OwnThread => {
-            with_controller_thread(controller, |link| run_with(system, scenario, link, progress))
+        ControllerPlacement::OwnThread | ControllerPlacement::Adaptive => {
+            let adaptive = placement == ControllerPlacement::Adaptive;
+            with_controller_thread(controller, adaptive, |link| run_with(system, scenario, link, progress))
         }
     }
 }
