@@ -195,14 +195,17 @@ fn serve(mailbox: &Mailbox, shared: &Shared<'_>) {
 enum Stretch {
     /// On the plant's thread; the last of these windows is the reference the thread must beat.
     Local { windows_left: u32 },
-    /// On the controller's thread, while its windows beat `reference_s`.
-    Threaded { windows_left: u32, reference_s: f64 },
+    /// On the controller's thread, while its windows beat `reference_s`; `awake` once the
+    /// parked thread has answered its first samples.
+    Threaded { windows_left: u32, reference_s: f64, awake: bool },
 }
 
 /// The adaptive link's clock and decisions ([`WINDOW_SAMPLES`] and the constants beside it).
 struct Adaptation {
     /// `Instant::now`, or a test's clock.
     clock: fn() -> Instant,
+    /// [`free_core`], or a test's answer.
+    free_core: fn() -> bool,
     stretch: Stretch,
     samples_in_window: u32,
     window_started: Instant,
@@ -212,9 +215,10 @@ struct Adaptation {
 }
 
 impl Adaptation {
-    fn new(clock: fn() -> Instant) -> Self {
+    fn new((clock, free_core): (fn() -> Instant, fn() -> bool)) -> Self {
         Self {
             clock,
+            free_core,
             // The first window warms the caches, the second is the reference.
             stretch: Stretch::Local { windows_left: 2 },
             samples_in_window: 0,
@@ -230,44 +234,62 @@ impl Adaptation {
     /// clearly losing: under load one such window would cost tens of milliseconds.
     fn tick(&mut self) -> Stretch {
         self.samples_in_window += 1;
-        let Stretch::Threaded { windows_left, reference_s } = self.stretch else {
-            if self.samples_in_window < WINDOW_SAMPLES {
-                return self.stretch;
-            }
-            let window_s = self.restart_window();
-            self.windows_local += 1;
-            self.stretch = match self.stretch {
-                Stretch::Local { windows_left } if windows_left > 1 => {
-                    Stretch::Local { windows_left: windows_left - 1 }
-                }
-                _ => Stretch::Threaded { windows_left: RECHECK_WINDOWS, reference_s: window_s },
-            };
-            return self.stretch;
-        };
         let n = self.samples_in_window;
-        if n < WINDOW_SAMPLES && !n.is_multiple_of(CHECK_SAMPLES) {
-            return self.stretch;
-        }
-        let share = f64::from(n) / f64::from(WINDOW_SAMPLES);
-        let elapsed_s = ((self.clock)() - self.window_started).as_secs_f64();
-        let losing = elapsed_s >= KEEP_BELOW * reference_s * if n < WINDOW_SAMPLES { LOSING * share } else { 1.0 };
-        if !losing && n < WINDOW_SAMPLES {
-            return self.stretch;
-        }
-        self.restart_window();
-        self.windows_threaded += 1;
-        self.stretch = if losing {
-            let windows_left = self.backoff_windows;
-            self.backoff_windows = (2 * self.backoff_windows).min(MAX_BACKOFF_WINDOWS);
-            Stretch::Local { windows_left }
-        } else {
-            self.backoff_windows = FIRST_BACKOFF_WINDOWS;
-            match windows_left {
-                0 | 1 => Stretch::Local { windows_left: 1 },
-                n => Stretch::Threaded { windows_left: n - 1, reference_s },
+        match self.stretch {
+            Stretch::Local { windows_left } => {
+                if n < WINDOW_SAMPLES {
+                    return self.stretch;
+                }
+                let window_s = self.restart_window();
+                self.windows_local += 1;
+                self.stretch = if windows_left > 1 {
+                    Stretch::Local { windows_left: windows_left - 1 }
+                } else if (self.free_core)() {
+                    Stretch::Threaded { windows_left: RECHECK_WINDOWS, reference_s: window_s, awake: false }
+                } else {
+                    // No core for the thread: as good as lost, and nothing spent finding out.
+                    self.lost()
+                };
             }
-        };
+            Stretch::Threaded { awake: false, windows_left, reference_s } => {
+                // The first samples wake the parked thread: they are not timed.
+                if n == CHECK_SAMPLES {
+                    self.restart_window();
+                    self.stretch = Stretch::Threaded { windows_left, reference_s, awake: true };
+                }
+            }
+            Stretch::Threaded { awake: true, windows_left, reference_s } => {
+                if n < WINDOW_SAMPLES && !n.is_multiple_of(CHECK_SAMPLES) {
+                    return self.stretch;
+                }
+                let share = f64::from(n) / f64::from(WINDOW_SAMPLES);
+                let elapsed_s = ((self.clock)() - self.window_started).as_secs_f64();
+                let budget_s = KEEP_BELOW * reference_s * if n < WINDOW_SAMPLES { LOSING * share } else { 1.0 };
+                let losing = elapsed_s >= budget_s;
+                if !losing && n < WINDOW_SAMPLES {
+                    return self.stretch;
+                }
+                self.restart_window();
+                self.windows_threaded += 1;
+                self.stretch = if losing {
+                    self.lost()
+                } else {
+                    self.backoff_windows = FIRST_BACKOFF_WINDOWS;
+                    match windows_left {
+                        0 | 1 => Stretch::Local { windows_left: 1 },
+                        n => Stretch::Threaded { windows_left: n - 1, reference_s, awake: true },
+                    }
+                };
+            }
+        }
         self.stretch
+    }
+
+    /// Back to the plant's thread for the back-off, which doubles for the next time.
+    fn lost(&mut self) -> Stretch {
+        let windows_left = self.backoff_windows;
+        self.backoff_windows = (2 * self.backoff_windows).min(MAX_BACKOFF_WINDOWS);
+        Stretch::Local { windows_left }
     }
 
     /// Start a new window; the one that ends [s].
@@ -404,13 +426,23 @@ pub fn with_controller_thread<R>(
     adaptive: bool,
     f: impl FnOnce(&mut ControllerThread<'_, '_>) -> Result<R, SimError>,
 ) -> Result<R, SimError> {
-    clocked(controller, adaptive.then_some(Instant::now as fn() -> Instant), f)
+    clocked(controller, adaptive.then_some((Instant::now as fn() -> Instant, free_core as fn() -> bool)), f)
 }
 
-/// [`with_controller_thread`], adaptive by `clock` when there is one.
+/// True when fewer tasks are runnable on this machine than it has cores (Linux's /proc/stat
+/// `procs_running`, which counts the plant's own thread): a controller thread would find a core
+/// of its own. Where that cannot be read, true: the timed windows decide alone.
+fn free_core() -> bool {
+    let Ok(stat) = std::fs::read_to_string("/proc/stat") else { return true };
+    let running = stat.lines().find_map(|l| l.strip_prefix("procs_running ")?.trim().parse::<usize>().ok());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    running.is_none_or(|r| r < cores)
+}
+
+/// [`with_controller_thread`], adaptive by a clock and a free-core test when it has them.
 fn clocked<R>(
     controller: &mut dyn Controller,
-    clock: Option<fn() -> Instant>,
+    clock: Option<(fn() -> Instant, fn() -> bool)>,
     f: impl FnOnce(&mut ControllerThread<'_, '_>) -> Result<R, SimError>,
 ) -> Result<R, SimError> {
     let adaptive = clock.is_some();
@@ -469,7 +501,7 @@ mod tests {
         let (mut away, mut direct) = (pi(), pi());
         assert_eq!(away.kind(), ControllerKind::Pi);
         let samples = 60 * WINDOW_SAMPLES as u64;
-        let usage = clocked(&mut away, Some(test_clock), |link| {
+        let usage = clocked(&mut away, Some((test_clock, || true)), |link| {
             link.initialize(Dq { d: 0.1, q: -0.2 })?;
             direct.initialize(Dq { d: 0.1, q: -0.2 });
             for k in 1..=samples {
