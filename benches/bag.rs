@@ -1,4 +1,4 @@
-//! Recording cost (issue 5 target: recording every t2grid topic at the default telemetry rate
+//! Recording cost (target: recording every t2grid topic at the default telemetry rate
 //! costs under 10 % of the run's wall time) and bag size per simulated second. Runs each
 //! chapter-3 scenario in process with the type-2 controller, without a bag and into a bag,
 //! alternating, and prints the best wall time of each over seven rounds (the least disturbed by

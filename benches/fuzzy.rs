@@ -1,4 +1,4 @@
-//! Fuzzy-core benchmarks (targets from issue 2: 7x7 IT2 Gaussian FLC with center-of-sets type
+//! Fuzzy-core benchmarks (targets: 7x7 IT2 Gaussian FLC with center-of-sets type
 //! reduction under 0.5 us, the 3x3 under 0.2 us, a 101-point centroid under 5 us; the thesis's
 //! DS1104 had a 50 us sample).
 //!

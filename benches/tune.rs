@@ -1,5 +1,5 @@
-//! The thesis-sized genetic algorithm (issue 7 target: 2000 fitness evaluations on the full
-//! nonlinear chapter-3 fault window in under 5 minutes on a 2-core machine): params/tune/
+//! The thesis-sized genetic algorithm (target: 2000 fitness evaluations on the full nonlinear
+//! chapter-3 fault window in under 5 minutes on a 2-core machine): params/tune/
 //! ch3_it2_fault.yaml as it is (population 20, 100 generations: 2020 evaluations), and the
 //! same GA on the linearized model (ch3_it2_linear.yaml). Prints wall times and ISE.
 //!

@@ -131,10 +131,10 @@ pub fn participant(domain_id: u16, localhost: bool) -> Result<DomainParticipant,
 /// rustdds resends them when the peer asks. Fast DDS (rclpy) acknowledges those resent samples
 /// but, in about 1 run in 5 of `t2grid run` started beside a running rclpy on a 2-core VM, never
 /// matches the endpoints they describe: topics that never arrive, services never available
-/// (session 12, loopback captures). With this wait the participant's SPDP reaches the peers
-/// first and every endpoint is announced to a peer that knows it. Measured: 6 of 30 probe runs
-/// lost an endpoint without a wait, 0 of 30 with 400 ms; the rclpy live-run test then passed 8 of
-/// 8 with this 500 ms (it had failed 3 of 7 runs that session).
+/// (seen in loopback captures). With this wait the participant's SPDP reaches the peers first
+/// and every endpoint is announced to a peer that knows it. Measured: 6 of 30 probe runs lost
+/// an endpoint without a wait, 0 of 30 with 400 ms; the rclpy live-run test then passed 8 of 8
+/// runs with this 500 ms, against 4 of 7 without.
 pub const ANNOUNCE_BEFORE_ENDPOINTS: std::time::Duration = std::time::Duration::from_millis(500);
 
 /// A ROS 2 context on `domain_id` (see [`participant`]), made [`ANNOUNCE_BEFORE_ENDPOINTS`] after

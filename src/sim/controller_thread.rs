@@ -39,9 +39,6 @@ const WINDOW_SAMPLES: u32 = 1_000;
 const KEEP_BELOW: f64 = 0.95;
 /// Samples between two looks at the clock in a window on the controller's thread.
 const CHECK_SAMPLES: u32 = 16;
-/// A window on the controller's thread is cut short when its first samples took this many
-/// times their share of the window it must beat.
-const LOSING: f64 = 1.5;
 /// Windows on the controller's thread before the plant's thread is timed again (the load of
 /// the machine, and the plant's own cost, change during a run).
 const RECHECK_WINDOWS: u32 = 64;
@@ -230,8 +227,9 @@ impl Adaptation {
     }
 
     /// Count a sample; at the end of a window, where the next one goes. A window on the
-    /// controller's thread is also cut short, every [`CHECK_SAMPLES`] samples, as soon as it is
-    /// clearly losing: under load one such window would cost tens of milliseconds.
+    /// controller's thread is also cut short as soon as it has taken longer than the whole window
+    /// it must beat (looked at every [`CHECK_SAMPLES`] samples): under load one such window
+    /// would cost tens of milliseconds, this way it costs at most about one window.
     fn tick(&mut self) -> Stretch {
         self.samples_in_window += 1;
         let n = self.samples_in_window;
@@ -262,10 +260,8 @@ impl Adaptation {
                 if n < WINDOW_SAMPLES && !n.is_multiple_of(CHECK_SAMPLES) {
                     return self.stretch;
                 }
-                let share = f64::from(n) / f64::from(WINDOW_SAMPLES);
                 let elapsed_s = ((self.clock)() - self.window_started).as_secs_f64();
-                let budget_s = KEEP_BELOW * reference_s * if n < WINDOW_SAMPLES { LOSING * share } else { 1.0 };
-                let losing = elapsed_s >= budget_s;
+                let losing = elapsed_s >= KEEP_BELOW * reference_s;
                 if !losing && n < WINDOW_SAMPLES {
                     return self.stretch;
                 }

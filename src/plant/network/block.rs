@@ -26,7 +26,7 @@
 //! is three broadcasts and three column loads, and the loads of Zen 1's 128-bit units are the
 //! limit. An order by nested dissection (each part's centre after its parts) halved the depth,
 //! 16 -> 9, but added 30 products of fill and was 13 % slower; indexing without bounds checks
-//! changed nothing in time (session 10).
+//! changed nothing in time.
 
 use super::lu::{DenseInverse, LinearSolver};
 use crate::plant::lanes::{cols, mul, sub, Cols, Lanes};
