@@ -82,16 +82,22 @@ fn check(chapter: &str) {
     if std::env::var_os("T2GRID_WRITE_REFERENCE_TRACES").is_some() {
         let mut all: Vec<String> =
             text.lines().filter(|l| !l.starts_with(chapter) && !l.is_empty()).map(String::from).collect();
-        all.extend(ours);
+        all.extend(ours.iter().cloned());
         all.sort();
         std::fs::write(REFERENCE, all.join("\n") + "\n").unwrap();
         return;
     }
+    let mut ours = ours;
+    ours.sort();
     let reference: Vec<&str> = text.lines().filter(|l| l.starts_with(chapter)).collect();
+    let moved: Vec<String> = reference
+        .iter()
+        .zip(&ours)
+        .filter(|(want, got)| *want != got)
+        .map(|(want, got)| format!("  {REFERENCE}: {want}\n  now: {got}"))
+        .collect();
     assert_eq!(reference.len(), ours.len(), "{chapter}: runs in {REFERENCE} and now");
-    for (want, got) in reference.iter().zip(&ours) {
-        assert_eq!(*want, got, "{chapter}: a trace moved");
-    }
+    assert!(moved.is_empty(), "{chapter}: traces moved:\n{}", moved.join("\n"));
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! Metrics of a run (DESIGN.md §9) and the comparison table of THESIS.md Table 3.4.
 //!
-//! Definitions (also in the README):
+//! Definitions (also in docs/cli.md, "Metrics"):
 //! - *voltage during the fault*: mean stator voltage magnitude from 10 ms after the fault to its
 //!   clearing;
 //! - *DC link peak*: largest DC voltage from the disturbance to the end [pu];

@@ -49,7 +49,7 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     scenario.write_text(SCENARIO.format(duration=16.0))
     out = tmp_path / "run"
     # A 1 kHz control loop: at the default 10 kHz a realtime loop over DDS on two cores, with
-    # rclpy echoing every topic beside it, holds stale commands too often (README: performance).
+    # rclpy echoing every topic beside it, holds stale commands too often (docs/performance.md).
     # Telemetry at 250 Hz and the control loop's echo ended once seen: a Python executor taking
     # every 1 kHz topic needs a core of its own, which two cores cannot spare beside the loop.
     run = t2grid("run", scenario, "--controller", "it2", "--realtime", "-p", "control_period_s:=1e-3",
@@ -68,7 +68,7 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     wait_for(graph_ready, 30, "the t2grid nodes in the ROS graph")
     topics = dict(node.get_topic_names_and_types())
     # ros2-client's spinner also reads /clock as builtin_interfaces/Time (its sim-time source), so
-    # the graph lists that type beside ours (README: known issues).
+    # the graph lists that type beside ours (docs/ros2.md, known issue).
     assert "rosgraph_msgs/msg/Clock" in topics["/clock"]
     assert topics["/dfig/rsc/error"] == ["t2grid_msgs/msg/ErrorSignals"]
     assert topics["/dfig/rsc/command"] == ["t2grid_msgs/msg/VoltageCommand"]
@@ -90,7 +90,7 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
 
     # Every topic arrives with sensible values.
     wait_for(lambda: len(state.msgs) > 50 and len(clock.msgs) > 50 and breakers.last, 10, "telemetry")
-    # The start-up transient of the plant (README: the plant) has settled by t = 1.5 s.
+    # The start-up transient of the plant (docs/models/plant.md) has settled by t = 1.5 s.
     wait_for(lambda: clock.last.clock.sec + clock.last.clock.nanosec * 1e-9 > 1.5, 10, "t = 1.5 s")
     stamps = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clock.msgs[-50:]]
     assert all(b > a for a, b in zip(stamps, stamps[1:])), "/clock must advance"
