@@ -212,7 +212,7 @@ struct Adaptation {
 }
 
 impl Adaptation {
-    fn new((clock, free_core): (fn() -> Instant, fn() -> bool)) -> Self {
+    fn new(Senses { clock, free_core }: Senses) -> Self {
         Self {
             clock,
             free_core,
@@ -422,7 +422,7 @@ pub fn with_controller_thread<R>(
     adaptive: bool,
     f: impl FnOnce(&mut ControllerThread<'_, '_>) -> Result<R, SimError>,
 ) -> Result<R, SimError> {
-    clocked(controller, adaptive.then_some((Instant::now as fn() -> Instant, free_core as fn() -> bool)), f)
+    clocked(controller, adaptive.then_some(Senses { clock: Instant::now, free_core }), f)
 }
 
 /// True when fewer tasks are runnable on this machine than it has cores (Linux's /proc/stat
@@ -435,13 +435,20 @@ fn free_core() -> bool {
     running.is_none_or(|r| r < cores)
 }
 
-/// [`with_controller_thread`], adaptive by a clock and a free-core test when it has them.
+/// What an adaptive link reads of the world: the time, and whether a core is free.
+#[derive(Clone, Copy)]
+struct Senses {
+    clock: fn() -> Instant,
+    free_core: fn() -> bool,
+}
+
+/// [`with_controller_thread`], adaptive when it has `senses`.
 fn clocked<R>(
     controller: &mut dyn Controller,
-    clock: Option<(fn() -> Instant, fn() -> bool)>,
+    senses: Option<Senses>,
     f: impl FnOnce(&mut ControllerThread<'_, '_>) -> Result<R, SimError>,
 ) -> Result<R, SimError> {
-    let adaptive = clock.is_some();
+    let adaptive = senses.is_some();
     let mailbox = Mailbox::default();
     let shared: Shared<'_> = Mutex::new(controller);
     std::thread::scope(|scope| {
@@ -457,7 +464,7 @@ fn clocked<R>(
             parked: true,
             posted: 0,
             t_s: 0.0,
-            adaptation: clock.map(Adaptation::new),
+            adaptation: senses.map(Adaptation::new),
         };
         let result = f(&mut link);
         drop(link);
@@ -497,7 +504,7 @@ mod tests {
         let (mut away, mut direct) = (pi(), pi());
         assert_eq!(away.kind(), ControllerKind::Pi);
         let samples = 60 * WINDOW_SAMPLES as u64;
-        let usage = clocked(&mut away, Some((test_clock, || true)), |link| {
+        let usage = clocked(&mut away, Some(Senses { clock: test_clock, free_core: || true }), |link| {
             link.initialize(Dq { d: 0.1, q: -0.2 })?;
             direct.initialize(Dq { d: 0.1, q: -0.2 });
             for k in 1..=samples {
