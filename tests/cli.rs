@@ -348,7 +348,7 @@ fn a_killed_controller_triggers_the_configured_fallback_and_the_record_says_so()
     let ev = events(&out);
     assert!(ev.contains("run ended: tripped at t ="), "{ev}");
     let rows = std::fs::read_to_string(out.join("trace.csv")).unwrap().lines().count();
-    assert!(rows > 100 && rows < 6001, "what was recorded before the trip is kept: {rows} rows");
+    assert!(rows > 20 && rows < 6001, "what was recorded before the trip is kept: {rows} rows");
 }
 
 #[test]

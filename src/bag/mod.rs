@@ -11,6 +11,7 @@ mod cdr_serializer;
 mod mcap_file;
 pub mod metadata;
 pub mod reader;
+pub mod scan;
 pub mod schemas;
 mod writer;
 
@@ -74,14 +75,16 @@ pub enum BagError {
     /// The bag was closed already (a second close of a shared bag).
     #[error("the bag was closed already")]
     Closed,
+    /// The MCAP file failed a check, or is not one t2grid reads.
+    #[error(transparent)]
+    Scan(#[from] scan::ScanError),
+    /// `bag recover` would overwrite a backup of an earlier recovery.
+    #[error("{0} exists already: an earlier recovery's backup is never overwritten (move it away first)")]
+    BackupExists(PathBuf),
 }
 
 impl BagError {
     pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
         Self::Io { path: path.to_path_buf(), source }
-    }
-
-    pub(crate) fn mcap(path: &Path, e: mcap::McapError) -> Self {
-        Self::Mcap { path: path.to_path_buf(), message: e.to_string() }
     }
 }

@@ -1,22 +1,24 @@
-//! `t2grid bag info | export | recover`: bags read back (src/bag/reader.rs).
+//! `t2grid bag info | export | replay | recover`: bags read back (src/bag/reader.rs), every CRC
+//! verified.
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use t2grid::bag::scan::Mode;
 use t2grid::bag::{cdr, reader};
 
 #[derive(Debug, Subcommand)]
 pub enum BagCommand {
-    /// Topics, types, counts and duration of a bag (like `ros2 bag info`).
-    Info(DirArg),
+    /// Topics, types, counts and duration of a bag (like `ros2 bag info`); every CRC is checked.
+    Info(InfoArgs),
     /// One CSV per topic, fields flattened (`header.stamp.sec`, `names.0` ...).
     Export(ExportArgs),
     /// Republish a bag on its topics with the recorded spacing (over DDS, on ROS_DOMAIN_ID).
     Replay(ReplayArgs),
-    /// Rebuild a bag whose recorder was killed: summary, indexes and metadata.yaml, from what
-    /// its MCAP holds up to the last complete chunk.
+    /// Rebuild a bag whose recorder was killed, or whose file is damaged, from its intact
+    /// chunks: summary, indexes and metadata.yaml; the original is kept beside it (.orig).
     Recover(DirArg),
 }
 
@@ -24,6 +26,37 @@ pub enum BagCommand {
 pub struct DirArg {
     /// The bag directory.
     dir: PathBuf,
+}
+
+/// Read past damaged chunks instead of stopping at the first, saying what was skipped.
+#[derive(Debug, Args)]
+pub struct Damaged {
+    /// Skip damaged chunks (CRC or structure) and read on from the next intact one; what was
+    /// skipped is printed. By default a damaged chunk stops the command.
+    #[arg(long)]
+    skip_damaged: bool,
+}
+
+impl Damaged {
+    fn read(&self, dir: &Path) -> Result<reader::Contents> {
+        let mode = if self.skip_damaged { Mode::SkipDamaged } else { Mode::Strict };
+        let c = reader::read_with(dir, mode).with_context(|| format!("reading {}", dir.display()))?;
+        for d in &c.damage {
+            eprintln!("t2grid: warning: skipped damaged data: {d}");
+        }
+        Ok(c)
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The bag directory.
+    dir: PathBuf,
+    /// Also say what was verified (chunk, data-section and summary CRCs), as a doctor would.
+    #[arg(long)]
+    check: bool,
+    #[command(flatten)]
+    damaged: Damaged,
 }
 
 #[derive(Debug, Args)]
@@ -42,6 +75,8 @@ pub struct ReplayArgs {
     /// Seconds to wait for subscribers to discover the replay before the first message.
     #[arg(long, default_value_t = 1.5)]
     discovery_s: f64,
+    #[command(flatten)]
+    damaged: Damaged,
 }
 
 #[derive(Debug, Args)]
@@ -51,16 +86,23 @@ pub struct ExportArgs {
     /// Directory for the CSV files (created).
     #[arg(long)]
     csv: PathBuf,
+    #[command(flatten)]
+    damaged: Damaged,
 }
 
 pub fn run(c: BagCommand) -> Result<()> {
     match c {
-        BagCommand::Info(a) => info(&a.dir),
-        BagCommand::Export(a) => export(&a.dir, &a.csv),
+        BagCommand::Info(a) => info(&a),
+        BagCommand::Export(a) => export(&a.dir, &a.csv, &a.damaged),
         BagCommand::Replay(a) => {
-            anyhow::ensure!(a.rate.is_finite() && a.rate > 0.0, "--rate {}: expected a positive factor", a.rate);
-            anyhow::ensure!(a.discovery_s >= 0.0, "--discovery-s {}: expected seconds >= 0", a.discovery_s);
-            let contents = reader::read(&a.dir).with_context(|| format!("reading {}", a.dir.display()))?;
+            let (lo, hi) = t2grid::ros::replay::RATE_RANGE;
+            anyhow::ensure!((lo..=hi).contains(&a.rate), "--rate {}: expected a speed factor in [{lo}, {hi}]", a.rate);
+            anyhow::ensure!(
+                (0.0..=MAX_DISCOVERY_S).contains(&a.discovery_s),
+                "--discovery-s {}: expected seconds in [0, {MAX_DISCOVERY_S}]",
+                a.discovery_s
+            );
+            let contents = a.damaged.read(&a.dir)?;
             for t in &a.topics {
                 anyhow::ensure!(
                     contents.topics.iter().any(|(x, _)| x == t),
@@ -83,15 +125,21 @@ pub fn run(c: BagCommand) -> Result<()> {
             Ok(())
         }
         BagCommand::Recover(a) => {
-            let r = reader::recover(&a.dir).with_context(|| format!("recovering {}", a.dir.display()))?;
-            match &r.truncated {
-                Some(why) => println!("{}: the recording ended early ({why})", a.dir.display()),
-                None => println!("{}: the MCAP file was whole", a.dir.display()),
+            let Some(r) = reader::recover(&a.dir).with_context(|| format!("recovering {}", a.dir.display()))? else {
+                println!("{}: the bag is whole and every CRC holds; nothing to recover", a.dir.display());
+                return Ok(());
+            };
+            if let Some(why) = &r.truncated {
+                println!("{}: the recording ended early: {why}", a.dir.display());
+            }
+            for d in &r.damage {
+                println!("{}: left out, damaged: {d}", a.dir.display());
             }
             println!(
-                "rebuilt with {} messages on {} topics; metadata.yaml rewritten",
+                "rebuilt with {} messages on {} topics; metadata.yaml rewritten; the original kept as {}",
                 r.messages,
-                r.metadata.topics.len()
+                r.metadata.topics.len(),
+                r.original.display()
             );
             Ok(())
         }
@@ -102,8 +150,12 @@ fn seconds(ns: u64) -> String {
     format!("{:.6} s", ns as f64 * 1e-9)
 }
 
-fn info(dir: &Path) -> Result<()> {
-    let c = reader::read(dir).with_context(|| format!("reading {}", dir.display()))?;
+/// The longest wait for a replay's subscribers [s].
+const MAX_DISCOVERY_S: f64 = 600.0;
+
+fn info(a: &InfoArgs) -> Result<()> {
+    let dir = a.dir.as_path();
+    let c = a.damaged.read(dir)?;
     let size = std::fs::metadata(&c.file).map(|m| m.len()).unwrap_or(0);
     let (start, end) = c.messages.iter().fold((u64::MAX, 0), |(a, b), m| (a.min(m.log_time_ns), b.max(m.log_time_ns)));
     let start = if c.messages.is_empty() { 0 } else { start };
@@ -128,11 +180,29 @@ fn info(dir: &Path) -> Result<()> {
     if let Some(why) = &c.truncated {
         println!("Warning: the bag is not closed ({why}); `t2grid bag recover {}` rebuilds it", dir.display());
     }
+    if a.check {
+        let (data, summary) = c.crcs_verified;
+        let said = |checked: bool| if checked { "verified" } else { "not set by the writer" };
+        println!(
+            "Check:             {} intact chunks, every chunk CRC verified; data section CRC {}; summary CRC {}",
+            c.chunks.len(),
+            said(data),
+            said(summary)
+        );
+        if !c.damage.is_empty() {
+            println!("                   {} damaged parts skipped (above)", c.damage.len());
+            anyhow::bail!(
+                "{}: damaged; `t2grid bag recover {}` rebuilds it from its intact chunks",
+                dir.display(),
+                dir.display()
+            );
+        }
+    }
     Ok(())
 }
 
-fn export(dir: &Path, out: &Path) -> Result<()> {
-    let c = reader::read(dir).with_context(|| format!("reading {}", dir.display()))?;
+fn export(dir: &Path, out: &Path, damaged: &Damaged) -> Result<()> {
+    let c = damaged.read(dir)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     for (topic, ty) in &c.topics {
         let mut rows = Vec::new();

@@ -22,6 +22,9 @@ const STALL: Duration = Duration::from_secs(10);
 /// Why a replay stopped.
 #[derive(Debug, Error)]
 pub enum ReplayError {
+    /// The rate is not one a replay can follow.
+    #[error("rate {0}: expected a speed factor in [{min}, {max}]", min = RATE_RANGE.0, max = RATE_RANGE.1)]
+    Rate(f64),
     /// A publisher, topic or writer could not be created.
     #[error("cannot set up the replay's {what} on domain {domain_id}: {message}")]
     Setup {
@@ -119,6 +122,9 @@ fn dds_names(topic: &str, type_name: &str) -> (String, String) {
     (format!("rt{topic}"), format!("{pkg}::msg::dds_::{ty}_"))
 }
 
+/// The speed factors a replay takes: from a thousandth of the recorded pace to a million times it.
+pub const RATE_RANGE: (f64, f64) = (1e-3, 1e6);
+
 /// Republish `contents` (only `topics`, if given) on `ctx`, `rate` times as fast as recorded;
 /// with `clock`, publish `/clock` at every new log time instead of the recorded one. Waits
 /// `discovery` first so that subscribers can match.
@@ -131,6 +137,9 @@ pub fn replay(
     discovery: Duration,
     stop: &AtomicBool,
 ) -> Result<ReplayStats, ReplayError> {
+    if !(RATE_RANGE.0..=RATE_RANGE.1).contains(&rate) {
+        return Err(ReplayError::Rate(rate));
+    }
     let setup = |what: String, e: &dyn std::fmt::Debug| ReplayError::Setup {
         domain_id: ctx.domain_id(),
         what,

@@ -3,6 +3,7 @@ text inside the bag), mcap + mcap-ros2-support, pymcap-cli's `doctor`; the value
 in-process trace; the /recorder's DDS bag against the in-process one; a SIGKILLed recording read
 as it is and made whole by `t2grid bag recover`."""
 
+import io
 import os
 import signal
 import subprocess
@@ -13,7 +14,7 @@ import pytest
 from conftest import ROOT, T2GRID, read_csv, wait_for
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
-from mcap.records import Message
+from mcap.records import Chunk, Message
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
@@ -244,3 +245,39 @@ def test_grid_buses_of_the_feeder_run_decode_with_rosbags(tmp_path):
     assert abs(v["800.a"] - 1.05) < 2e-3 and abs(a["800.a"]) < 1e-6
     during = [f for f in frames if 0.53 < f[0] < 0.58]
     assert during and all(f[1]["890.a"] < 0.05 and abs(f[1]["800.a"] - 1.05) < 0.01 for f in during)
+
+
+def test_a_damaged_chunk_is_refused_like_the_mcap_reader_and_recover_keeps_the_rest(sim_bags, tmp_path):
+    import shutil
+
+    source, _ = sim_bags["ch3_wind_step"]
+    bag = tmp_path / "damaged"
+    shutil.copytree(source, bag)
+    with open(mcap_of(bag), "rb") as f:
+        summary = make_reader(f).get_summary()
+    chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    assert len(chunks) >= 5
+    damaged = chunks[2]
+    data = bytearray(mcap_of(bag).read_bytes())
+    data[damaged.chunk_start_offset + 2000] ^= 0x20  # a payload byte inside chunk 2
+    mcap_of(bag).write_bytes(bytes(data))
+
+    def mcap_reader_count(validate):
+        with open(mcap_of(bag), "rb") as f:
+            return sum(1 for _ in make_reader(f, validate_crcs=validate).iter_messages())
+
+    with pytest.raises(Exception):
+        mcap_reader_count(True)
+    for command in (["info"], ["export", "--csv", tmp_path / "csv"]):
+        p = subprocess.run([str(T2GRID), "bag", command[0], bag, *command[1:]], capture_output=True, text=True)
+        assert p.returncode == 2 and "chunk 2 at byte" in p.stderr, p.stderr
+    out = t2grid_run("bag", "recover", bag)
+    assert "left out, damaged: chunk 2" in out, out
+    # The messages of chunk 2, counted in the undamaged source by the mcap reader's own parser.
+    with open(mcap_of(source), "rb") as f:
+        chunk_records = [r for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)]
+    in_chunk_2 = sum(isinstance(r, Message) for r in StreamReader(io.BytesIO(chunk_records[2].data), skip_magic=True).records)
+    kept = mcap_reader_count(True)
+    assert kept == summary.statistics.message_count - in_chunk_2 > 0
+    assert f"rebuilt with {kept} messages" in out, out
+    assert (bag / "bag_0.mcap.orig").read_bytes() == bytes(data), "the original is kept"
