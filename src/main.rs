@@ -2,8 +2,8 @@
 //! report errors with their chain of causes.
 //!
 //! Exit codes: 0 success, 1 a run that started and then failed (diverged, tripped, lost its
-//! link; what was recorded is written), 2 any other error (bad input ...); the message names
-//! what was wrong.
+//! link; what was recorded is written), 2 any other error (bad input ...), 130 stopped by
+//! Ctrl-C or SIGTERM (what was recorded is written); the message names what was wrong.
 
 mod cli;
 
@@ -21,6 +21,9 @@ fn main() -> ExitCode {
                 }
             }
             eprintln!("t2grid: error: {e:#}");
+            if e.chain().any(|c| c.is::<cli::Interrupted>()) {
+                return ExitCode::from(130);
+            }
             let run_failed =
                 e.chain().any(|c| c.downcast_ref::<t2grid::sim::SimError>().is_some_and(|s| !s.is_bad_input()));
             ExitCode::from(if run_failed { 1 } else { 2 })

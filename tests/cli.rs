@@ -367,7 +367,8 @@ fn ctrl_c_stops_a_run_cleanly_with_its_record_written() {
     let kill = Command::new("kill").args(["-INT", &run.id().to_string()]).status().unwrap();
     assert!(kill.success());
     let o = run.wait_with_output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(130), "interrupted, not finished: {}", stderr(&o));
+    assert!(stderr(&o).contains("stopped by a signal"), "{}", stderr(&o));
     let ev = events(&out);
     assert!(ev.contains("run stopped by a signal at"), "{ev}");
     let rows = std::fs::read_to_string(out.join("trace.csv")).unwrap().lines().count();
@@ -392,6 +393,7 @@ fn sigterm_during_sim_closes_the_bag_properly() {
     assert!(Command::new("kill").args(["-TERM", &run.id().to_string()]).status().unwrap().success());
     let o = run.wait_with_output().unwrap();
     assert!(stderr(&o).contains("stopped by a signal"), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(130), "the same status as `t2grid run` stopped by a signal");
     assert!(bag.join("metadata.yaml").exists(), "metadata.yaml written on SIGTERM");
     let info = t2grid(&["bag", "info", bag.to_str().unwrap()]);
     let text = stdout(&info);
@@ -507,4 +509,37 @@ fn a_feeder_run_leaves_a_bag_with_its_buses() {
     assert_eq!(count("/grid/buses"), 31, "{info}"); // t = 0 and 30 cycles
     assert_eq!(count("/plant/breakers"), 2, "{info}");
     assert_eq!(count("/clock"), 501, "{info}");
+}
+
+#[test]
+fn outputs_and_run_length_are_checked_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = dir.path().join("long.yaml");
+    std::fs::write(&long, "name: long\ndescription: steady\nsystem: smib\nduration_s: 1e7\nevents: []\n").unwrap();
+    let bag = dir.path().join("bag");
+    let started = std::time::Instant::now();
+    let o = t2grid(&[
+        "sim",
+        long.to_str().unwrap(),
+        "--bag",
+        bag.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("duration_s 10000000") && stderr(&o).contains("GiB"), "{}", stderr(&o));
+    assert!(started.elapsed().as_secs() < 10 && !bag.exists(), "refused up front, no bag left behind");
+    let file = dir.path().join("a_file");
+    std::fs::write(&file, "x").unwrap();
+    for args in [
+        vec!["sim", "ch3_three_phase_fault", "--no-bag", "--out"],
+        vec!["compare", "ch3_three_phase_fault", "--no-bag", "--out"],
+    ] {
+        let mut args = args.clone();
+        args.push(file.to_str().unwrap());
+        let o = t2grid(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains("is a file; expected a directory"), "{}", stderr(&o));
+        assert!(!stdout(&o).contains("simulated in"), "nothing ran: {}", stdout(&o));
+    }
 }

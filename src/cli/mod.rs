@@ -80,6 +80,30 @@ impl JobsArg {
     }
 }
 
+/// A command stopped by Ctrl-C or SIGTERM, after writing what it had: exit status 130, as a
+/// shell reports a process its SIGINT ended, so that a script can tell it from a finished run.
+#[derive(Debug, thiserror::Error)]
+#[error("stopped by a signal; {0}")]
+pub struct Interrupted(pub &'static str);
+
+/// `Err(Interrupted)` when a signal has stopped this process's work.
+fn interrupted(what_was_kept: &'static str) -> Result<()> {
+    if stop_flag()?.load(Ordering::Relaxed) {
+        return Err(Interrupted(what_was_kept).into());
+    }
+    Ok(())
+}
+
+/// Make output directory `dir` before any work is done, so that a run never ends by finding it
+/// cannot write its results: a file of that name, or a directory that cannot be made, is an
+/// error now.
+fn make_out_dir(dir: &std::path::Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        anyhow::bail!("--out {}: is a file; expected a directory (made if missing)", dir.display());
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("--out {}: cannot make the directory", dir.display()))
+}
+
 /// The ROS 2 context of this process: `ROS_DOMAIN_ID`, and loopback only with
 /// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`.
 fn ros_context() -> Result<ros2_client::dds::Context> {

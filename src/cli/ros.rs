@@ -161,6 +161,7 @@ fn plant_node(
         }
     };
     let (scenario, out) = (&scenario, out(&scenario));
+    super::make_out_dir(&out)?;
     let system = &flags.system(system)?;
     let mut node = PlantNode::new(&ctx, system)?;
     let control_loop = ControlLoop::dfig_rsc();
@@ -212,7 +213,10 @@ fn plant_node(
             s.missed
         );
     }
-    end.map(|_| ()).with_context(|| format!("running {} over ROS 2", scenario.name))
+    match end.with_context(|| format!("running {} over ROS 2", scenario.name))? {
+        RunEnd::Stopped(_) => Err(super::Interrupted("the trace, events and metrics so far are written").into()),
+        RunEnd::Completed => Ok(()),
+    }
 }
 
 fn out_dir(flags: &PlantFlags, scenario: &Scenario, label: &str) -> PathBuf {
@@ -282,6 +286,14 @@ pub fn run_run(mut a: RunArgs) -> Result<()> {
 }
 
 pub fn run_node(c: NodeCommand) -> Result<()> {
+    let ended = run_one_node(c);
+    if ended.is_ok() {
+        super::interrupted("the node ended cleanly")?;
+    }
+    ended
+}
+
+fn run_one_node(c: NodeCommand) -> Result<()> {
     match c {
         NodeCommand::Controller(a) => {
             let (scenario, system) = load(&a.scenario)?;

@@ -4,7 +4,6 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
 use t2grid::control::DqController;
 use t2grid::metrics::{thesis_feeder_values, thesis_values, RunMetrics};
 use t2grid::params::ParamFile;
@@ -134,12 +133,9 @@ pub(super) fn default_bag_dir(scenario: &str, controller: &str) -> PathBuf {
     dir
 }
 
-/// Stop with an error if a signal stopped the last run (after its files were written).
+/// Stop with [`super::Interrupted`] if a signal stopped the last run (after its files were written).
 fn bail_if_interrupted() -> Result<()> {
-    if super::stop_flag()?.load(Ordering::Relaxed) {
-        bail!("stopped by a signal; what was simulated is written and the bag is closed");
-    }
-    Ok(())
+    super::interrupted("what was simulated is written and the bag is closed")
 }
 
 /// The text of a scenario file (it travels on /scenario/timeline and into the bag).
@@ -216,6 +212,8 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
         bail!("--buses-csv: system `{}` has no feeder buses (ieee34 has)", system.name);
     }
     let file = a.choice.file(&scenario);
+    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.choice.controller.name())));
+    super::make_out_dir(&out)?;
     let started = std::time::Instant::now();
     let bag = a.bag.dir(&scenario.name, a.choice.controller.name());
     let bar = progress_bar(scenario.duration_s, format!("{} / {}", scenario.name, file.display()));
@@ -227,7 +225,6 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     if let Some(dir) = &bag {
         println!("bag: {}", dir.display());
     }
-    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.choice.controller.name())));
     report(&scenario, &file.display().to_string(), &trace, started.elapsed().as_secs_f64(), &out)?;
     bail_if_interrupted()
 }
@@ -239,6 +236,11 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
     let bar = progress_bar(scenario.duration_s, scenario.name.clone());
     let progress = |t: f64| bar.set_position((t * 10.0) as u64);
     let context = || format!("running {}", scenario.name);
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}", scenario.name)));
+    super::make_out_dir(&out)?;
+    if let Some(parent) = a.buses_csv.as_deref().and_then(Path::parent).filter(|p| !p.as_os_str().is_empty()) {
+        anyhow::ensure!(parent.is_dir(), "--buses-csv: {} is not a directory", parent.display());
+    }
     // Bad input leaves no bag behind.
     let plant = sim::feeder::prepare_feeder(system, scenario).with_context(context)?;
     let bag_dir = a.bag.dir(&scenario.name, "feeder");
@@ -262,8 +264,6 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
         println!("bag: {}", dir.display());
     }
     let wall = started.elapsed().as_secs_f64();
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}", scenario.name)));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let write = |path: &Path, f: &dyn Fn(std::io::BufWriter<std::fs::File>) -> std::io::Result<()>| -> Result<()> {
         let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
         f(std::io::BufWriter::new(file)).with_context(|| format!("writing {}", path.display()))
@@ -421,6 +421,7 @@ impl Comparison {
     fn plan(scenario_name: &str, out: PathBuf, bags_on: bool) -> Result<Self> {
         let (scenario, system) = load(scenario_name)?;
         let text = scenario_text(scenario_name)?;
+        super::make_out_dir(&out)?;
         let runs = [Kind::Pi, Kind::T1, Kind::It2]
             .map(|kind| {
                 let bag = bags_on.then(|| default_bag_dir(&scenario.name, kind.name()));

@@ -64,6 +64,20 @@ pub enum SimError {
         /// What it lacks.
         message: String,
     },
+    /// The run's trace would not fit in memory.
+    #[error(
+        "duration_s {duration_s}: the trace would hold {rows} rows ({gib:.1} GiB) at record_period_s {record_period_s} s, more than the {budget} GiB a run may keep; shorten the run or raise the system's record_period_s",
+        gib = *rows as f64 * std::mem::size_of::<TraceRow>() as f64 / GIB,
+        budget = TRACE_BUDGET_GIB
+    )]
+    TooLong {
+        /// The scenario's duration [s].
+        duration_s: f64,
+        /// The trace's recording period [s].
+        record_period_s: f64,
+        /// Rows the trace would hold.
+        rows: u64,
+    },
     /// The controller failed.
     #[error("controller at t = {time_s:.6} s")]
     Control {
@@ -74,10 +88,17 @@ pub enum SimError {
     },
 }
 
+const GIB: f64 = (1u64 << 30) as f64;
+/// The most memory a run's trace may take [GiB]: a run is refused before it starts rather than
+/// aborted when its trace outgrows the machine.
+pub const TRACE_BUDGET_GIB: f64 = 8.0;
+/// Rows reserved for the trace before a run; it grows past them as the run goes.
+const TRACE_RESERVE_ROWS: u64 = 1 << 20;
+
 impl SimError {
     /// True when the run never started because its input was wrong (not a failure of a run).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Self::BadScenario { .. } | Self::WrongPlant { .. } | Self::Setup(_))
+        matches!(self, Self::BadScenario { .. } | Self::WrongPlant { .. } | Self::Setup(_) | Self::TooLong { .. })
     }
 }
 
@@ -215,9 +236,22 @@ fn check_events(plant: &DfigPlant, scenario: &Scenario) -> Result<(), SimError> 
     Ok(())
 }
 
-/// Check that `scenario` fits `system` (the breakers and faults its events name), without
-/// running it: what [`Simulation::new`] checks first.
+/// The steps of a run and the rows of its trace; an error when the trace would outgrow
+/// [`TRACE_BUDGET_GIB`].
+fn trace_size(system: &System, scenario: &Scenario) -> Result<(u64, u64), SimError> {
+    let cfg = system.config;
+    let steps = (scenario.duration_s / cfg.step_s).round() as u64;
+    let rows = steps / cfg.record_steps() as u64 + 1;
+    if rows as f64 * std::mem::size_of::<TraceRow>() as f64 > TRACE_BUDGET_GIB * GIB {
+        return Err(SimError::TooLong { duration_s: scenario.duration_s, record_period_s: cfg.record_period_s, rows });
+    }
+    Ok((steps, rows))
+}
+
+/// Check that `scenario` fits `system` (the breakers and faults its events name, the length of
+/// its trace), without running it: what [`Simulation::new`] checks first.
 pub fn check_scenario(system: &System, scenario: &Scenario) -> Result<(), SimError> {
+    trace_size(system, scenario)?;
     check_events(&DfigPlant::new(system.dfig()?.clone(), system.config.step_s).map_err(SimError::Setup)?, scenario)
 }
 
@@ -255,11 +289,12 @@ impl Simulation {
     /// initialized for a bumpless start.
     pub fn new(system: &System, scenario: &Scenario, link: &mut dyn ControlLink) -> Result<Self, SimError> {
         let cfg = system.config;
+        trace_size(system, scenario)?;
         let plant = DfigPlant::new(system.dfig()?.clone(), cfg.step_s).map_err(SimError::Setup)?;
         check_events(&plant, scenario)?;
         let steady = plant.steady_rotor_command();
         link.initialize(steady)?;
-        let steps = (scenario.duration_s / cfg.step_s).round() as u64;
+        let (steps, rows) = trace_size(system, scenario)?;
         Ok(Self {
             config: cfg,
             plant,
@@ -275,7 +310,7 @@ impl Simulation {
             queue: std::iter::repeat_n(steady, cfg.command_delay_periods).collect(),
             command: steady,
             in_flight: false,
-            trace: Trace::with_capacity((steps / cfg.record_steps() as u64) as usize + 1),
+            trace: Trace::with_capacity(rows.min(TRACE_RESERVE_ROWS) as usize),
         })
     }
 
