@@ -92,9 +92,9 @@ impl<'a> ParamReader<'a> {
                 self.defaulted(key, ParamValue::Double(v));
                 v
             }
-            (None, None) => return Err(self.missing(key, &format!("a double in [{min}, {max}]"))),
+            (None, None) => return Err(self.missing(key, &range_text(min, max))),
         };
-        self.ensure((min..=max).contains(&v), key, v, &format!("a double in [{min}, {max}]"))?;
+        self.ensure((min..=max).contains(&v), key, v, &range_text(min, max))?;
         Ok(v)
     }
 
@@ -198,5 +198,34 @@ impl<'a> ParamReader<'a> {
             return Err(self.error(key, ParamErrorKind::Unknown { known }));
         }
         Ok(())
+    }
+}
+
+/// `a double in [min, max]` as a person writes it: a bound that only excludes zero as `(0`,
+/// very small or large bounds in exponent form.
+fn range_text(min: f64, max: f64) -> String {
+    let short = |x: f64| {
+        if x == 0.0 || (1e-4..1e16).contains(&x.abs()) {
+            format!("{x}")
+        } else {
+            format!("{x:e}")
+        }
+    };
+    if min > 0.0 && min <= f64::MIN_POSITIVE {
+        format!("a double in (0, {}]", short(max))
+    } else {
+        format!("a double in [{}, {}]", short(min), short(max))
+    }
+}
+
+#[cfg(test)]
+mod range_tests {
+    use super::range_text;
+
+    #[test]
+    fn limits_read_as_a_person_writes_them() {
+        assert_eq!(range_text(f64::MIN_POSITIVE, 1.0), "a double in (0, 1]");
+        assert_eq!(range_text(0.0, 1e6), "a double in [0, 1000000]");
+        assert_eq!(range_text(-1e-9, 1e300), "a double in [-1e-9, 1e300]");
     }
 }

@@ -142,7 +142,8 @@ impl Scenario {
     /// Parse and validate scenario text; `path` names it in errors.
     pub fn from_yaml_str(text: &str, path: &Path) -> Result<Self, ScenarioError> {
         let err = |message: String| ScenarioError { path: path.display().to_string(), message };
-        let mut s: Scenario = serde_yaml::from_str(text).map_err(|e| err(e.to_string()))?;
+        let mut s: Scenario =
+            serde_yaml::from_str(text).map_err(|e| err(event_problem(text).unwrap_or(e.to_string())))?;
         if !(s.duration_s.is_finite() && s.duration_s > 0.0) {
             return Err(err(format!("duration_s = {} is invalid; expected a positive time [s]", s.duration_s)));
         }
@@ -188,6 +189,37 @@ impl Scenario {
     }
 }
 
+/// The keys of each kind of event, beside `at_s`.
+const EVENT_FORMS: [&[&str]; 5] =
+    [&["fault", "on"], &["breaker", "closed"], &["wind_m_s"], &["grid_voltage_pu"], &["q_ref_pu"]];
+
+/// What is wrong with the first event of `text` that is none of the event forms, said with the
+/// valid forms (serde's own message for an untagged enum names none of them).
+fn event_problem(text: &str) -> Option<String> {
+    let doc: serde_yaml::Value = serde_yaml::from_str(text).ok()?;
+    let events = doc.get("events")?.as_sequence()?;
+    let forms = EVENT_FORMS.map(|f| f.join(" + ")).join(", ");
+    for (i, e) in events.iter().enumerate() {
+        let Some(map) = e.as_mapping() else {
+            return Some(format!("event {i}: expected a mapping with at_s and one of: {forms}"));
+        };
+        let mut keys: Vec<&str> = map.keys().filter_map(|k| k.as_str()).filter(|k| *k != "at_s").collect();
+        keys.sort_unstable();
+        let fits = EVENT_FORMS.iter().any(|f| {
+            let mut f = f.to_vec();
+            f.sort_unstable();
+            f == keys
+        });
+        if !fits || !map.contains_key("at_s") {
+            return Some(format!(
+                "event {i}: keys {} are no event; an event has at_s and one of: {forms}",
+                keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ")
+            ));
+        }
+    }
+    None
+}
+
 /// Names of the scenario files under `root/params/scenarios`.
 pub fn known_scenarios(root: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(root.join("params/scenarios"))
@@ -214,6 +246,12 @@ mod tests {
         let e = Scenario::from_yaml_str("name: x\nsystem: smib\nduration_s: 2\nsteps: 3\n", Path::new("x.yaml"))
             .unwrap_err();
         assert!(e.to_string().contains("unknown field `steps`"), "{e}");
+        let typo = "name: x\nsystem: smib\nduration_s: 2\nevents:\n  - {at_s: 1.0, fualt: fault_3ph, on: true}\n";
+        let e = Scenario::from_yaml_str(typo, Path::new("x.yaml")).unwrap_err().to_string();
+        assert!(
+            e.contains("event 0: keys `fualt`, `on` are no event") && e.contains("fault + on, breaker + closed"),
+            "{e}"
+        );
         let e = Scenario::from_yaml_str(
             "name: x\nsystem: smib\nduration_s: 2\nevents:\n  - {at_s: 3, wind_m_s: 9}\n",
             Path::new("x.yaml"),
