@@ -2,6 +2,7 @@
 //! microgrids.
 //!
 //! Modules, dependencies flowing one way (DESIGN.md §1):
+//! - [`frames`]: dq quantities and the abc / alpha-beta / dq transforms (below plant and control);
 //! - [`fuzzy`]: type-1 and interval type-2 fuzzy sets, rule bases, inference, type reduction;
 //! - [`params`]: ROS 2 parameter files (the one configuration format of every node);
 //! - [`control`]: the [`control::Controller`] trait, PI and fuzzy controllers;
@@ -16,6 +17,7 @@
 
 pub mod bag;
 pub mod control;
+pub mod frames;
 pub mod fuzzy;
 pub mod metrics;
 pub mod params;

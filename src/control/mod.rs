@@ -28,14 +28,7 @@ use crate::fuzzy::EvalError;
 use crate::params::{ParamError, ParamMap, ParamValue};
 use thiserror::Error;
 
-/// A pair of d- and q-axis quantities (per unit).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Dq {
-    /// d-axis value.
-    pub d: f64,
-    /// q-axis value.
-    pub q: f64,
-}
+pub use crate::frames::Dq;
 
 /// Which control law a controller runs (`controller_type` parameter).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

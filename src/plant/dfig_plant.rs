@@ -22,7 +22,7 @@ use super::feeder_plant::FeederPlantParams;
 use super::network::{Handle, Network, NetworkBuilder, NodeId, SwitchId, GROUND};
 use super::pll::Pll;
 use super::turbine::{Mppt, PitchController, Turbine};
-use crate::control::Dq;
+use crate::frames::Dq;
 use std::f64::consts::TAU;
 
 /// Parameters of a DFIG on a grid (defaults: the thesis's real-time `smib` case where it is

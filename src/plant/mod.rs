@@ -23,7 +23,6 @@ pub mod lanes;
 pub mod network;
 pub mod phasor;
 pub mod pll;
-pub mod trig;
 pub mod turbine;
 
 mod error;

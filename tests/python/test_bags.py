@@ -3,7 +3,6 @@ text inside the bag), mcap + mcap-ros2-support, pymcap-cli's `doctor`; the value
 in-process trace; the /recorder's DDS bag against the in-process one; a SIGKILLed recording read
 as it is and made whole by `t2grid bag recover`."""
 
-import io
 import os
 import signal
 import subprocess
@@ -273,11 +272,16 @@ def test_a_damaged_chunk_is_refused_like_the_mcap_reader_and_recover_keeps_the_r
         assert p.returncode == 2 and "chunk 2 at byte" in p.stderr, p.stderr
     out = t2grid_run("bag", "recover", bag)
     assert "left out, damaged: chunk 2" in out, out
-    # The messages of chunk 2, counted in the undamaged source by the mcap reader's own parser.
+    # The messages of chunk 2 in the undamaged source: the mcap reader's chunk, its records
+    # walked as the MCAP specification lays them out (opcode, u64 length, body).
     with open(mcap_of(source), "rb") as f:
         chunk_records = [r for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)]
-    in_chunk_2 = sum(isinstance(r, Message) for r in StreamReader(io.BytesIO(chunk_records[2].data), skip_magic=True).records)
+    records, at, in_chunk_2 = chunk_records[2].data, 0, 0
+    while at < len(records):
+        in_chunk_2 += records[at] == 0x05
+        at += 9 + int.from_bytes(records[at + 1:at + 9], "little")
     kept = mcap_reader_count(True)
     assert kept == summary.statistics.message_count - in_chunk_2 > 0
     assert f"rebuilt with {kept} messages" in out, out
-    assert (bag / "bag_0.mcap.orig").read_bytes() == bytes(data), "the original is kept"
+    original = mcap_of(bag).with_name(mcap_of(bag).name + ".orig")
+    assert original.read_bytes() == bytes(data), "the original is kept"

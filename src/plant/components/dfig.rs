@@ -21,39 +21,9 @@ use crate::plant::network::{
 };
 use std::f64::consts::TAU;
 
-/// A space vector `d + j q` (num-complex's `Complex64`).
-pub type Cplx = num_complex::Complex64;
-
-/// `e^{j phi}`.
-#[inline]
-pub fn expj(phi: f64) -> Cplx {
-    let (s, c) = crate::plant::trig::sin_cos(phi);
-    Cplx::new(c, s)
-}
+pub use crate::frames::{abc_of, abc_to_dq, alpha_beta, dq_to_abc, expj, Cplx};
 
 const J: Cplx = Cplx::new(0.0, 1.0);
-
-/// abc -> stationary space vector `alpha + j beta` (amplitude invariant).
-pub fn alpha_beta(x: [f64; 3]) -> Cplx {
-    const FRAC_1_SQRT_3: f64 = 0.5773502691896258;
-    Cplx::new((2.0 * x[0] - x[1] - x[2]) * (1.0 / 3.0), (x[1] - x[2]) * FRAC_1_SQRT_3)
-}
-
-/// Stationary space vector -> abc.
-pub fn abc_of(s: Cplx) -> [f64; 3] {
-    let h = 0.5 * 3.0f64.sqrt();
-    [s.re, -0.5 * s.re + h * s.im, -0.5 * s.re - h * s.im]
-}
-
-/// abc -> space vector in the frame at angle `theta`.
-pub fn abc_to_dq(x: [f64; 3], theta: f64) -> Cplx {
-    alpha_beta(x) * expj(-theta)
-}
-
-/// Space vector in the frame at angle `theta` -> abc.
-pub fn dq_to_abc(x: Cplx, theta: f64) -> [f64; 3] {
-    abc_of(x * expj(theta))
-}
 
 /// Machine parameters in SI, rotor referred to the stator.
 #[derive(Debug, Clone, Copy, PartialEq)]

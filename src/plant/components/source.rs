@@ -193,7 +193,7 @@ impl Component for ThreePhaseSource {
     }
     fn stamp_rhs(&mut self, rhs: &mut Rhs<'_>, ctx: &StepContext) {
         // One sin/cos for the three phases: cos(x - k 2pi/3) = cos x cos(k 2pi/3) + sin x sin(k 2pi/3).
-        let (s, c) = crate::plant::trig::sin_cos(TAU * self.frequency_hz * ctx.t_s + self.phase_rad);
+        let (s, c) = crate::frames::trig::sin_cos(TAU * self.frequency_hz * ctx.t_s + self.phase_rad);
         let h = 0.5 * 3.0f64.sqrt();
         let emf = [c, -0.5 * c + h * s, -0.5 * c - h * s].map(|x| self.amplitude_v * x);
         for (p, e) in self.phases.iter_mut().zip(emf) {
