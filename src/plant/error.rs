@@ -19,13 +19,13 @@ pub enum PlantErrorKind {
     /// The conductance matrix of a switch state is singular (a floating node, typically).
     #[error("conductance matrix singular at node {node} for switch state {switch_state:#x}: is the node connected to ground through some branch?")]
     Singular {
-        /// Switch-state bitmask.
-        switch_state: u64,
+        /// The switch state.
+        switch_state: crate::plant::network::SwitchState,
         /// Node (matrix row) where elimination found no pivot.
         node: usize,
     },
-    /// More switches than the 64 a switch state can hold.
-    #[error("too many switches: {0} (at most 64)")]
+    /// More switches than a switch state can hold.
+    #[error("too many switches: {0} (at most {max})", max = crate::plant::network::MAX_SWITCHES)]
     TooManySwitches(usize),
     /// A component parameter out of its physical range.
     #[error("component `{component}`: {parameter} = {value} is invalid; expected {expected}")]

@@ -195,3 +195,51 @@ fn a_diverging_run_stops_with_the_time_and_the_variable() {
     let text = err.to_string();
     assert!(text.contains("voltage of node bus7") && text.contains("at t = 0.00100"), "{text}");
 }
+
+/// A network with 200 switches (a microgrid's feeder, units and faults need more than 64): a
+/// 100 V DC source behind 1 ohm feeding 200 breakers, each to its own 200 ohm to ground. The
+/// bus voltage is the divider's, `100 R_p / (1 + R_p)` with `R_p = 200 / k` for `k` closed
+/// breakers, whichever words of the switch state their switches sit in.
+#[test]
+fn switch_states_hold_more_than_64_switches() {
+    let mut b = NetworkBuilder::new();
+    let bus = b.node("bus");
+    b.add(VoltageSource::dc("src", bus, GROUND, 100.0, 1.0).unwrap());
+    let mut switches = Vec::new();
+    for k in 0..200 {
+        let sw = b.switch(format!("brk{k}"), k % 2 == 0);
+        let load = b.node(format!("load{k}"));
+        b.add(Breaker::new(format!("brk{k}"), vec![(bus, load)], sw, 1e-6, 1e9).unwrap());
+        b.add(Resistor::new(format!("r{k}"), load, GROUND, 200.0).unwrap());
+        switches.push(sw);
+    }
+    let mut net = b.build(50e-6).unwrap();
+    let divider = |closed: f64| {
+        let r_p = 200.0 / closed;
+        100.0 * r_p / (1.0 + r_p)
+    };
+    let check = |net: &mut t2grid::plant::network::Network, closed: f64| {
+        net.step().unwrap();
+        let v = net.voltage(bus);
+        assert!((v - divider(closed)).abs() < 1e-3, "{closed} closed: {v} V, expected {}", divider(closed));
+    };
+    check(&mut net, 100.0);
+    for &k in &[199, 131, 65, 63, 1] {
+        net.set_switch(switches[k], true);
+    }
+    check(&mut net, 105.0);
+    for k in (0..200).step_by(2) {
+        net.set_switch(switches[k], false);
+    }
+    check(&mut net, 5.0);
+    assert_eq!(net.switch_id("brk199").unwrap(), switches[199]);
+    let mut too_many = NetworkBuilder::new();
+    let n = too_many.node("n");
+    too_many.add(Resistor::new("r", n, GROUND, 1.0).unwrap());
+    for k in 0..300 {
+        too_many.switch(format!("s{k}"), true);
+    }
+    let Err(err) = too_many.build(50e-6) else { panic!("300 switches were accepted") };
+    let err = err.to_string();
+    assert!(err.contains("too many switches: 300 (at most 256)"), "{err}");
+}

@@ -79,8 +79,10 @@ struct LoadElement {
     ia: usize,
     ib: usize,
     /// The bit of the element's switch in a [`SwitchState`], 0 for an element without one:
-    /// closed when `state & mask == mask`, with no branch on the switch's presence.
+    /// closed when `state & mask == mask` in word `mask_word`, with no branch on the switch's
+    /// presence.
     mask: u64,
+    mask_word: usize,
     /// `1 / (sqrt 2 v_base)^2`: the estimate's `u^2 + u(t - T/4)^2` in pu^2.
     inv_peak_sq: f64,
     law: VoltageLaw,
@@ -110,7 +112,7 @@ impl LoadElement {
 
     #[inline]
     fn closed(&self, s: SwitchState) -> bool {
-        s.0 & self.mask == self.mask
+        s.word(self.mask_word) & self.mask == self.mask
     }
 
     /// The element's voltage `u_a - u_b` [V]; `DELTA` false for an element to ground.
@@ -188,7 +190,8 @@ impl FeederLoad {
             b,
             ia: 0,
             ib: 0,
-            mask: switch.map_or(0, SwitchId::bit),
+            mask: switch.map_or(0, |s| s.word_bit().1),
+            mask_word: switch.map_or(0, |s| s.word_bit().0),
             inv_peak_sq: 1.0 / (2.0 * v_base_v * v_base_v),
             law,
             scale_0,

@@ -4,7 +4,7 @@
 use super::any_component;
 use crate::plant::error::{check, PlantError};
 use crate::plant::network::{
-    Component, Handle, Network, NodeId, Rhs, Solution, Stamper, StepContext, SwitchId, SwitchState, GROUND,
+    Component, Handle, Network, NodeId, Rhs, Solution, Stamper, StepContext, SwitchId, SwitchSet, SwitchState, GROUND,
 };
 
 /// A breaker: one switch bit operating every pole `(a_i, b_i)` together. Closed: `r_on_ohm`;
@@ -78,7 +78,7 @@ pub struct Fault {
     phases: Vec<NodeId>,
     switches: Vec<SwitchId>,
     /// The bits of `switches` in a [`SwitchState`].
-    switch_mask: u64,
+    switch_mask: SwitchSet,
     g_siemens: f64,
     currents_a: Vec<f64>,
     crossed: Vec<bool>,
@@ -117,7 +117,7 @@ impl Fault {
             name,
             phases,
             switches: switches.to_vec(),
-            switch_mask: switches.iter().fold(0, |m, s| m | s.bit()),
+            switch_mask: switches.iter().copied().collect(),
             g_siemens: 1.0 / r_fault_ohm,
             currents_a: vec![0.0; n],
             crossed: vec![false; n],
@@ -154,7 +154,7 @@ impl Component for Fault {
     }
     fn stamp_rhs(&mut self, _: &mut Rhs<'_>, _: &StepContext) {}
     fn post_step(&mut self, sol: &Solution<'_>, ctx: &StepContext) {
-        let open = ctx.switches.0 & self.switch_mask == 0;
+        let open = !ctx.switches.any_closed(&self.switch_mask);
         if open && self.at_rest {
             return;
         }

@@ -49,34 +49,84 @@ impl NodeId {
     }
 }
 
+/// Words of a [`SwitchState`], 64 switches each.
+const SWITCH_WORDS: usize = 4;
+/// The most switches a network may have (a microgrid's feeder with its units has about 60).
+pub const MAX_SWITCHES: usize = 64 * SWITCH_WORDS;
+
 /// A switch (breaker pole group or fault switch): one bit of the [`SwitchState`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct SwitchId(u8);
 
 impl SwitchId {
-    /// The switch's bit in a [`SwitchState`].
-    pub fn bit(self) -> u64 {
-        1 << self.0
+    /// The word of a [`SwitchState`] that holds this switch, and its bit there: a component
+    /// with one switch tests it with one AND ([`SwitchState::word`]).
+    pub fn word_bit(self) -> (usize, u64) {
+        (usize::from(self.0 >> 6), 1 << (self.0 & 63))
     }
 }
 
 /// Open/closed state of every switch, one bit each (1 = closed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub struct SwitchState(pub u64);
+pub struct SwitchState([u64; SWITCH_WORDS]);
 
 impl SwitchState {
     /// Is switch `s` closed?
     pub fn closed(self, s: SwitchId) -> bool {
-        self.0 & s.bit() != 0
+        let (w, b) = s.word_bit();
+        self.0[w] & b != 0
     }
 
     /// This state with switch `s` set.
-    pub fn with(self, s: SwitchId, closed: bool) -> Self {
+    pub fn with(mut self, s: SwitchId, closed: bool) -> Self {
+        let (w, b) = s.word_bit();
         if closed {
-            Self(self.0 | s.bit())
+            self.0[w] |= b;
         } else {
-            Self(self.0 & !s.bit())
+            self.0[w] &= !b;
         }
+        self
+    }
+
+    /// Word `w` of the state (see [`SwitchId::word_bit`]).
+    #[inline]
+    pub fn word(&self, w: usize) -> u64 {
+        self.0[w]
+    }
+
+    /// Is any switch of `set` closed?
+    #[inline]
+    pub fn any_closed(&self, set: &SwitchSet) -> bool {
+        self.0.iter().zip(&set.0).any(|(s, m)| s & m != 0)
+    }
+}
+
+impl std::fmt::LowerHex for SwitchState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if f.alternate() {
+            write!(f, "0x")?;
+        }
+        let top = self.0.iter().rposition(|w| *w != 0).unwrap_or(0);
+        write!(f, "{:x}", self.0[top])?;
+        for w in self.0[..top].iter().rev() {
+            write!(f, "{w:016x}")?;
+        }
+        Ok(())
+    }
+}
+
+/// A set of switches, as their bits in a [`SwitchState`] (a component's switches).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct SwitchSet([u64; SWITCH_WORDS]);
+
+impl FromIterator<SwitchId> for SwitchSet {
+    fn from_iter<I: IntoIterator<Item = SwitchId>>(ids: I) -> Self {
+        let mut set = Self::default();
+        for id in ids {
+            let (w, b) = id.word_bit();
+            set.0[w] |= b;
+        }
+        set
     }
 }
 
@@ -321,7 +371,7 @@ impl NetworkBuilder {
     /// Initialize every component for step `dt_s` and factorize the initial switch state.
     pub fn build(self, dt_s: f64) -> Result<Network, PlantError> {
         super::error::check(dt_s > 0.0, "network", "dt_s", dt_s, "a positive time step [s]")?;
-        if self.switches.len() > 64 {
+        if self.switches.len() > MAX_SWITCHES {
             return Err(PlantError::new(PlantErrorKind::TooManySwitches(self.switches.len())));
         }
         if let Some(alpha) = self.inductor_damping {
@@ -333,8 +383,9 @@ impl NetworkBuilder {
             c.init(&ctx)?;
         }
         let n = self.nodes.len();
-        let state =
-            SwitchState(self.switches.iter().enumerate().filter(|(_, s)| s.1).fold(0, |m, (i, _)| m | (1 << i)));
+        let state = (0..self.switches.len())
+            .filter(|&i| self.switches[i].1)
+            .fold(SwitchState::default(), |s, i| s.with(SwitchId(i as u8), true));
         let mut net = Network {
             node_names: self.nodes,
             switch_names: self.switches.into_iter().map(|s| s.0).collect(),
@@ -362,7 +413,7 @@ pub struct Network {
     dt_s: f64,
     t_s: f64,
     /// One factorization per switch state seen, and the one in use.
-    cache: Vec<(u64, Factors)>,
+    cache: Vec<(SwitchState, Factors)>,
     current: usize,
     /// The right-hand side and the solution, by matrix index, with ground's slot last.
     rhs: Vec<f64>,
@@ -374,7 +425,7 @@ impl Network {
     /// Select the factors of the current switch state, building them on first use (a step
     /// calls this only when the state is not the one in use).
     fn factors(&mut self) -> Result<(), PlantError> {
-        let key = self.state.0;
+        let key = self.state;
         if let Some(i) = self.cache.iter().position(|(k, _)| *k == key) {
             self.current = i;
             return Ok(());
@@ -399,7 +450,7 @@ impl Network {
                 c.stamp_rhs(&mut rhs, &ctx);
             }
         });
-        if self.cache.get(self.current).is_none_or(|(k, _)| *k != self.state.0) {
+        if self.cache.get(self.current).is_none_or(|(k, _)| *k != self.state) {
             self.factors()?;
         }
         let n = self.node_names.len();
