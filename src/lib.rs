@@ -9,6 +9,7 @@
 //! - [`metrics`]: settling times, peaks, ISE, comparison tables;
 //! - [`plant`]: the EMT engine and its component models;
 //! - [`scenario`]: scenario files -> timed events;
+//! - [`share`]: where the shipped params/ and data/ are found, from any directory;
 //! - [`sim`]: the in-process simulator (plant + controller + events, no DDS);
 //! - [`bag`]: rosbag2 MCAP bags - the writer, reading, recovery (no DDS);
 //! - [`ros`]: ROS 2 messages, the nodes and their DDS links (ros2-client);
@@ -26,5 +27,6 @@ pub mod plot;
 pub mod profiling;
 pub mod ros;
 pub mod scenario;
+pub mod share;
 pub mod sim;
 pub mod tune;

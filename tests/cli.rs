@@ -543,3 +543,27 @@ fn outputs_and_run_length_are_checked_before_anything_runs() {
         assert!(!stdout(&o).contains("simulated in"), "nothing ran: {}", stdout(&o));
     }
 }
+
+#[test]
+fn t2grid_runs_from_any_directory_and_says_where_it_looked_for_its_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str], share: Option<&str>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_t2grid"));
+        c.args(args).current_dir(dir.path()).env_remove("T2GRID_SHARE");
+        if let Some(s) = share {
+            c.env("T2GRID_SHARE", s);
+        }
+        c.output().unwrap()
+    };
+    // From a directory without params/: the source tree the binary was built from.
+    let o = run(&["sim", "ch4_load_loss", "--controller", "pi", "--no-bag", "--out", "o"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.path().join("o/trace.csv").exists());
+    // An explicit share directory.
+    let repo = env!("CARGO_MANIFEST_DIR");
+    let o = run(&["sim", "ch3_three_phase_fault", "--no-bag", "--out", "o2"], Some(repo));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["sim", "ch3_three_phase_fault", "--no-bag"], Some("/no/such/share"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("looked in T2GRID_SHARE=/no/such/share"), "{}", stderr(&o));
+}

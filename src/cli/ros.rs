@@ -155,7 +155,7 @@ fn plant_node(
                 .map_err(|e| anyhow!("{e:?}"))?;
             eprintln!("/plant waiting for /scenario/timeline on domain {}", t2grid::ros::domain_id_from_env());
             let s = receive_timeline(&mut listener, Duration::from_secs(60)).map_err(|e| anyhow!(e))?;
-            let system = System::of_scenario(&s, std::path::Path::new("."))
+            let system = System::of_scenario(&s, t2grid::share::root()?)
                 .with_context(|| format!("system `{}` of scenario {} (from /scenario)", s.system, s.name))?;
             (s, system)
         }
@@ -250,7 +250,7 @@ fn recorder_node(
 /// writes what it publishes and receives), not as a second DDS delivery.
 pub fn run_run(mut a: RunArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
-    let (_, path) = Scenario::load(&a.scenario, std::path::Path::new("."))?;
+    let (_, path) = Scenario::load(&a.scenario, t2grid::share::root()?)?;
     let (controller, file) = load_controller(&scenario, &a.choice)?;
     let stop = Arc::new(AtomicBool::new(false));
     let dt = a.plant.system(system)?.config.control_period_s;
@@ -317,7 +317,7 @@ fn run_one_node(c: NodeCommand) -> Result<()> {
             recorder_node(|ctx| RecorderNode::new(ctx, &dir), &dir, super::stop_flag()?)
         }
         NodeCommand::Scenario(a) => {
-            let (scenario, path) = Scenario::load(&a.scenario, std::path::Path::new("."))?;
+            let (scenario, path) = Scenario::load(&a.scenario, t2grid::share::root()?)?;
             eprintln!("/scenario conducting {} on domain {}", scenario.name, t2grid::ros::domain_id_from_env());
             scenario_node(scenario, &path, super::stop_flag()?)
         }

@@ -140,7 +140,7 @@ fn bail_if_interrupted() -> Result<()> {
 
 /// The text of a scenario file (it travels on /scenario/timeline and into the bag).
 pub(super) fn scenario_text(name_or_path: &str) -> Result<String> {
-    let (_, path) = Scenario::load(name_or_path, Path::new("."))?;
+    let (_, path) = Scenario::load(name_or_path, t2grid::share::root()?)?;
     std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))
 }
 
@@ -187,7 +187,7 @@ fn run_one(
 }
 
 pub(super) fn load(scenario: &str) -> Result<(Scenario, System)> {
-    let root = Path::new(".");
+    let root = t2grid::share::root()?;
     let (s, path) = Scenario::load(scenario, root)?;
     let system =
         System::of_scenario(&s, root).with_context(|| format!("system `{}` of {}", s.system, path.display()))?;
@@ -385,7 +385,7 @@ pub struct ReproduceArgs {
 /// Every scenario of the chapter x every controller: one report directory.
 pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/reproduce_{}", a.chapter)));
-    let scenarios: Vec<String> = t2grid::scenario::known_scenarios(Path::new("."))
+    let scenarios: Vec<String> = t2grid::scenario::known_scenarios(t2grid::share::root()?)
         .into_iter()
         .filter(|s| s.starts_with(&format!("{}_", a.chapter)))
         .collect();
@@ -575,7 +575,7 @@ impl Comparison {
             }
         }
         // Ride-through against every grid-code curve (params/grid_codes/*.csv).
-        let mut curves: Vec<PathBuf> = std::fs::read_dir("params/grid_codes")
+        let mut curves: Vec<PathBuf> = std::fs::read_dir(t2grid::share::resolve(Path::new("params/grid_codes")))
             .map(|d| {
                 d.filter_map(|e| e.ok().map(|e| e.path()))
                     .filter(|p| p.extension().is_some_and(|x| x == "csv"))

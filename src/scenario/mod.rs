@@ -107,7 +107,8 @@ impl ControllerFiles {
             "it2" => (&self.it2, "ch3_rt_it2flc"),
             _ => return None,
         };
-        Some(chosen.clone().unwrap_or_else(|| PathBuf::from(format!("params/controllers/{stem}.yaml"))))
+        let file = chosen.clone().unwrap_or_else(|| PathBuf::from(format!("params/controllers/{stem}.yaml")));
+        Some(crate::share::resolve(&file))
     }
 }
 

@@ -5,7 +5,7 @@ use crate::plant::components::DfigPu;
 use crate::plant::dfig_plant::{DfigPlantParams, FeederParams, Ieee34Connection};
 use crate::plant::feeder::emt::TapSettings;
 use crate::plant::feeder_plant::FeederPlantParams;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Stepping settings (DESIGN.md §4).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -304,7 +304,7 @@ fn feeder_params(r: &ParamReader<'_>) -> Result<FeederPlantParams, ParamError> {
     let fault_bus = r.opt_string("fault_bus")?.unwrap_or("890").to_ascii_lowercase();
     r.defaulted("fault_bus", ParamValue::String(fault_bus.clone()));
     Ok(FeederPlantParams {
-        script: PathBuf::from(script),
+        script: crate::share::resolve(Path::new(script)),
         frequency_hz: r.f64_in("frequency_hz", Some(60.0), 1.0, 1000.0)?,
         taps: TapSettings {
             hold,

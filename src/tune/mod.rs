@@ -149,13 +149,14 @@ pub struct TuneConfig {
 }
 
 impl TuneConfig {
-    /// Read a config; relative paths are from the current directory (the repository root).
+    /// Read a config; a scenario by name is found under the share root (crate::share).
     pub fn load(path: &Path) -> Result<Self, TuneError> {
         let err = |message: String| TuneError::Config { path: path.display().to_string(), message };
         let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
         let c: ConfigFile = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
-        let (scenario, _) = Scenario::load(&c.scenario, Path::new(".")).map_err(|e| err(e.to_string()))?;
-        let system = System::of_scenario(&scenario, Path::new("."))?;
+        let root = crate::share::root().map_err(|e| err(e.to_string()))?;
+        let (scenario, _) = Scenario::load(&c.scenario, root).map_err(|e| err(e.to_string()))?;
+        let system = System::of_scenario(&scenario, root)?;
         let (node, params) = ParamFile::load(&c.controller)?.only_node()?;
         let window_s = ise_window(c.window_s, &scenario).map_err(err)?;
         if c.genes.is_empty() {

@@ -138,8 +138,9 @@ impl Sweep {
         let err = |message: String| SweepError { path: path.display().to_string(), message };
         let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
         let c: ConfigFile = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
-        let (scenario, _) = Scenario::load(&c.scenario, Path::new(".")).map_err(|e| err(e.to_string()))?;
-        let system = System::of_scenario(&scenario, Path::new(".")).map_err(|e| err(e.to_string()))?;
+        let root = crate::share::root().map_err(|e| err(e.to_string()))?;
+        let (scenario, _) = Scenario::load(&c.scenario, root).map_err(|e| err(e.to_string()))?;
+        let system = System::of_scenario(&scenario, root).map_err(|e| err(e.to_string()))?;
         let window_s = super::ise_window(c.window_s, &scenario).map_err(err)?;
         let default_file = |kind: &str| scenario.controllers.file(kind);
         let chosen: Vec<(String, PathBuf)> = match c.controllers {
@@ -275,7 +276,11 @@ impl Sweep {
             over.insert(serde_yaml::Value::String(name.clone()), serde_yaml::Value::from(*v));
         }
         scenario.system_params = Some(serde_yaml::Value::Mapping(over));
-        let system = match System::of_scenario(&scenario, Path::new(".")) {
+        let root = match crate::share::root() {
+            Ok(r) => r,
+            Err(e) => return failed(e.to_string()),
+        };
+        let system = match System::of_scenario(&scenario, root) {
             Ok(s) => s,
             Err(e) => return failed(e.to_string()),
         };
