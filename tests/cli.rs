@@ -567,3 +567,29 @@ fn t2grid_runs_from_any_directory_and_says_where_it_looked_for_its_files() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("looked in T2GRID_SHARE=/no/such/share"), "{}", stderr(&o));
 }
+
+/// A realtime run that cannot keep its deadlines (10 kHz over DDS at twice the wall clock) warns
+/// while it runs and marks its metrics unreliable in the summary, events.csv and metrics.json.
+#[test]
+fn a_realtime_run_that_misses_its_deadlines_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rt");
+    let o = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["run", "ch3_three_phase_fault", "--realtime", "2", "--no-bag", "--out", out.to_str().unwrap()])
+        .env("ROS_DOMAIN_ID", "96")
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: realtime:") && stderr(&o).contains("control deadlines missed"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stdout(&o).contains("UNRELIABLE"), "{}", stdout(&o));
+    assert!(events(&out).contains("the metrics are unreliable"), "{}", events(&out));
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(metrics["realtime"]["reliable"], false);
+    assert!(metrics["realtime"]["missed_share"].as_f64().unwrap() > 0.01);
+}

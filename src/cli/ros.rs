@@ -167,6 +167,7 @@ fn plant_node(
     let control_loop = ControlLoop::dfig_rsc();
     let (errors, commands) = control_loop.plant_end(node.node_mut()).map_err(|e| anyhow!(e))?;
     let mut link = LockstepLink::new(errors, commands)
+        .named(control_loop.namespace())
         .with_fallback(Duration::from_secs_f64(system.node.timeout_s), system.node.fallback);
     if let Some(bag) = bag {
         node = node.recording(bag.clone());
@@ -201,9 +202,32 @@ fn plant_node(
         Err(e) => sim.record_event(format!("run ended: {e}")),
         Ok(RunEnd::Completed) => {}
     }
+    // A realtime run that missed too many deadlines says so in its record.
+    let realtime = matches!(pacing, Pacing::WallClock { .. }).then(|| {
+        let s = link.stats();
+        let share = s.missed as f64 / s.samples.max(1) as f64;
+        let max = system.node.max_missed_share;
+        serde_json::json!({
+            "loop_delay_p50_s": s.quantile_s(0.5),
+            "loop_delay_p99_s": s.quantile_s(0.99),
+            "samples": s.samples,
+            "missed_deadlines": s.missed,
+            "missed_share": share,
+            "max_missed_share": max,
+            "reliable": share <= max,
+        })
+    });
+    let unreliable = realtime.as_ref().is_some_and(|r| r["reliable"] == false);
+    if unreliable {
+        let s = link.stats();
+        sim.record_event(format!(
+            "realtime: {} of {} control deadlines missed, more than realtime.max_missed_share {}: the metrics are unreliable",
+            s.missed, s.samples, system.node.max_missed_share
+        ));
+    }
     let trace = sim.into_trace();
     report(scenario, &format!("{label} over ROS 2 {mode}"), &trace, wall, &out)?;
-    if let Pacing::WallClock { .. } = pacing {
+    if let Some(r) = realtime {
         let s = link.stats();
         println!(
             "  loop delay p50 {:.1} us, p99 {:.1} us over {} samples; {} missed deadlines (command held)",
@@ -212,6 +236,18 @@ fn plant_node(
             s.samples,
             s.missed
         );
+        if unreliable {
+            println!(
+                "  UNRELIABLE: {:.1} % of the deadlines were missed (realtime.max_missed_share {:.1} %): the loop was not real time, and these metrics are not those of a real-time loop; use a lower control rate (a longer control_period_s), fewer busy programs, or lockstep",
+                100.0 * r["missed_share"].as_f64().unwrap_or(f64::NAN),
+                100.0 * system.node.max_missed_share
+            );
+        }
+        let path = out.join("metrics.json");
+        let mut metrics: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
+        metrics["realtime"] = r;
+        std::fs::write(&path, serde_json::to_string_pretty(&metrics)?)
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     match end.with_context(|| format!("running {} over ROS 2", scenario.name))? {
         RunEnd::Stopped(_) => Err(super::Interrupted("the trace, events and metrics so far are written").into()),

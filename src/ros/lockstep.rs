@@ -69,6 +69,8 @@ pub struct LockstepLink {
     /// command as received (once per seq), each loop delay.
     bag: Option<SharedBag>,
     last_recorded_command: Option<u64>,
+    /// The loop's topic namespace (`/dfig/rsc`).
+    loop_namespace: String,
 }
 
 const SENT: usize = 256;
@@ -93,7 +95,14 @@ impl LockstepLink {
             loop_delay: None,
             bag: None,
             last_recorded_command: None,
+            loop_namespace: "LOOP".into(),
         }
+    }
+
+    /// The loop's topic namespace (`/dfig/rsc`), for the messages that name its topics.
+    pub fn named(mut self, namespace: &str) -> Self {
+        self.loop_namespace = namespace.to_string();
+        self
     }
 
     /// Write the loop's messages into `bag` as a recorder of them would (intra-process).
@@ -224,8 +233,10 @@ impl LockstepLink {
             }
             if seq == 0 && start.elapsed() > self.startup_timeout {
                 return Err(err(format!(
-                    "no controller answered the start-up handshake within {:?}: is a controller node running on this domain?",
-                    self.startup_timeout
+                    "no controller answered the start-up handshake within {:?}. Is a controller node running on ROS_DOMAIN_ID {}, on this machine if ROS_AUTOMATIC_DISCOVERY_RANGE is LOCALHOST? Does it subscribe {ns}/error and publish {ns}/command reliable, volatile, keep-last (a best-effort publisher, such as rclpy's qos_profile_sensor_data, never reaches the plant's reliable reader)?",
+                    self.startup_timeout,
+                    crate::ros::domain_id_from_env(),
+                    ns = self.loop_namespace
                 )));
             }
             if seq > 0 && start.elapsed() > self.timeout {
@@ -257,6 +268,10 @@ impl ControlLink for LockstepLink {
 
     fn take_event(&mut self) -> Option<String> {
         self.event.take()
+    }
+
+    fn deadlines(&self) -> Option<(u64, u64)> {
+        self.realtime.then_some((self.stats.missed, self.stats.samples))
     }
 }
 

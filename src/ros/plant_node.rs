@@ -52,6 +52,7 @@ pub struct PlantNode {
     /// The run's bag when the recorder is in this process: telemetry goes there too.
     bag: Option<SharedBag>,
     logger: NodeLoggingHandle,
+    deadlines: DeadlineWatch,
     node: Node,
 }
 
@@ -101,7 +102,8 @@ impl PlantNode {
         let logger = node.logging_handle();
         spin::start(ctx, &mut node).map_err(err)?;
         let telemetry = Telemetry::new(system.node.telemetry_rate_hz);
-        Ok(Self { topics, set_breaker, changes, telemetry, bag: None, logger, node })
+        let deadlines = DeadlineWatch::new(system.node.max_missed_share);
+        Ok(Self { topics, set_breaker, changes, telemetry, bag: None, logger, node, deadlines })
     }
 
     /// Write the telemetry into `bag` as well as publishing it (intra-process recording).
@@ -183,6 +185,10 @@ impl PlantNode {
             if self.telemetry.due(sim) {
                 self.poll_inputs(sim);
                 self.emit(|t, sink| t.emit(sim, sink));
+                if let Some(warning) = self.deadlines.look(&*link) {
+                    self.log(LogLevel::Warn, &warning);
+                    eprintln!("t2grid: warning: {warning}");
+                }
             }
             if let (Pacing::WallClock { factor }, true) = (pacing, sim.at_control_sample()) {
                 wait_until(started + Duration::from_secs_f64(sim.time_s() / factor), || link.idle());
@@ -229,5 +235,45 @@ fn wait_until(deadline: Instant, idle: impl FnOnce()) {
     }
     while Instant::now() < deadline {
         std::hint::spin_loop();
+    }
+}
+
+/// Watches a realtime loop's missed deadlines once a second of wall time and says, at most every
+/// [`DeadlineWatch::EVERY`], when the last second missed more than the allowed share: the run is
+/// then not the real-time loop it is meant to be (commands held, the loop delayed).
+struct DeadlineWatch {
+    max_share: f64,
+    last: (u64, u64),
+    next_look: Instant,
+    quiet_until: Instant,
+}
+
+impl DeadlineWatch {
+    const EVERY: Duration = Duration::from_secs(5);
+
+    fn new(max_share: f64) -> Self {
+        let now = Instant::now();
+        Self { max_share, last: (0, 0), next_look: now + Duration::from_secs(1), quiet_until: now }
+    }
+
+    fn look(&mut self, link: &dyn ControlLink) -> Option<String> {
+        let now = Instant::now();
+        if now < self.next_look {
+            return None;
+        }
+        self.next_look = now + Duration::from_secs(1);
+        let (missed, samples) = link.deadlines()?;
+        let (dm, ds) = (missed - self.last.0, samples - self.last.1);
+        self.last = (missed, samples);
+        let share = dm as f64 / ds.max(1) as f64;
+        if ds == 0 || share <= self.max_share || now < self.quiet_until {
+            return None;
+        }
+        self.quiet_until = now + Self::EVERY;
+        Some(format!(
+            "realtime: {dm} of the last second's {ds} control deadlines missed ({:.1} %, more than realtime.max_missed_share {:.1} %): the commands are held and the loop is late, so this run's metrics are not those of a real-time loop (a lower control rate, fewer busy programs, or lockstep)",
+            100.0 * share,
+            100.0 * self.max_share
+        ))
     }
 }

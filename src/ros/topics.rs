@@ -120,6 +120,11 @@ impl ControlLoop {
         Self { namespace: "/dfig/rsc".into() }
     }
 
+    /// The loop's topic namespace (`/dfig/rsc`).
+    pub fn namespace(&self) -> &str {
+        &self.namespace
+    }
+
     /// The error and command topics on `node`.
     fn topics(&self, node: &mut Node) -> Result<(Topic, Topic), String> {
         let e = topic(node, &self.namespace, "error", type_names::ERROR_SIGNALS, &control_qos())?;

@@ -128,6 +128,11 @@ pub trait ControlLink {
     fn take_event(&mut self) -> Option<String> {
         None
     }
+    /// A link that paces a realtime loop: the control deadlines missed so far (the command of
+    /// a sample had not arrived by the next sample) and the samples taken.
+    fn deadlines(&self) -> Option<(u64, u64)> {
+        None
+    }
 }
 
 /// The in-process link: the controller called directly.

@@ -89,6 +89,9 @@ pub struct NodeSettings {
     pub timeout_s: f64,
     /// Lockstep: what to do then (hold).
     pub fallback: Fallback,
+    /// Realtime: the share of control deadlines a run may miss before it warns and marks its
+    /// metrics unreliable (0.01).
+    pub max_missed_share: f64,
 }
 
 /// The plant of a system.
@@ -178,6 +181,7 @@ impl System {
             timeout_s: r.f64_in("lockstep.timeout_s", Some(1.0), 1e-3, 3600.0)?,
             fallback: Fallback::from_name(r.choice("lockstep.fallback", Some("hold"), &["hold", "zero", "trip"])?)
                 .unwrap_or(Fallback::Hold),
+            max_missed_share: r.f64_in("realtime.max_missed_share", Some(0.01), 0.0, 1.0)?,
         };
         let plant = match name.as_str() {
             "ieee34" => PlantParams::Feeder(feeder_params(&r)?),
