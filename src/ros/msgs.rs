@@ -237,4 +237,6 @@ pub mod type_names {
     pub const FLOAT64: (&str, &str) = ("std_msgs", "Float64");
     /// std_msgs/String.
     pub const STRING: (&str, &str) = ("std_msgs", "String");
+    /// rcl_interfaces/msg/ParameterEvent.
+    pub const PARAMETER_EVENT: (&str, &str) = ("rcl_interfaces", "ParameterEvent");
 }

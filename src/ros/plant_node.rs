@@ -143,6 +143,18 @@ impl PlantNode {
             }
             sim.record_event(format!("parameter {name} = {value}"));
         }
+        // Other nodes' parameter changes (a controller's `ku` ...), at the sample they reach the
+        // plant; the plant's own are recorded above, as it applies them.
+        while let Ok(Some((e, _))) = self.topics.parameter_events.take() {
+            if e.node.trim_start_matches('/') == "plant" {
+                continue;
+            }
+            for p in &e.changed_parameters {
+                let value = super::params::from_ros(&p.value.clone().into())
+                    .map_or_else(|_| format!("{:?}", p.value), |v| v.to_string());
+                sim.record_event(format!("parameter {}: {} = {value}", e.node, p.name));
+            }
+        }
         while let Ok(Some((m, _))) = self.topics.wind_speed.take() {
             if m.data.is_finite() && (0.0..=40.0).contains(&m.data) {
                 sim.plant_mut().wind_m_s = m.data;

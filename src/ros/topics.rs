@@ -89,6 +89,8 @@ pub struct PlantTopics {
     pub grid_buses: Publisher<BusVoltages>,
     /// `/dfig/wind_speed` (std_msgs/Float64, m/s), an input a user may publish by hand.
     pub wind_speed: Subscription<Float64>,
+    /// `/parameter_events`: every node's parameter changes, written into the run's events.
+    pub parameter_events: Subscription<ros2_client::parameters::raw::ParameterEvent>,
 }
 
 impl PlantTopics {
@@ -103,6 +105,11 @@ impl PlantTopics {
             wind_speed: node
                 .create_subscription(&wind, None)
                 .map_err(|e| format!("subscription /dfig/wind_speed: {e:?}"))?,
+            parameter_events: {
+                let qos = telemetry_qos().history(History::KeepLast { depth: 1000 });
+                let t = topic(node, "/", "parameter_events", type_names::PARAMETER_EVENT, &qos)?;
+                node.create_subscription(&t, Some(qos)).map_err(|e| format!("subscription /parameter_events: {e:?}"))?
+            },
         })
     }
 }

@@ -176,6 +176,10 @@ def test_rclpy_sees_drives_and_tunes_a_realtime_run(ros, t2grid, tmp_path):
     events = [e["event"] for e in read_csv(out / "events.csv")]
     assert "/plant/set_breaker: fault_3ph closed" in events and "/plant/set_breaker: fault_3ph opened" in events
     assert "/dfig/wind_speed: 10 m/s" in events
+    # The live change is in the run's record, at the plant's sample it arrived at.
+    changes = [e for e in read_csv(out / "events.csv") if e["event"].startswith("parameter /dfig_rsc_controller: ku = 0")]
+    assert len(changes) == 1, events
+    assert t_set[0] - 0.05 <= float(changes[0]["t_s"]) <= t_set[1] + 1.0, (changes, t_set)
     window = [r for r in rows if t_set[0] - 0.5 < float(r["t_s"]) < t_set[0]]
     frozen = [r for r in rows if float(r["t_s"]) > t_set[1] + 0.05]
     assert len(window) > 100 and len(frozen) > 100
