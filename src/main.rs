@@ -24,8 +24,9 @@ fn main() -> ExitCode {
             if e.chain().any(|c| c.is::<cli::Interrupted>()) {
                 return ExitCode::from(130);
             }
-            let run_failed =
-                e.chain().any(|c| c.downcast_ref::<t2grid::sim::SimError>().is_some_and(|s| !s.is_bad_input()));
+            let run_failed = e.chain().any(|c| {
+                c.is::<cli::RunFailed>() || c.downcast_ref::<t2grid::sim::SimError>().is_some_and(|s| !s.is_bad_input())
+            });
             ExitCode::from(if run_failed { 1 } else { 2 })
         }
     }

@@ -593,3 +593,51 @@ fn a_realtime_run_that_misses_its_deadlines_says_so() {
     assert_eq!(metrics["realtime"]["reliable"], false);
     assert!(metrics["realtime"]["missed_share"].as_f64().unwrap() > 0.01);
 }
+
+/// A run over four processes whose plant trips (its controller killed): the scenario and the
+/// recorder see the plant's /clock fall silent and end too, with status 1 and the bag closed.
+#[test]
+fn every_node_of_a_tripped_run_ends() {
+    let dir = tempfile::tempdir().unwrap();
+    let domain = "95";
+    let node = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_t2grid"))
+            .args(args)
+            .env("ROS_DOMAIN_ID", domain)
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let bag = dir.path().join("bag");
+    let out = dir.path().join("out");
+    let scenario = node(&["node", "scenario", "ch3_three_phase_fault"]);
+    let recorder = node(&["node", "record", "--bag", bag.to_str().unwrap()]);
+    let mut controller = controller_process(domain);
+    let plant = node(&[
+        "node",
+        "plant",
+        "--wait-for-recorder",
+        "-p",
+        "lockstep.fallback:=trip",
+        "-p",
+        "lockstep.timeout_s:=0.3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    std::thread::sleep(std::time::Duration::from_millis(2500));
+    controller.kill().unwrap();
+    controller.wait().unwrap();
+    let started = std::time::Instant::now();
+    let plant = plant.wait_with_output().unwrap();
+    assert_eq!(plant.status.code(), Some(1), "{}", stderr(&plant));
+    for (name, p) in [("scenario", scenario), ("recorder", recorder)] {
+        let o = p.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(1), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains("/clock stopped at t ="), "{name}: {}", stderr(&o));
+    }
+    assert!(started.elapsed().as_secs() < 40, "the nodes ended {} s after the trip", started.elapsed().as_secs());
+    let info = t2grid(&["bag", "info", bag.to_str().unwrap()]);
+    assert!(info.status.success() && !stdout(&info).contains("not closed"), "{}", stdout(&info));
+}

@@ -86,6 +86,12 @@ impl JobsArg {
 #[error("stopped by a signal; {0}")]
 pub struct Interrupted(pub &'static str);
 
+/// A node whose run started and then ended without finishing (its plant fell silent): exit
+/// status 1, as a run that failed.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct RunFailed(pub String);
+
 /// `Err(Interrupted)` when a signal has stopped this process's work.
 fn interrupted(what_was_kept: &'static str) -> Result<()> {
     if stop_flag()?.load(Ordering::Relaxed) {

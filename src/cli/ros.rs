@@ -263,7 +263,7 @@ fn out_dir(flags: &PlantFlags, scenario: &Scenario, label: &str) -> PathBuf {
 fn scenario_node(scenario: Scenario, path: &std::path::Path, stop: &AtomicBool) -> Result<()> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let node = ScenarioNode::new(&super::ros_context()?, scenario, text)?;
-    node.conduct(stop).map_err(|e| anyhow!("/scenario: {e}"))
+    node.conduct(stop).map_err(|e| super::RunFailed(format!("/scenario: {e}")).into())
 }
 
 /// `/recorder` (made by `node`) into `dir`: wait for the run's publishers, announce, record
@@ -276,7 +276,19 @@ fn recorder_node(
     let mut node = node(&super::ros_context()?)?;
     node.wait_ready(Duration::from_secs(60), stop).map_err(|e| anyhow!("/recorder: {e}"))?;
     let m = node.record(stop)?;
-    eprintln!("/recorder wrote {} messages on {} topics into {}", m.message_count(), m.topics.len(), dir.display());
+    let (meta, silent) = (&m.metadata, m.plant_silent_at_s);
+    eprintln!(
+        "/recorder wrote {} messages on {} topics into {}",
+        meta.message_count(),
+        meta.topics.len(),
+        dir.display()
+    );
+    if let Some(t) = silent {
+        return Err(super::RunFailed(format!(
+            "/recorder: the plant's /clock stopped at t = {t} s before the run's end (the plant ended or failed); the bag is closed with what came before"
+        ))
+        .into());
+    }
     Ok(())
 }
 

@@ -10,6 +10,7 @@ use super::msgs::{
     type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand,
 };
 use super::record::{first_of_seq, log_time_ns, RunBag, RunTopic, SharedBag, TOPICS};
+use super::scenario_node::PLANT_SILENCE;
 use super::topics::{latched_qos, telemetry_qos, topic, wait_for_latched_string};
 use super::{spin, RosError};
 use crate::bag::{BagError, Metadata};
@@ -202,14 +203,24 @@ impl RecorderNode {
 
     /// Record until the run's /clock reaches the end of its timeline (or `stop`), then until
     /// nothing has arrived for 300 ms; close the bag.
-    pub fn record(mut self, stop: &AtomicBool) -> Result<Metadata, BagError> {
+    pub fn record(mut self, stop: &AtomicBool) -> Result<Recorded, BagError> {
         let clock_s = |r: &Self| r.bag.with(|b| b.clock_s()).unwrap_or(0.0);
         // Over DDS the 10 kHz loop arrives here; in process only occasional messages do, and
         // waking less often leaves the cores to the loop.
         let idle = if self.run.is_some() { Duration::from_micros(200) } else { Duration::from_millis(5) };
+        let (mut last_clock, mut clock_moved) = (clock_s(&self), Instant::now());
+        let mut plant_silent = None;
         while !stop.load(Ordering::Relaxed) && !self.end_s.is_some_and(|end| clock_s(&self) >= end - 1e-6) {
             if self.poll() == 0 {
                 std::thread::sleep(idle);
+            }
+            // Out of process, a plant whose /clock stopped has ended or failed: close the bag.
+            let now = clock_s(&self);
+            if now != last_clock {
+                (last_clock, clock_moved) = (now, Instant::now());
+            } else if self.run.is_some() && now > 0.0 && clock_moved.elapsed() > PLANT_SILENCE {
+                plant_silent = Some(now);
+                break;
             }
         }
         let mut quiet = Instant::now();
@@ -219,8 +230,18 @@ impl RecorderNode {
             }
             std::thread::sleep(Duration::from_millis(1));
         }
-        self.bag.finish()
+        Ok(Recorded { metadata: self.bag.finish()?, plant_silent_at_s: plant_silent })
     }
+}
+
+/// What [`RecorderNode::record`] wrote.
+#[derive(Debug, Clone)]
+pub struct Recorded {
+    /// The bag's metadata.
+    pub metadata: Metadata,
+    /// The plant's last /clock time [s] when its /clock fell silent before the run's end (the
+    /// plant ended or failed), `None` when the run ended or the recorder was stopped.
+    pub plant_silent_at_s: Option<f64>,
 }
 
 /// The plant's side: wait up to `timeout` for a recorder's `/recorder/ready`.

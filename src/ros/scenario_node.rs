@@ -16,7 +16,7 @@ use ros2_client::log::LogLevel;
 use ros2_client::{rosout, NodeName};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Where the plant finds the scenario.
 pub const TIMELINE: (&str, &str) = ("/scenario", "timeline");
@@ -62,21 +62,33 @@ impl ScenarioNode {
     }
 
     /// Publish the timeline, then follow the run until it reaches the scenario's duration or
-    /// `stop` is set.
+    /// `stop` is set. A plant whose /clock falls silent for [`PLANT_SILENCE`] after it started
+    /// has ended or failed: the error says when.
     pub fn conduct(&self, stop: &AtomicBool) -> Result<(), String> {
         self.timeline.publish(StringMsg { data: self.text.clone() }).map_err(|e| format!("publish: {e:?}"))?;
         rosout!(self.logger, LogLevel::Info, "scenario {}: {}", self.scenario.name, self.scenario.description);
         let mut next = 0;
         let events = &self.scenario.events;
+        let mut heard: Option<(f64, Instant)> = None;
         while !stop.load(Ordering::Relaxed) {
             let mut t_s = None;
             while let Ok(Some((c, _))) = self.clock.take() {
                 t_s = Some(c.clock.as_secs());
             }
             let Some(t) = t_s else {
+                if let Some((t, at)) = heard.filter(|(_, at)| at.elapsed() > PLANT_SILENCE) {
+                    let what = format!(
+                        "the plant's /clock stopped at t = {t} s ({:.0} s ago): the plant ended or failed before the scenario's {} s",
+                        at.elapsed().as_secs_f64(),
+                        self.scenario.duration_s
+                    );
+                    rosout!(self.logger, LogLevel::Error, "{what}");
+                    return Err(what);
+                }
                 std::thread::sleep(Duration::from_millis(1));
                 continue;
             };
+            heard = Some((t, Instant::now()));
             while next < events.len() && events[next].at_s <= t {
                 rosout!(self.logger, LogLevel::Info, "t = {} s: {}", events[next].at_s, events[next].action);
                 next += 1;
@@ -89,6 +101,12 @@ impl ScenarioNode {
         Ok(())
     }
 }
+
+/// How long a plant's /clock may fall silent before the nodes that follow it (the scenario, an
+/// out-of-process recorder) take the plant to have ended. A lockstep plant waiting for a lost
+/// controller falls back after `lockstep.timeout_s` (1 s); a realtime one publishes at the
+/// telemetry rate.
+pub const PLANT_SILENCE: Duration = Duration::from_secs(10);
 
 /// The plant's side: wait up to `timeout` for a `/scenario` node's timeline.
 pub fn receive_timeline(node: &mut Node, timeout: Duration) -> Result<Scenario, String> {
