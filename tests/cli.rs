@@ -221,7 +221,7 @@ fn a_system_file_with_a_control_period_below_the_step_is_refused() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("control_period_s") && e.contains("whole multiple of step_s"), "{e}");
+    assert!(e.contains("control_period_s") && e.contains("at least half of step_s"), "{e}");
 }
 
 #[test]

@@ -15,6 +15,7 @@ use t2grid::scenario::Scenario;
 use t2grid::sim::{self, System};
 
 const DOMAIN: u16 = 92;
+const BOARD_DOMAIN: u16 = 90;
 
 fn controller() -> DqController {
     let (_, map) = ParamFile::load(Path::new("params/controllers/ch3_rt_it2flc.yaml")).unwrap().only_node().unwrap();
@@ -31,6 +32,22 @@ fn qos() -> QosProfile {
 #[test]
 fn lockstep_over_dds_equals_the_in_process_run() {
     let system = System::load_named("smib", Path::new(".")).unwrap();
+    lockstep_equals_in_process(&system, DOMAIN);
+}
+
+/// The thesis's rig in chapters 4 and 5: the plant at 55 us, the board at 50 us on its own
+/// clock (src/sim/sampling.rs); in process and over DDS alike.
+#[test]
+fn a_board_off_the_plant_steps_gives_the_same_trace_over_dds() {
+    let mut system = System::load_named("smib", Path::new(".")).unwrap();
+    system.config.step_s = 55e-6;
+    system.config.control_period_s = 50e-6;
+    system.config.record_period_s = 550e-6;
+    lockstep_equals_in_process(&system, BOARD_DOMAIN);
+}
+
+fn lockstep_equals_in_process(system: &System, domain: u16) {
+    let system = system.clone();
     let text = "name: t\nsystem: smib\nduration_s: 0.3\nevents:\n  - {at_s: 0.1, fault: fault_3ph, on: true}\n  - {at_s: 0.18, fault: fault_3ph, on: false}\n";
     let scenario = Scenario::from_yaml_str(text, Path::new("t.yaml")).unwrap();
     let error_topic = Name::new("/dfig/rsc", "error").unwrap();
@@ -44,7 +61,7 @@ fn lockstep_over_dds_equals_the_in_process_run() {
     let dt = system.config.control_period_s;
     let (et2, ct2, error_topic2, command_topic2) = (et, ct, error_topic.clone(), command_topic.clone());
     let node_thread = std::thread::spawn(move || {
-        let ctx = t2grid::ros::context(DOMAIN, true).unwrap();
+        let ctx = t2grid::ros::context(domain, true).unwrap();
         let mut node = ctx.new_node(NodeName::new("/", "dfig_rsc_controller").unwrap(), NodeOptions::new()).unwrap();
         let t_err = node.create_topic(&error_topic2, MessageTypeName::new(ep, et2), &qos()).unwrap();
         let t_cmd = node.create_topic(&command_topic2, MessageTypeName::new(cp, ct2), &qos()).unwrap();
@@ -55,7 +72,7 @@ fn lockstep_over_dds_equals_the_in_process_run() {
     });
 
     // The plant.
-    let ctx = t2grid::ros::context(DOMAIN, true).unwrap();
+    let ctx = t2grid::ros::context(domain, true).unwrap();
     let mut node = ctx.new_node(NodeName::new("/", "plant").unwrap(), NodeOptions::new()).unwrap();
     let t_err = node.create_topic(&error_topic, MessageTypeName::new(ep, et), &qos()).unwrap();
     let t_cmd = node.create_topic(&command_topic, MessageTypeName::new(cp, ct), &qos()).unwrap();

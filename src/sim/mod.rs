@@ -7,6 +7,7 @@
 mod controller_thread;
 pub mod feeder;
 mod jobs;
+mod sampling;
 mod system;
 mod trace;
 
@@ -274,11 +275,11 @@ pub struct Simulation {
     next_event: usize,
     steps: u64,
     k: u64,
-    /// Steps per control period and per trace row, and the step's place in each: counters,
-    /// because the step's own arithmetic is cheaper than a division every step.
-    control_steps: u64,
+    /// When the controller samples (src/sim/sampling.rs).
+    sampling: sampling::Sampling,
+    /// Steps per trace row, and the step's place in it: a counter, because the step's own
+    /// arithmetic is cheaper than a division every step.
     record_steps: u64,
-    step_in_period: u64,
     step_in_row: u64,
     /// Samples taken.
     seq: u64,
@@ -307,9 +308,11 @@ impl Simulation {
             next_event: 0,
             steps,
             k: 0,
-            control_steps: cfg.control_steps() as u64,
+            sampling: sampling::Sampling::new(cfg.control_period_s, cfg.step_s).ok_or(SimError::WrongPlant {
+                system: system.name.clone(),
+                message: "has a control period that is neither whole plant steps nor whole nanoseconds".into(),
+            })?,
             record_steps: cfg.record_steps() as u64,
-            step_in_period: 0,
             step_in_row: 0,
             seq: 0,
             queue: std::iter::repeat_n(steady, cfg.command_delay_periods).collect(),
@@ -356,7 +359,7 @@ impl Simulation {
 
     /// True when the next step takes a control sample.
     pub fn at_control_sample(&self) -> bool {
-        self.step_in_period == 0
+        self.sampling.samples(self.k) > 0
     }
 
     /// The trace so far.
@@ -422,7 +425,7 @@ impl Simulation {
             self.apply(&action).map_err(|e| e.at(t))?;
             self.trace.events.push(RunEvent { t_s: t, what: format!("scenario: {action}") });
         }
-        if self.at_control_sample() {
+        for _ in 0..self.sampling.samples(self.k) {
             self.collect(link, t)?;
             let mut error = self.plant.rotor_current_errors();
             if let Some(ch) = cfg.hil {
@@ -459,11 +462,8 @@ impl Simulation {
                 self.command,
             ));
         }
+        self.sampling.advance(self.k);
         self.k += 1;
-        self.step_in_period += 1;
-        if self.step_in_period == self.control_steps {
-            self.step_in_period = 0;
-        }
         Ok(())
     }
 }

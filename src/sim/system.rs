@@ -12,7 +12,8 @@ use std::path::Path;
 pub struct SimConfig {
     /// Network step [s] (50 us, as the RTDS).
     pub step_s: f64,
-    /// Controller sample [s] (100 us), a whole number of steps.
+    /// Controller sample [s] (100 us): a whole number of steps, or the period of a board with
+    /// its own clock (at least half a step; src/sim/sampling.rs).
     pub control_period_s: f64,
     /// Control periods between a sample and the application of its command (1).
     pub command_delay_periods: usize,
@@ -43,11 +44,6 @@ impl AnalogChannel {
 }
 
 impl SimConfig {
-    /// Steps per control period.
-    pub fn control_steps(&self) -> usize {
-        (self.control_period_s / self.step_s).round() as usize
-    }
-
     /// Steps per recorded row.
     pub fn record_steps(&self) -> usize {
         (self.record_period_s / self.step_s).round() as usize
@@ -166,7 +162,14 @@ impl System {
         let name = r.choice("system", None, &["smib", "windfarm_25kv", "ieee34", "ieee34_dfig"])?.to_string();
         let step_s = r.f64_in("step_s", Some(50e-6), 1e-6, 1e-3)?;
         let control_period_s = r.f64_in("control_period_s", Some(100e-6), 1e-6, 0.1)?;
-        multiple(&r, "control_period_s", control_period_s, step_s)?;
+        // A board with its own clock may sample off the plant's steps (src/sim/sampling.rs), up to
+        // twice a step: the thesis's 50 us board on its 55 us plant.
+        r.ensure(
+            control_period_s >= 0.5 * step_s - 1e-12,
+            "control_period_s",
+            control_period_s,
+            &format!("at least half of step_s ({step_s} s)"),
+        )?;
         let record_period_s = r.f64_in("record_period_s", Some(5e-4), 1e-6, 1.0)?;
         multiple(&r, "record_period_s", record_period_s, step_s)?;
         let command_delay_periods = r.usize_in("command_delay_periods", 1, 0, 100)?;
