@@ -11,7 +11,14 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let args = cli::Cli::parse();
+    let args = match cli::ros_args(std::env::args().collect()) {
+        Ok(args) => args,
+        Err(e) => {
+            eprintln!("t2grid: error: {e:#}");
+            return ExitCode::from(2);
+        }
+    };
+    let args = cli::Cli::parse_from(args);
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -641,3 +641,50 @@ fn every_node_of_a_tripped_run_ends() {
     let info = t2grid(&["bag", "info", bag.to_str().unwrap()]);
     assert!(info.status.success() && !stdout(&info).contains("not closed"), "{}", stdout(&info));
 }
+
+/// Two turbines on one domain: two runs under two namespaces (`--ros-args -r __ns:=...`) side
+/// by side give the traces each gives alone, byte for byte, and their names moved.
+#[test]
+fn two_namespaced_runs_on_one_domain_give_their_solo_traces() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |scenario: &str, controller: &str, ns: &str, bag: Option<&Path>| {
+        let out = dir.path().join(ns.trim_start_matches('/'));
+        let mut args = vec!["run", scenario, "--controller", controller, "--out", out.to_str().unwrap()];
+        match bag {
+            Some(b) => args.extend(["--bag", b.to_str().unwrap()]),
+            None => args.push("--no-bag"),
+        }
+        let rule = format!("__ns:={ns}");
+        args.extend(["--ros-args", "-r", &rule]);
+        let child = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+            .args(&args)
+            .env("ROS_DOMAIN_ID", "89")
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        (child, out)
+    };
+    let bag = dir.path().join("bag1");
+    let (first, out1) = run("ch3_three_phase_fault", "pi", "/turbine1", Some(&bag));
+    let (second, out2) = run("ch3_slg_fault", "it2", "/turbine2", None);
+    for child in [first, second] {
+        let o = child.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for (scenario, controller, out) in [("ch3_three_phase_fault", "pi", &out1), ("ch3_slg_fault", "it2", &out2)] {
+        let alone = dir.path().join(format!("{scenario}-alone"));
+        let o = t2grid(&["sim", scenario, "--controller", controller, "--no-bag", "--out", alone.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let (a, b) = (std::fs::read(out.join("trace.csv")).unwrap(), std::fs::read(alone.join("trace.csv")).unwrap());
+        assert!(a == b, "{scenario} under a namespace beside another run differs from its run alone");
+    }
+    let info = stdout(&t2grid(&["bag", "info", bag.to_str().unwrap()]));
+    assert!(info.contains("Topic: /turbine1/dfig/rsc/error") && info.contains("Topic: /clock |"), "{info}");
+    let bad = t2grid(&["run", "ch3_three_phase_fault", "--ros-args", "-r", "__ns:=/bad ns"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("__ns `/bad ns`"), "{}", stderr(&bad));
+    let unknown = t2grid(&["run", "ch3_three_phase_fault", "--ros-args", "--enclave", "x"]);
+    assert!(stderr(&unknown).contains("--ros-args --enclave: not supported"), "{}", stderr(&unknown));
+}

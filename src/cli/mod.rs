@@ -80,6 +80,49 @@ impl JobsArg {
     }
 }
 
+/// Take the standard ROS 2 arguments out of `args` (everything from `--ros-args` to `--` or the
+/// end, as rcl reads them): `-r`/`--remap` rules set the process's names
+/// (`t2grid::ros::naming`: `__ns:=/turbine1`, `__node:=NAME`, `FROM:=TO`), `-p`/`--param
+/// NAME:=VALUE` joins t2grid's own `-p` (the plant's parameters). The rest is returned for clap.
+pub fn ros_args(args: Vec<String>) -> Result<Vec<String>> {
+    let Some(start) = args.iter().position(|a| a == "--ros-args") else { return Ok(args) };
+    let end = args[start..].iter().position(|a| a == "--").map_or(args.len(), |i| start + i);
+    let (mut rest, ros): (Vec<String>, Vec<String>) = (
+        args[..start].iter().chain(args.get(end + 1..).unwrap_or_default()).cloned().collect(),
+        args[start + 1..end].to_vec(),
+    );
+    let mut remaps = Vec::new();
+    let mut it = ros.iter();
+    while let Some(flag) = it.next() {
+        let mut value =
+            |what: &str| it.next().cloned().with_context(|| format!("--ros-args {flag}: expected {what} after it"));
+        match flag.as_str() {
+            "-r" | "--remap" => {
+                let rule = value("a rule FROM:=TO")?;
+                let (from, to) =
+                    rule.split_once(":=").with_context(|| format!("--ros-args -r {rule}: expected FROM:=TO"))?;
+                remaps.push((from.to_string(), to.to_string()));
+            }
+            "-p" | "--param" => {
+                let p = value("NAME:=VALUE")?;
+                rest.extend(["-p".to_string(), p]);
+            }
+            other => anyhow::bail!(
+                "--ros-args {other}: not supported; t2grid takes -r/--remap FROM:=TO (with __ns:= and __node:=) and -p/--param NAME:=VALUE"
+            ),
+        }
+    }
+    let naming = t2grid::ros::naming::Naming::from_remaps(remaps.iter().map(|(a, b)| (a.as_str(), b.as_str())))
+        .context("--ros-args")?;
+    if naming.renames_node() && rest.get(1).is_some_and(|c| c == "run") {
+        anyhow::bail!(
+            "--ros-args -r __node:=...: `t2grid run` starts several nodes; rename one with `t2grid node ...`"
+        );
+    }
+    t2grid::ros::naming::set(naming).context("--ros-args")?;
+    Ok(rest)
+}
+
 /// A command stopped by Ctrl-C or SIGTERM, after writing what it had: exit status 130, as a
 /// shell reports a process its SIGINT ended, so that a script can tell it from a finished run.
 #[derive(Debug, thiserror::Error)]

@@ -6,7 +6,6 @@
 use super::sim::{default_bag_dir, load, report, BagFlags, ControllerChoice};
 use anyhow::{anyhow, Context, Result};
 use clap::{Args, Subcommand};
-use ros2_client::NodeName;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -149,7 +148,7 @@ fn plant_node(
             // A plain node to receive the timeline on; /plant itself needs the system first.
             let mut listener = ctx
                 .new_node(
-                    NodeName::new("/", "plant_waiting_for_scenario").map_err(|e| anyhow!("{e:?}"))?,
+                    t2grid::ros::naming::node_name("plant_waiting_for_scenario").map_err(|e| anyhow!(e))?,
                     Default::default(),
                 )
                 .map_err(|e| anyhow!("{e:?}"))?;

@@ -9,7 +9,7 @@ use crate::control::{Controller, DqController};
 use crate::params::ParamMap;
 use ros2_client::dds::{Context, Node, NodeLoggingHandle, Publisher, Subscription};
 use ros2_client::log::LogLevel;
-use ros2_client::{rosout, NodeName};
+use ros2_client::rosout;
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -53,7 +53,7 @@ impl ControllerNode {
         let controller = Arc::new(Mutex::new(controller));
         let logger_cell = Arc::new(OnceLock::new());
         let options = declare(&params, applier(controller.clone(), logger_cell.clone()));
-        let node_name = NodeName::new("/", name).map_err(|e| err(format!("node name {name}: {e:?}")))?;
+        let node_name = super::naming::node_name(name).map_err(err)?;
         let mut node = ctx.new_node(node_name, options).map_err(|e| err(format!("creating node {name}: {e:?}")))?;
         let (errors, commands) = control_loop.controller_end(&mut node).map_err(err)?;
         let logger = node.logging_handle();

@@ -7,6 +7,7 @@
 pub mod controller_node;
 pub mod lockstep;
 pub mod msgs;
+pub mod naming;
 pub mod params;
 pub mod plant_node;
 pub mod record;

@@ -13,7 +13,7 @@ use crate::params::{ParamMap, ParamValue};
 use crate::sim::{ControlLink, SimError, Simulation, System};
 use ros2_client::dds::{Context, Node, NodeLoggingHandle, Server, ServiceMapping};
 use ros2_client::log::LogLevel;
-use ros2_client::{rosout, Name, NodeName, ServiceTypeName};
+use ros2_client::{rosout, Name, ServiceTypeName};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver};
 use std::sync::Mutex;
@@ -85,11 +85,12 @@ impl PlantNode {
         let err = |message: String| RosError { domain_id: ctx.domain_id(), message };
         let (sink, changes) = channel();
         let options = declare(&system.params, applier(system.params.clone(), sink));
-        let name = NodeName::new("/", "plant").map_err(|e| err(format!("{e:?}")))?;
+        let name = super::naming::node_name("plant").map_err(err)?;
         let mut node = ctx.new_node(name, options).map_err(|e| err(format!("creating /plant: {e:?}")))?;
         let topics = PlantTopics::new(&mut node).map_err(err)?;
         let (pkg, ty) = type_names::SET_BREAKER;
-        let service = Name::new("/plant", "set_breaker").map_err(|e| err(format!("{e:?}")))?;
+        let (ns, base) = super::naming::topic("/plant", "set_breaker");
+        let service = Name::new(&ns, &base).map_err(|e| err(format!("{e:?}")))?;
         let set_breaker = node
             .create_server(
                 ServiceMapping::Enhanced,

@@ -83,7 +83,7 @@ impl RunBag {
         let mut writer = BagWriter::create(dir)?;
         let ids = TOPICS
             .iter()
-            .map(|(name, (pkg, ty))| writer.add_topic(name, &format!("{pkg}/msg/{ty}")))
+            .map(|(name, (pkg, ty))| writer.add_topic(&super::naming::get().full(name), &format!("{pkg}/msg/{ty}")))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self { writer: BackgroundWriter::new(writer)?, ids, last_clock_ns: 0, error: None })
     }

@@ -18,7 +18,6 @@ use crate::scenario::Scenario;
 use ros2_client::dds::{Context, Node, Publisher, Subscription};
 use ros2_client::parameters::raw::ParameterEvent;
 use ros2_client::qos::History;
-use ros2_client::NodeName;
 use serde::de::DeserializeOwned;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -128,7 +127,7 @@ impl RecorderNode {
 
     fn build(ctx: &Context, bag: SharedBag, plant_in_process: bool) -> Result<Self, RosError> {
         let err = |message: String| RosError { domain_id: ctx.domain_id(), message };
-        let name = NodeName::new("/", "recorder").map_err(|e| err(format!("{e:?}")))?;
+        let name = super::naming::node_name("recorder").map_err(err)?;
         let mut node = ctx.new_node(name, Default::default()).map_err(|e| err(format!("creating /recorder: {e:?}")))?;
         let n = &mut node;
         let mut r = Self {

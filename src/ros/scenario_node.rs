@@ -13,7 +13,7 @@ use crate::params::{ParamMap, ParamValue};
 use crate::scenario::Scenario;
 use ros2_client::dds::{Context, Node, NodeLoggingHandle, Publisher, Subscription};
 use ros2_client::log::LogLevel;
-use ros2_client::{rosout, NodeName};
+use ros2_client::rosout;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -50,7 +50,7 @@ impl ScenarioNode {
                 }
             }),
         );
-        let name = NodeName::new("/", "scenario").map_err(|e| err(format!("{e:?}")))?;
+        let name = super::naming::node_name("scenario").map_err(err)?;
         let mut node = ctx.new_node(name, options).map_err(|e| err(format!("creating /scenario: {e:?}")))?;
         let t = topic(&mut node, TIMELINE.0, TIMELINE.1, type_names::STRING, &latched_qos()).map_err(err)?;
         let timeline = node.create_publisher(&t, None).map_err(|e| err(format!("/scenario/timeline: {e:?}")))?;

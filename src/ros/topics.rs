@@ -32,7 +32,8 @@ pub fn service_qos() -> QosProfile {
     control_qos()
 }
 
-/// A topic `namespace/base` of type `(package, type)` on `node`.
+/// A topic `namespace/base` of type `(package, type)` on `node`, where the process's
+/// `--ros-args` put it ([`super::naming`]).
 pub fn topic(
     node: &mut Node,
     namespace: &str,
@@ -40,6 +41,7 @@ pub fn topic(
     ty: (&str, &str),
     qos: &QosProfile,
 ) -> Result<Topic, String> {
+    let (namespace, base) = &super::naming::topic(namespace, base);
     let name = Name::new(namespace, base).map_err(|e| format!("topic {namespace}/{base}: {e:?}"))?;
     node.create_topic(&name, MessageTypeName::new(ty.0, ty.1), qos)
         .map_err(|e| format!("topic {namespace}/{base}: {e:?}"))
