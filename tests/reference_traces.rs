@@ -9,7 +9,7 @@ use std::path::Path;
 use t2grid::control::DqController;
 use t2grid::params::ParamFile;
 use t2grid::scenario::Scenario;
-use t2grid::sim::{self, Jobs, System, Trace};
+use t2grid::sim::{self, Jobs, System, Trace, TraceRow};
 
 const REFERENCE: &str = "tests/reference_traces.txt";
 
@@ -22,31 +22,12 @@ fn digest(trace: &Trace) -> u64 {
         }
     };
     for r in &trace.rows {
-        let feeder = r
-            .feeder
-            .map_or([f64::NAN; 4], |f| [f.substation_v_pu, f.substation_p_mw, f.substation_q_mvar, f.fault_bus_v_pu]);
-        for x in [
-            r.t_s,
-            r.stator_voltage_pu,
-            r.stator_p_pu,
-            r.stator_q_pu,
-            r.total_p_pu,
-            r.dc_link_pu,
-            r.rotor_current_pu,
-            r.stator_current_pu,
-            r.speed_pu,
-            r.wind_m_s,
-            r.error_d,
-            r.error_q,
-            r.command_d,
-            r.command_q,
-        ]
-        .into_iter()
-        .chain(feeder)
-        {
+        // The values' bits in the order the digests were first taken: the crowbar last.
+        let c = r.columns();
+        for (_, x) in c.iter().enumerate().filter(|(i, _)| *i != TraceRow::CROWBAR) {
             eat(x.to_bits());
         }
-        eat(u64::from(r.crowbar));
+        eat(c[TraceRow::CROWBAR] as u64);
     }
     for e in &trace.events {
         eat(e.t_s.to_bits());

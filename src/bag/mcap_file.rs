@@ -12,9 +12,11 @@
 use std::fs::File;
 use std::io::Write;
 
-const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+/// The MCAP magic, at both ends of a file.
+pub(super) const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
-mod op {
+/// Record opcodes (MCAP specification, "Records").
+pub(super) mod op {
     pub const HEADER: u8 = 0x01;
     pub const FOOTER: u8 = 0x02;
     pub const SCHEMA: u8 = 0x03;
@@ -28,6 +30,8 @@ mod op {
     pub const METADATA_INDEX: u8 = 0x0D;
     pub const SUMMARY_OFFSET: u8 = 0x0E;
     pub const DATA_END: u8 = 0x0F;
+    /// The highest opcode of the specification.
+    pub const LAST: u8 = 0x0F;
 }
 
 /// Little-endian MCAP fields appended to a byte buffer.

@@ -12,19 +12,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
-const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
-
-mod op {
-    pub const FOOTER: u8 = 0x02;
-    pub const SCHEMA: u8 = 0x03;
-    pub const CHANNEL: u8 = 0x04;
-    pub const MESSAGE: u8 = 0x05;
-    pub const CHUNK: u8 = 0x06;
-    pub const DATA_END: u8 = 0x0F;
-    /// The highest opcode of the specification; records above it are skipped as the
-    /// specification says, but a resynchronisation does not trust them.
-    pub const LAST: u8 = 0x0F;
-}
+use super::mcap_file::{op, MAGIC};
 
 /// Whether a damaged chunk stops the scan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

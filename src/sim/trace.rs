@@ -42,6 +42,38 @@ pub struct TraceRow {
 }
 
 impl TraceRow {
+    /// Where the crowbar is among [`TraceRow::columns`].
+    pub const CROWBAR: usize = 14;
+
+    /// Every value of the row in the order of [`Trace::HEADER`]: the crowbar as 0 or 1, the
+    /// feeder's four NaN without a feeder.
+    pub fn columns(&self) -> [f64; 19] {
+        let f = self
+            .feeder
+            .map_or([f64::NAN; 4], |f| [f.substation_v_pu, f.substation_p_mw, f.substation_q_mvar, f.fault_bus_v_pu]);
+        [
+            self.t_s,
+            self.stator_voltage_pu,
+            self.stator_p_pu,
+            self.stator_q_pu,
+            self.total_p_pu,
+            self.dc_link_pu,
+            self.rotor_current_pu,
+            self.stator_current_pu,
+            self.speed_pu,
+            self.wind_m_s,
+            self.error_d,
+            self.error_q,
+            self.command_d,
+            self.command_q,
+            f64::from(u8::from(self.crowbar)),
+            f[0],
+            f[1],
+            f[2],
+            f[3],
+        ]
+    }
+
     /// A row from the plant's measurements and the last control exchange.
     pub fn new(t_s: f64, m: &DfigMeasurements, feeder: Option<FeederMeasurements>, wind_m_s: f64, command: Dq) -> Self {
         Self {
@@ -106,36 +138,20 @@ impl Trace {
     /// The CSV header.
     pub const HEADER: &'static str = "t_s,stator_voltage_pu,stator_p_pu,stator_q_pu,total_p_pu,dc_link_pu,rotor_current_pu,stator_current_pu,speed_pu,wind_m_s,error_d_pu,error_q_pu,command_d_pu,command_q_pu,crowbar,substation_v_pu,substation_p_mw,substation_q_mvar,fault_bus_v_pu";
 
-    /// Write as CSV.
+    /// Write as CSV: [`Trace::HEADER`], then each row's [`TraceRow::columns`] (the crowbar as 0 or
+    /// 1, the feeder's columns `nan` without a feeder).
     pub fn write_csv(&self, mut w: impl Write) -> std::io::Result<()> {
         writeln!(w, "{}", Self::HEADER)?;
         for r in &self.rows {
-            let f = r.feeder.map_or(["nan".to_string(), "nan".into(), "nan".into(), "nan".into()], |f| {
-                [f.substation_v_pu, f.substation_p_mw, f.substation_q_mvar, f.fault_bus_v_pu].map(|x| x.to_string())
-            });
-            writeln!(
-                w,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                r.t_s,
-                r.stator_voltage_pu,
-                r.stator_p_pu,
-                r.stator_q_pu,
-                r.total_p_pu,
-                r.dc_link_pu,
-                r.rotor_current_pu,
-                r.stator_current_pu,
-                r.speed_pu,
-                r.wind_m_s,
-                r.error_d,
-                r.error_q,
-                r.command_d,
-                r.command_q,
-                r.crowbar as u8,
-                f[0],
-                f[1],
-                f[2],
-                f[3]
-            )?;
+            for (i, x) in r.columns().into_iter().enumerate() {
+                let sep = if i == 0 { "" } else { "," };
+                match x {
+                    _ if i == TraceRow::CROWBAR => write!(w, "{sep}{}", x as u8)?,
+                    x if x.is_nan() => write!(w, "{sep}nan")?,
+                    x => write!(w, "{sep}{x}")?,
+                }
+            }
+            writeln!(w)?;
         }
         Ok(())
     }
