@@ -688,3 +688,48 @@ fn two_namespaced_runs_on_one_domain_give_their_solo_traces() {
     let unknown = t2grid(&["run", "ch3_three_phase_fault", "--ros-args", "--enclave", "x"]);
     assert!(stderr(&unknown).contains("--ros-args --enclave: not supported"), "{}", stderr(&unknown));
 }
+
+/// Two controllers answering one plant (a PI and a type-2 on the same loop and domain): the
+/// plant takes commands only from the one that answered its handshake, says so in events.csv,
+/// and its trace is that controller's run alone, byte for byte.
+#[test]
+fn a_second_controller_on_the_loop_is_ignored_and_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let env = [("ROS_DOMAIN_ID", "88"), ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")];
+    let node = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_t2grid"))
+            .arg("node")
+            .args(args)
+            .envs(env)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    let mut controllers = [
+        node(&["controller", "ch3_three_phase_fault", "--controller", "pi"]),
+        node(&["controller", "ch3_three_phase_fault", "--controller", "it2"]),
+    ];
+    let out = dir.path().join("ros");
+    let plant = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["node", "plant", "ch3_three_phase_fault", "--out", out.to_str().unwrap()])
+        .envs(env)
+        .output()
+        .unwrap();
+    for c in &mut controllers {
+        c.kill().unwrap();
+        c.wait().unwrap();
+    }
+    assert!(plant.status.success(), "{}", stderr(&plant));
+    let ev = events(&out);
+    assert!(ev.contains("a second writer on /dfig/rsc/command") && ev.contains("ignored"), "{ev}");
+    let ours = std::fs::read(out.join("trace.csv")).unwrap();
+    let alone = |kind: &str| {
+        let o = dir.path().join(kind);
+        let r =
+            t2grid(&["sim", "ch3_three_phase_fault", "--controller", kind, "--no-bag", "--out", o.to_str().unwrap()]);
+        assert!(r.status.success(), "{}", stderr(&r));
+        std::fs::read(o.join("trace.csv")).unwrap()
+    };
+    assert!(ours == alone("pi") || ours == alone("it2"), "the run mixed the two controllers' commands");
+}

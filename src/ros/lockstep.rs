@@ -56,7 +56,11 @@ pub struct LockstepLink {
     last: Dq,
     /// Set once the fallback applies: samples are still published, answers no longer awaited.
     fallen_back: bool,
-    event: Option<String>,
+    events: std::collections::VecDeque<String>,
+    /// The writer that answered the start-up handshake: the only one whose commands apply.
+    controller: Option<ros2_client::Gid>,
+    /// Other writers seen on the command topic (each said once).
+    strangers: Vec<ros2_client::Gid>,
     /// Realtime mode: never wait; apply the newest command received (zero-order hold).
     realtime: bool,
     /// Sample number of `last`.
@@ -87,7 +91,9 @@ impl LockstepLink {
             resend: Duration::from_millis(200),
             last: Dq::default(),
             fallen_back: false,
-            event: None,
+            events: Default::default(),
+            controller: None,
+            strangers: Vec::new(),
             realtime: false,
             last_seq: 0,
             sent: [(u64::MAX, 0); SENT],
@@ -138,6 +144,31 @@ impl LockstepLink {
         &self.stats
     }
 
+    /// True for a command of the controller that answered the start-up handshake (the first
+    /// answer to sample 0 names it). Another writer's commands are dropped, and the first of
+    /// each is recorded as an event: two controllers answering one plant would mix their loops.
+    fn is_our_controllers(&mut self, c: &VoltageCommand, info: &ros2_client::MessageInfo) -> bool {
+        let writer = info.publisher_gid();
+        match self.controller {
+            None if c.seq == 0 => {
+                self.controller = Some(writer);
+                true
+            }
+            None => false,
+            Some(ours) if ours == writer => true,
+            Some(_) => {
+                if !self.strangers.contains(&writer) {
+                    self.strangers.push(writer);
+                    self.events.push_back(format!(
+                        "a second writer on {}/command ({writer:?}) ignored: the plant takes commands only from the controller that answered its start-up handshake",
+                        self.loop_namespace
+                    ));
+                }
+                false
+            }
+        }
+    }
+
     /// Realtime: take what has arrived, publish sample `seq`, hold the newest command.
     fn publish_and_hold(&mut self, msg: ErrorSignals) -> Result<Dq, SimError> {
         let seq = msg.seq;
@@ -155,6 +186,9 @@ impl LockstepLink {
     /// Realtime: take every command that has arrived, timing each against its sample.
     fn take_commands(&mut self) -> Result<(), String> {
         while let Some((c, info)) = self.commands.take().map_err(|e| format!("take: {e:?}"))? {
+            if !self.is_our_controllers(&c, &info) {
+                continue;
+            }
             let (sent_seq, at_ns) = self.sent[c.seq as usize % SENT];
             if sent_seq == c.seq {
                 // RustDDS stamps each sample on reception: the delay does not include our polling.
@@ -195,7 +229,8 @@ impl LockstepLink {
             Fallback::Zero => (Dq::default(), "applying a zero command"),
             Fallback::Trip => return Err(SimError::Tripped { time_s: t_s, reason: format!("{why}: fallback trip") }),
         };
-        self.event = Some(format!("controller lost ({why}): fallback {}, {what} from now on", self.fallback.name()));
+        self.events
+            .push_back(format!("controller lost ({why}): fallback {}, {what} from now on", self.fallback.name()));
         self.last = command;
         Ok(command)
     }
@@ -219,6 +254,7 @@ impl LockstepLink {
         let mut publish_error = self.errors.publish(msg.clone()).err().map(|e| format!("{e:?}"));
         loop {
             match self.commands.take().map_err(|e| err(format!("take: {e:?}")))? {
+                Some((c, info)) if !self.is_our_controllers(&c, &info) => continue,
                 Some((c, _)) if c.seq == seq => {
                     self.record_command(&c);
                     self.last = Dq { d: c.d, q: c.q };
@@ -267,7 +303,7 @@ impl ControlLink for LockstepLink {
     }
 
     fn take_event(&mut self) -> Option<String> {
-        self.event.take()
+        self.events.pop_front()
     }
 
     fn deadlines(&self) -> Option<(u64, u64)> {
