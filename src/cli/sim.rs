@@ -362,8 +362,9 @@ pub fn run_compare(a: CompareArgs) -> Result<()> {
         ))
     });
     let comparison = Comparison::plan(&a.scenario, out, !a.no_bag)?;
-    let table = compare_all(std::slice::from_ref(&comparison), &a.jobs.pool()?)?;
-    print!("{}", table[0]);
+    for w in compare_all(std::slice::from_ref(&comparison), &a.jobs.pool()?)? {
+        print!("{}{}", w.table, w.wrote);
+    }
     Ok(())
 }
 
@@ -394,11 +395,12 @@ pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
     }
     let comparisons =
         scenarios.iter().map(|s| Comparison::plan(s, out.join(s), !a.no_bag)).collect::<Result<Vec<_>>>()?;
-    let tables = compare_all(&comparisons, &a.jobs.pool()?)?;
+    let written = compare_all(&comparisons, &a.jobs.pool()?)?;
     let mut report = format!("# t2grid reproduce {}\n\nEvery scenario with PI, type-1 and type-2; ours | the thesis's (- where it gives no number).\n\n", a.chapter);
-    for (s, table) in scenarios.iter().zip(&tables) {
-        println!("{table}");
-        report.push_str(&format!("```\n{table}```\n\nPlots: {s}/responses.png\n\n"));
+    for (s, w) in scenarios.iter().zip(&written) {
+        println!("{}{}", w.table, w.wrote);
+        let table = &w.table;
+        report.push_str(&format!("```\n{table}```\n\n![{s}: PI, type-1 and type-2]({s}/responses.png)\n\n"));
     }
     std::fs::write(out.join("report.md"), &report)
         .with_context(|| format!("writing {}", out.join("report.md").display()))?;
@@ -434,7 +436,14 @@ impl Comparison {
 
 /// Run every run of `comparisons` on `jobs` (one progress bar for all), then write each
 /// comparison's files; the tables in the order of `comparisons`.
-fn compare_all(comparisons: &[Comparison], jobs: &Jobs) -> Result<Vec<String>> {
+/// A comparison's table (what a report holds) and what was written where (what the console
+/// says besides).
+struct Written {
+    table: String,
+    wrote: String,
+}
+
+fn compare_all(comparisons: &[Comparison], jobs: &Jobs) -> Result<Vec<Written>> {
     let runs: Vec<(usize, usize)> =
         comparisons.iter().enumerate().flat_map(|(c, cmp)| (0..cmp.runs.len()).map(move |r| (c, r))).collect();
     let total_s: f64 = runs.iter().map(|&(c, _)| comparisons[c].scenario.duration_s).sum();
@@ -473,7 +482,7 @@ fn compare_all(comparisons: &[Comparison], jobs: &Jobs) -> Result<Vec<String>> {
 
 impl Comparison {
     /// Write the comparison's traces, table, CSV, JSON and plot into its directory; the table.
-    fn write(&self, traces: &[Trace]) -> Result<String> {
+    fn write(&self, traces: &[Trace]) -> Result<Written> {
         let (scenario, out) = (&self.scenario, &self.out);
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
@@ -635,14 +644,12 @@ impl Comparison {
             ]);
         }
         time_series(&out.join("responses.png"), &panels)?;
-        table.push_str(&format!(
-            "wrote {}/comparison.csv, comparison.json, responses.png and the traces\n",
-            out.display()
-        ));
+        let mut wrote =
+            format!("wrote {}/comparison.csv, comparison.json, responses.png and the traces\n", out.display());
         let bags: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
         if !bags.is_empty() {
-            table.push_str(&format!("bags: {}\n", bags.join(", ")));
+            wrote.push_str(&format!("bags: {}\n", bags.join(", ")));
         }
-        Ok(table)
+        Ok(Written { table, wrote })
     }
 }
