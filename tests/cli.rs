@@ -733,3 +733,30 @@ fn a_second_controller_on_the_loop_is_ignored_and_named() {
     };
     assert!(ours == alone("pi") || ours == alone("it2"), "the run mixed the two controllers' commands");
 }
+
+#[test]
+fn a_controller_file_of_another_kind_than_the_one_named_is_refused() {
+    let o = t2grid(&[
+        "sim",
+        "ch3_three_phase_fault",
+        "--controller",
+        "pi",
+        "--controller-file",
+        "params/controllers/ch3_rt_it2flc.yaml",
+        "--no-bag",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("is a controller of kind it2"), "{}", stderr(&o));
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let o = t2grid(&[
+        "sim",
+        "ch3_three_phase_fault",
+        "--controller-file",
+        "params/controllers/ch3_rt_pi.yaml",
+        "--no-bag",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success() && stdout(&o).contains("ch3_rt_pi.yaml"), "{}", stderr(&o));
+}

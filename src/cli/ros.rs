@@ -117,10 +117,10 @@ pub struct PlantNodeArgs {
     plant: PlantFlags,
 }
 
-fn load_controller(scenario: &Scenario, choice: &ControllerChoice) -> Result<(DqController, PathBuf)> {
-    let file = choice.file(scenario);
+fn load_controller(scenario: &Scenario, choice: &ControllerChoice) -> Result<(DqController, PathBuf, &'static str)> {
+    let (kind, file) = choice.resolve(scenario)?;
     let (_, map) = ParamFile::load(&file)?.only_node()?;
-    Ok((DqController::from_params(map)?, file))
+    Ok((DqController::from_params(map)?, file, kind.name()))
 }
 
 /// Serve `controller` as `/dfig_rsc_controller` until `stop`.
@@ -298,12 +298,11 @@ fn recorder_node(
 pub fn run_run(mut a: RunArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
     let (_, path) = Scenario::load(&a.scenario, t2grid::share::root()?)?;
-    let (controller, file) = load_controller(&scenario, &a.choice)?;
+    let (controller, file, label) = load_controller(&scenario, &a.choice)?;
     let stop = Arc::new(AtomicBool::new(false));
     let dt = a.plant.system(system)?.config.control_period_s;
     let stop_c = stop.clone();
     let controller = std::thread::spawn(move || controller_node(controller, dt, &stop_c));
-    let label = a.choice.controller.name();
     let bag = a.bag.dir(&scenario.name, &format!("{label}-ros"));
     let stop_r = stop.clone();
     let shared = bag.as_deref().map(RunBag::create).transpose()?.map(SharedBag::new);
@@ -344,7 +343,7 @@ fn run_one_node(c: NodeCommand) -> Result<()> {
     match c {
         NodeCommand::Controller(a) => {
             let (scenario, system) = load(&a.scenario)?;
-            let (controller, file) = load_controller(&scenario, &a.choice)?;
+            let (controller, file, _) = load_controller(&scenario, &a.choice)?;
             eprintln!(
                 "/dfig_rsc_controller serving {} on domain {}",
                 file.display(),

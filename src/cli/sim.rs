@@ -54,18 +54,40 @@ pub struct SimArgs {
 /// defaults), or a file of one's own.
 #[derive(Debug, Args)]
 pub struct ControllerChoice {
-    /// Controller of the rotor-side current loops.
-    #[arg(long, value_enum, default_value = "it2")]
-    pub(super) controller: Kind,
+    /// Controller of the rotor-side current loops (default it2, or the kind of
+    /// --controller-file).
+    #[arg(long, value_enum)]
+    pub(super) controller: Option<Kind>,
     /// A controller parameter file instead of the scenario's default for the kind.
     #[arg(long)]
     pub(super) controller_file: Option<PathBuf>,
 }
 
 impl ControllerChoice {
-    /// The parameter file this choice names for `scenario`.
-    pub(super) fn file(&self, scenario: &Scenario) -> PathBuf {
-        self.controller_file.clone().unwrap_or_else(|| controller_file(scenario, self.controller))
+    /// The kind and parameter file this choice names for `scenario`: a file's kind is its
+    /// `controller_type`, and a `--controller` that says otherwise is refused (a run must not
+    /// carry another controller's label).
+    pub(super) fn resolve(&self, scenario: &Scenario) -> Result<(Kind, PathBuf)> {
+        let Some(file) = &self.controller_file else {
+            let kind = self.controller.unwrap_or(Kind::It2);
+            return Ok((kind, controller_file(scenario, kind)));
+        };
+        let (_, map) = ParamFile::load(file)?.only_node()?;
+        let of_file = match map.get("controller_type") {
+            Some(t2grid::params::ParamValue::String(t)) if t == "pi" => Kind::Pi,
+            Some(t2grid::params::ParamValue::String(t)) if t == "t1flc" => Kind::T1,
+            _ => Kind::It2,
+        };
+        if let Some(kind) = self.controller.filter(|k| *k != of_file) {
+            bail!(
+                "--controller {}, but {} is a controller of kind {} (its controller_type); drop --controller or give --controller {}",
+                kind.name(),
+                file.display(),
+                of_file.name(),
+                of_file.name()
+            );
+        }
+        Ok((of_file, file.clone()))
     }
 }
 
@@ -211,11 +233,11 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     if a.buses_csv.is_some() {
         bail!("--buses-csv: system `{}` has no feeder buses (ieee34 has)", system.name);
     }
-    let file = a.choice.file(&scenario);
-    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, a.choice.controller.name())));
+    let (kind, file) = a.choice.resolve(&scenario)?;
+    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, kind.name())));
     super::make_out_dir(&out)?;
     let started = std::time::Instant::now();
-    let bag = a.bag.dir(&scenario.name, a.choice.controller.name());
+    let bag = a.bag.dir(&scenario.name, kind.name());
     let bar = progress_bar(scenario.duration_s, format!("{} / {}", scenario.name, file.display()));
     let progress = |t: f64| bar.set_position((t * 10.0) as u64);
     let text = scenario_text(&a.scenario)?;
