@@ -270,15 +270,7 @@ pub fn scan(bytes: &[u8], path: &Path, mode: Mode) -> Result<Scan, ScanError> {
     }
     let mut scan = Scan::default();
     let mut schemas = BTreeMap::new();
-    let damaged = |scan: &mut Scan, damage: Damage| -> Result<(), ScanError> {
-        match mode {
-            Mode::Strict => Err(ScanError::Damaged { path: path.to_path_buf(), damage }),
-            Mode::SkipDamaged => {
-                scan.damage.push(damage);
-                Ok(())
-            }
-        }
-    };
+    let damaged = |scan: &mut Scan, damage: Damage| report(scan, damage, path, mode);
     let mut at = MAGIC.len();
     let mut chunk_number = 0;
     loop {
@@ -335,15 +327,12 @@ pub fn scan(bytes: &[u8], path: &Path, mode: Mode) -> Result<Scan, ScanError> {
                         };
                         damaged(&mut scan, d)?;
                         chunk_number += 1;
-                        match resume {
+                        match resume_or_end(&mut scan, resume, at) {
                             Some(r) => {
                                 at = r;
                                 continue;
                             }
-                            None => {
-                                scan.truncated = Some(format!("nothing intact after the damaged chunk at byte {at}"));
-                                return Ok(scan);
-                            }
+                            None => return Ok(scan),
                         }
                     }
                 }
@@ -384,21 +373,38 @@ pub fn scan(bytes: &[u8], path: &Path, mode: Mode) -> Result<Scan, ScanError> {
                     what,
                 };
                 damaged(&mut scan, d)?;
-                match resume {
+                match resume_or_end(&mut scan, resume, at) {
                     Some(r) => {
                         at = r;
                         continue;
                     }
-                    None => {
-                        scan.truncated = Some(format!("nothing intact after byte {at}"));
-                        return Ok(scan);
-                    }
+                    None => return Ok(scan),
                 }
             }
             _ => {}
         }
         at = next;
     }
+}
+
+/// A damaged part: the scan's error ([`Mode::Strict`]) or a record of what it skipped.
+fn report(scan: &mut Scan, damage: Damage, path: &Path, mode: Mode) -> Result<(), ScanError> {
+    match mode {
+        Mode::Strict => Err(ScanError::Damaged { path: path.to_path_buf(), damage }),
+        Mode::SkipDamaged => {
+            scan.damage.push(damage);
+            Ok(())
+        }
+    }
+}
+
+/// Where a scan goes on after damage at byte `at`: the intact chunk at `resume`, or with none
+/// the end, said in [`Scan::truncated`].
+fn resume_or_end(scan: &mut Scan, resume: Option<usize>, at: usize) -> Option<usize> {
+    if resume.is_none() {
+        scan.truncated = Some(format!("nothing intact after the damage at byte {at}"));
+    }
+    resume
 }
 
 /// The footer's summary CRC, over the summary section and the footer up to the CRC.
@@ -428,10 +434,7 @@ fn check_summary(
     if actual != crc {
         let what = format!("the summary section's CRC does not match (recorded {crc:#010x}, computed {actual:#010x})");
         let damage = Damage { chunk: None, offset: from as u64, resumed_at: None, time_range_ns: None, what };
-        match mode {
-            Mode::Strict => return Err(ScanError::Damaged { path: path.to_path_buf(), damage }),
-            Mode::SkipDamaged => scan.damage.push(damage),
-        }
+        report(scan, damage, path, mode)?;
     }
     scan.summary_crc_checked = true;
     Ok(())

@@ -209,12 +209,15 @@ impl RecorderNode {
         let idle = if self.run.is_some() { Duration::from_micros(200) } else { Duration::from_millis(5) };
         let (mut last_clock, mut clock_moved) = (clock_s(&self), Instant::now());
         let mut plant_silent = None;
-        while !stop.load(Ordering::Relaxed) && !self.end_s.is_some_and(|end| clock_s(&self) >= end - 1e-6) {
+        while !stop.load(Ordering::Relaxed) {
+            let now = clock_s(&self);
+            if self.end_s.is_some_and(|end| now >= end - 1e-6) {
+                break;
+            }
             if self.poll() == 0 {
                 std::thread::sleep(idle);
             }
             // Out of process, a plant whose /clock stopped has ended or failed: close the bag.
-            let now = clock_s(&self);
             if now != last_clock {
                 (last_clock, clock_moved) = (now, Instant::now());
             } else if self.run.is_some() && now > 0.0 && clock_moved.elapsed() > PLANT_SILENCE {

@@ -295,12 +295,11 @@ impl Simulation {
     /// initialized for a bumpless start.
     pub fn new(system: &System, scenario: &Scenario, link: &mut dyn ControlLink) -> Result<Self, SimError> {
         let cfg = system.config;
-        trace_size(system, scenario)?;
+        let (steps, rows) = trace_size(system, scenario)?;
         let plant = DfigPlant::new(system.dfig()?.clone(), cfg.step_s).map_err(SimError::Setup)?;
         check_events(&plant, scenario)?;
         let steady = plant.steady_rotor_command();
         link.initialize(steady)?;
-        let (steps, rows) = trace_size(system, scenario)?;
         Ok(Self {
             config: cfg,
             plant,
