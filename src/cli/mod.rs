@@ -3,6 +3,7 @@
 
 mod bag;
 mod flc;
+mod pv;
 mod ros;
 mod sim;
 mod sweep;
@@ -47,6 +48,9 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Join the CSVs of a sharded sweep and plot them.
     SweepMerge(sweep::MergeArgs),
+    /// PV modules and arrays: I-V and P-V curves.
+    #[command(subcommand)]
+    Pv(pv::PvCommand),
 }
 
 /// Run the parsed command.
@@ -62,6 +66,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Tune(a) => tune::run_tune(a),
         Command::Sweep(a) => sweep::run_sweep(a),
         Command::SweepMerge(a) => sweep::run_merge(a),
+        Command::Pv(c) => pv::run(c),
     }
 }
 

@@ -23,6 +23,7 @@ pub mod lanes;
 pub mod network;
 pub mod phasor;
 pub mod pll;
+pub mod pv;
 pub mod turbine;
 
 mod error;

@@ -13,7 +13,7 @@ mod trace;
 
 pub use controller_thread::{with_controller_thread, ControllerThread, ThreadUsage};
 pub use jobs::{Jobs, JobsError};
-pub use system::{AnalogChannel, Fallback, NodeSettings, PlantParams, SimConfig, System};
+pub use system::{load_pv_module, AnalogChannel, Fallback, NodeSettings, PlantParams, SimConfig, System};
 pub use trace::{RunEvent, Trace, TraceRow};
 
 use crate::control::{ControlError, Controller, Dq};

@@ -5,6 +5,7 @@ use crate::plant::components::DfigPu;
 use crate::plant::dfig_plant::{DfigPlantParams, FeederParams, Ieee34Connection};
 use crate::plant::feeder::emt::TapSettings;
 use crate::plant::feeder_plant::FeederPlantParams;
+use crate::plant::pv::array::PvModule;
 use std::path::Path;
 
 /// Stepping settings (DESIGN.md §4).
@@ -323,4 +324,29 @@ fn feeder_params(r: &ParamReader<'_>) -> Result<FeederPlantParams, ParamError> {
         fault_bus,
         fault_r_ohm: r.f64_in("fault_r_ohm", Some(1e-3), 1e-6, 1e6)?,
     })
+}
+
+/// A PV module's parameter file (`params/pv_modules/NAME.yaml`, node `pv_module`): its
+/// single-diode parameters at reference conditions, each checked against its range.
+pub fn load_pv_module(path: &Path) -> Result<(String, PvModule), ParamError> {
+    let map = ParamMap::load(path, "pv_module")?;
+    let r = ParamReader::new(&map);
+    let f = |key: &str, min: f64, max: f64| r.f64_in(key, None, min, max);
+    let d = PvModule::KYOCERA_KD240GX_LFB;
+    let name = r.opt_string("name")?.unwrap_or("unnamed").to_string();
+    let module = PvModule {
+        i_l_ref_a: f("i_l_ref_a", 1e-6, 1e4)?,
+        i_o_ref_a: f("i_o_ref_a", 1e-30, 1.0)?,
+        r_s_ohm: f("r_s_ohm", 0.0, 1e3)?,
+        r_sh_ref_ohm: f("r_sh_ref_ohm", 1e-3, 1e9)?,
+        a_ref_v: f("a_ref_v", 1e-3, 1e3)?,
+        alpha_sc_a_per_c: f("alpha_sc_a_per_c", -1.0, 1.0)?,
+        t_ref_c: r.f64_in("t_ref_c", Some(d.t_ref_c), -50.0, 100.0)?,
+        g_ref_w_m2: r.f64_in("g_ref_w_m2", Some(d.g_ref_w_m2), 1.0, 2000.0)?,
+        eg_ref_ev: r.f64_in("eg_ref_ev", Some(d.eg_ref_ev), 0.1, 5.0)?,
+        d_eg_dt_per_k: r.f64_in("d_eg_dt_per_k", Some(d.d_eg_dt_per_k), -0.01, 0.01)?,
+    };
+    r.finish()?;
+    module.validate().map_err(|e| ParamError::new(map.origin.clone(), "", ParamErrorKind::Invalid(e.to_string())))?;
+    Ok((name, module))
 }

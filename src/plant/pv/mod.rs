@@ -1,0 +1,3 @@
+//! The PV unit's models: the array ([`array`]).
+
+pub mod array;
