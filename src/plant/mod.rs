@@ -9,11 +9,14 @@
 //!   power flow, EMT part; [`phasor`]: fundamentals over the last cycle; [`trig`]: an inlined
 //!   `sin_cos` for the rotations of a step; [`lanes`]: the four-lane values of the vectorized
 //!   kernels (a bus's phases, 3x3 blocks as columns).
+//! - the chapter-5 sources' own models: [`pv`] (the array's single-diode model) and
+//!   [`battery`] (the pack's Shepherd model, state of charge and limits).
 //! - the plants: [`dfig_plant`] (a DFIG on a Thevenin grid, the 25 kV feeder or the IEEE feeder)
 //!   and [`feeder_plant`] (a feeder alone).
 //!
 //! Derivations: `docs/models/emt_network.md`.
 
+pub mod battery;
 pub mod components;
 pub mod dfig_plant;
 pub mod drive_train;

@@ -1,0 +1,3 @@
+//! The battery unit's models: the pack ([`cell`]).
+
+pub mod cell;
