@@ -13,6 +13,7 @@ use super::components::{
     abc_of, alpha_beta, dq_to_abc, expj, AveragedConverter, Breaker, Capacitor, CoupledRl, Cplx, Dfig, DfigParams,
     DfigPu, Fault, FaultClearing, FaultKind, SeriesRl, ThreePhaseSource,
 };
+use super::converter_control::{limit_magnitude, Chopper, DcLink, GridSideControl};
 use super::drive_train::{DriveTrain, DriveTrainParams};
 use super::error::{check, PlantError, PlantErrorKind};
 use super::feeder::emt::{load_circuit, starting_point, FeederNetwork};
@@ -24,6 +25,25 @@ use super::pll::Pll;
 use super::turbine::{Mppt, PitchController, Turbine};
 use crate::frames::Dq;
 use std::f64::consts::TAU;
+
+/// The tracking characteristic's corner speeds (REFERENCES.md §3, the MathWorks turbine): no
+/// power below A = 0.7 pu, the optimal cubic from B = 0.71 pu to the rated speed C, full power
+/// 0.01 pu above C (D).
+const MPPT_CUT_IN_PU: f64 = 0.7;
+const MPPT_CUBIC_FROM_PU: f64 = 0.71;
+const MPPT_FULL_POWER_SPAN_PU: f64 = 0.01;
+/// The slowest speed a run starts at: just above B, so the start is on the cubic part of the
+/// tracking characteristic, where the steady state is the optimal speed for the wind.
+const LOWEST_START_SPEED_PU: f64 = 0.72;
+/// Pitch controller (REFERENCES.md §3, the MathWorks demo): Kp 3 deg/pu, Ki 30 deg/(pu s),
+/// 45 deg at most, 2 deg/s; it acts above the tracking characteristic's D speed.
+const PITCH_KP_DEG_PER_PU: f64 = 3.0;
+const PITCH_KI_DEG_PER_PU_S: f64 = 30.0;
+const PITCH_MAX_DEG: f64 = 45.0;
+const PITCH_MAX_RATE_DEG_S: f64 = 2.0;
+/// The grid-side converter's current limit over its rating: 10 % overload (a choice; the thesis
+/// gives none).
+const GSC_OVERLOAD: f64 = 1.1;
 
 /// Parameters of a DFIG on a grid (defaults: the thesis's real-time `smib` case where it is
 /// specific, REFERENCES.md §3 where it is silent).
@@ -258,10 +278,6 @@ struct StepConstants {
     /// `m_max / 2 / v_base` and `m_max / 2 * turns_ratio / v_base`.
     gsc_limit_per_dc_v: f64,
     rsc_limit_per_dc_v: f64,
-    /// The grid-side choke's reactance on the machine base [pu].
-    x_choke_pu: f64,
-    /// `2 / C_dc` [1/F].
-    two_per_dc_link_c: f64,
     /// Decoupling (eqs 3.21-3.22): `sigma L_r` and `L_m / L_s` [pu].
     sigma_lr_pu: f64,
     lm_per_ls: f64,
@@ -279,8 +295,6 @@ impl StepConstants {
             per_dc_link_v: 1.0 / p.dc_link_v,
             gsc_limit_per_dc_v: p.max_modulation / 2.0 / bases.v,
             rsc_limit_per_dc_v: p.max_modulation / 2.0 * p.turns_ratio / bases.v,
-            x_choke_pu: p.gsc_choke_l_pu / p.converter_fraction,
-            two_per_dc_link_c: 2.0 / p.dc_link_c_f,
             sigma_lr_pu: sigma * lr,
             lm_per_ls: lm / ls,
         }
@@ -307,15 +321,14 @@ pub struct DfigPlant {
     clearing: FaultClearing,
     crowbar: SwitchId,
     crowbar_since_s: Option<f64>,
-    chopper_on: bool,
+    chopper: Chopper,
     pll: Pll,
     turbine: Turbine,
     mppt: Mppt,
     pitch: PitchController,
     drive: DriveTrain,
-    dc_link_v: f64,
-    gsc_current_integral: Cplx,
-    gsc_dc_integral: f64,
+    dc_link: DcLink,
+    gsc_control: GridSideControl,
     /// Rotor-side command from the controller (before decoupling) [pu, PLL frame].
     rotor_command: Cplx,
     /// Wind speed [m/s].
@@ -359,13 +372,19 @@ impl DfigPlant {
             ..Turbine::default()
         };
         let mppt = Mppt {
-            speeds_pu: [0.7, 0.71, p.rated_speed_pu, p.rated_speed_pu + 0.01],
+            speeds_pu: [
+                MPPT_CUT_IN_PU,
+                MPPT_CUBIC_FROM_PU,
+                p.rated_speed_pu,
+                p.rated_speed_pu + MPPT_FULL_POWER_SPAN_PU,
+            ],
             power_c_pu: turbine.power_at_base_wind_pu,
         };
         mppt.validate()?;
 
         // Operating point: optimal speed for the wind, MPPT power, Q reference.
-        let speed = (p.rated_speed_pu * p.wind_m_s / turbine.base_wind_m_s).clamp(0.72, p.rated_speed_pu);
+        let speed =
+            (p.rated_speed_pu * p.wind_m_s / turbine.base_wind_m_s).clamp(LOWEST_START_SPEED_PU, p.rated_speed_pu);
         let lp = &p.machine_pu;
         let z_t = Cplx::new(p.transformer_r_pu, p.transformer_x_pu);
         let op = |v_mag: f64| OperatingPoint::new(lp, &mppt, speed, v_mag, p.q_ref_pu, z_t);
@@ -525,15 +544,26 @@ impl DfigPlant {
             feeder_measurements: None,
             crowbar,
             crowbar_since_s: None,
-            chopper_on: false,
+            chopper: Chopper { on_pu: p.chopper_on_pu, off_pu: p.chopper_off_pu, r_ohm: p.chopper_r_ohm, on: false },
             pll: Pll::new(p.frequency_hz, rotation.arg()),
             turbine,
             mppt,
-            pitch: PitchController::new(3.0, 30.0, p.rated_speed_pu + 0.01, 45.0, 2.0),
+            pitch: PitchController::new(
+                PITCH_KP_DEG_PER_PU,
+                PITCH_KI_DEG_PER_PU_S,
+                mppt.speeds_pu[3],
+                PITCH_MAX_DEG,
+                PITCH_MAX_RATE_DEG_S,
+            ),
             drive,
-            dc_link_v: p.dc_link_v,
-            gsc_current_integral: e_g - v_s,
-            gsc_dc_integral: -i_g.re,
+            dc_link: DcLink::new(p.dc_link_c_f, p.dc_link_v),
+            gsc_control: GridSideControl::steady(
+                p.gsc_current_pi,
+                p.gsc_dc_pi,
+                p.converter_fraction * GSC_OVERLOAD,
+                p.gsc_choke_l_pu / p.converter_fraction,
+                (v_s, e_g, i_g),
+            ),
             rotor_command: Cplx::default(),
             wind_m_s: wind,
             q_ref_pu: q_ref,
@@ -703,32 +733,18 @@ impl DfigPlant {
         let (v_abc, i_abc) = (gsc.bus_voltages(), gsc.currents());
         let v_bus = self.pll.step(v_abc, dt) * self.k.per_v;
         // Grid-side converter: DC voltage and current PI loops, decoupled, in the PLL frame.
-        let vdc_limit = self.dc_link_v * self.k.gsc_limit_per_dc_v;
+        let dc_v = self.dc_link.v_v;
         let i_g = alpha_beta(i_abc) * self.pll.rotation.conj() * self.k.per_i;
-        let e_dc = self.dc_link_v * self.k.per_dc_link_v - 1.0;
-        let [kp_dc, ki_dc] = self.p.gsc_dc_pi;
-        self.gsc_dc_integral += ki_dc * e_dc * dt;
-        let i_limit = self.p.converter_fraction * 1.1;
-        let i_gd_ref = (kp_dc * e_dc + self.gsc_dc_integral).clamp(-i_limit, i_limit);
-        let i_ref = Cplx::new(i_gd_ref, 0.0);
-        let [kp_i, ki_i] = self.p.gsc_current_pi;
-        let err = i_ref - i_g;
-        self.gsc_current_integral += err * (ki_i * dt);
-        let mut e_g = v_bus + err * kp_i + self.gsc_current_integral + Cplx::new(0.0, self.k.x_choke_pu) * i_g;
-        let e_g_norm = e_g.norm_sqr().sqrt();
-        if e_g_norm > vdc_limit {
-            e_g *= vdc_limit / e_g_norm;
-        }
+        let e_dc = dc_v * self.k.per_dc_link_v - 1.0;
+        let e_g = self.gsc_control.emf(e_dc, v_bus, i_g, dc_v * self.k.gsc_limit_per_dc_v, dt);
         let rot_pll = self.pll.rotation;
         self.net.get_mut(self.gsc).set_emf(abc_of(e_g * self.bases.v * rot_pll));
         // Rotor-side converter: command + decoupling, limited by the DC link.
         let MachinePll { v_s, i_s, i_r } = self.machine_pll();
-        let mut v_r = self.rotor_command + self.decoupling(i_r, i_s, v_s);
-        let vr_limit = self.dc_link_v * self.k.rsc_limit_per_dc_v;
-        let v_r_norm = v_r.norm_sqr().sqrt();
-        if v_r_norm > vr_limit {
-            v_r *= vr_limit / v_r_norm;
-        }
+        let v_r = limit_magnitude(
+            self.rotor_command + self.decoupling(i_r, i_s, v_s),
+            self.dc_link.v_v * self.k.rsc_limit_per_dc_v,
+        );
         let m = self.net.get_mut(self.dfig);
         m.rotor_speed_rad_s = speed_pu * w;
         // To the machine frame of the next step: e^{j(theta_pll - w (t + dt))}.
@@ -744,13 +760,13 @@ impl DfigPlant {
         let machine = self.net.get(self.dfig);
         let (p_rotor, i_rotor_a) = (machine.rotor_power_w(), machine.rotor_current());
         let p_gsc = self.net.get(self.gsc).emf_power_w();
-        let p_chopper = if self.chopper_on { self.dc_link_v * self.dc_link_v / self.p.chopper_r_ohm } else { 0.0 };
-        let energy = 0.5 * self.p.dc_link_c_f * self.dc_link_v * self.dc_link_v - (p_rotor + p_gsc + p_chopper) * dt;
-        self.dc_link_v = (energy.max(0.0) * self.k.two_per_dc_link_c).sqrt();
+        let p_chopper = self.chopper.power_w(self.dc_link.v_v);
+        self.dc_link.step(p_rotor + p_gsc + p_chopper, dt);
         self.protection(i_rotor_a.norm_sqr().sqrt() * self.k.per_i);
         self.clearing.after_step(&mut self.net);
-        if !self.dc_link_v.is_finite() || !speed_pu.is_finite() {
-            let kind = PlantErrorKind::Diverged { variable: "dc link voltage or speed".into(), value: self.dc_link_v };
+        if !self.dc_link.v_v.is_finite() || !speed_pu.is_finite() {
+            let kind =
+                PlantErrorKind::Diverged { variable: "dc link voltage or speed".into(), value: self.dc_link.v_v };
             return Err(PlantError::new(kind).at(self.net.time_s()));
         }
         Ok(())
@@ -760,7 +776,7 @@ impl DfigPlant {
     /// next step.
     fn protection(&mut self, i_r: f64) {
         let t = self.net.time_s();
-        let v_dc = self.dc_link_v * self.k.per_dc_link_v;
+        let v_dc = self.dc_link.v_v * self.k.per_dc_link_v;
         let p = &self.p;
         match self.crowbar_since_s {
             None if i_r > p.crowbar_trigger_current_pu || v_dc > p.crowbar_trigger_dc_pu => {
@@ -773,11 +789,7 @@ impl DfigPlant {
             }
             _ => {}
         }
-        if v_dc > p.chopper_on_pu {
-            self.chopper_on = true;
-        } else if v_dc < p.chopper_off_pu {
-            self.chopper_on = false;
-        }
+        self.chopper.update(v_dc);
     }
 
     /// Every feeder bus phase's phasor over the last cycle, when the grid is the IEEE feeder.
@@ -816,7 +828,7 @@ impl DfigPlant {
             stator_p_pu: -p_s / self.bases.s,
             stator_q_pu: -q_s / self.bases.s,
             total_p_pu: (-p_s + p_g) / self.bases.s,
-            dc_link_pu: self.dc_link_v / self.p.dc_link_v,
+            dc_link_pu: self.dc_link.v_v / self.p.dc_link_v,
             rotor_current: i_r,
             stator_current_pu: i_s.norm(),
             speed_pu: self.drive.generator_speed_pu,
@@ -825,7 +837,7 @@ impl DfigPlant {
             pitch_deg: self.pitch.angle_deg(),
             rotor_current_error: self.rotor_reference - i_r,
             crowbar_on: self.crowbar_since_s.is_some(),
-            chopper_on: self.chopper_on,
+            chopper_on: self.chopper.on,
         }
     }
 

@@ -18,6 +18,7 @@
 
 pub mod battery;
 pub mod components;
+pub mod converter_control;
 pub mod dfig_plant;
 pub mod drive_train;
 pub mod feeder;
