@@ -12,8 +12,9 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use std::path::Path;
 use t2grid::control::{Controller, Dq, DqController};
 use t2grid::params::ParamFile;
-use t2grid::plant::dfig_plant::{DfigPlant, DfigPlantParams};
+use t2grid::plant::dfig::DfigParams;
 use t2grid::plant::network::{Factors, LinearSolver, Network};
+use t2grid::plant::{Plant, PlantSpec};
 use t2grid::scenario::Scenario;
 use t2grid::sim::{self, ControllerPlacement, System};
 
@@ -163,7 +164,7 @@ fn feeder_real_time_factor() {
         solve_us(p.network())
     );
     let system = System::load_named("ieee34_dfig", Path::new(".")).unwrap();
-    let with_dfig = DfigPlant::new(system.dfig().unwrap().clone(), 50e-6).unwrap();
+    let with_dfig = Plant::new(system.units().unwrap(), 50e-6).unwrap();
     let net = with_dfig.network();
     println!("ieee34_dfig network ({} nodes): the solve {:.2} us", net.node_count(), solve_us(net));
 }
@@ -227,14 +228,14 @@ fn plant(c: &mut Criterion) {
         let (step, solve) = chain_step_us(sections);
         println!("radial chain of {sections} pi sections ({} nodes): {step:.2} us per step, of which the solve {solve:.2} us", 3 * (sections + 1));
     }
-    let mut p = DfigPlant::new(DfigPlantParams::default(), 50e-6).unwrap();
-    let u = p.steady_rotor_command();
-    p.set_rotor_command(u);
+    let mut p = Plant::new(&PlantSpec::dfig_on_stiff_grid(DfigParams::default()), 50e-6).unwrap();
+    let u = p.steady_command(0);
+    p.set_command(0, u);
     c.bench_function("smib_plant_step_50us", |b| b.iter(|| p.step().unwrap()));
     let mut it2 = controller("ch3_rt_it2flc.yaml");
     c.bench_function("smib_rotor_errors_and_it2_sample", |b| {
         b.iter(|| {
-            let e = p.rotor_current_errors();
+            let e = p.errors(0);
             black_box(it2.step(Dq { d: e.d.clamp(-0.1, 0.1), q: e.q.clamp(-0.1, 0.1) }, 100e-6).unwrap())
         })
     });

@@ -3,7 +3,9 @@
 
 use t2grid::control::{Controller, DqController};
 use t2grid::params::ParamFile;
-use t2grid::plant::dfig_plant::{DfigMeasurements, DfigPlant, DfigPlantParams};
+use t2grid::plant::dfig::{DfigMeasurements, DfigParams};
+use t2grid::plant::switches::SwitchKind;
+use t2grid::plant::{Plant, PlantSpec};
 
 const DT: f64 = 50e-6;
 
@@ -13,22 +15,22 @@ fn controller(file: &str) -> DqController {
 }
 
 /// Run `seconds` with the controller sampled every 100 us; `event(t, plant)` runs before each step.
-fn run(file: &str, seconds: f64, mut event: impl FnMut(f64, &mut DfigPlant)) -> Vec<(f64, DfigMeasurements)> {
+fn run(file: &str, seconds: f64, mut event: impl FnMut(f64, &mut Plant)) -> Vec<(f64, DfigMeasurements)> {
     let mut c = controller(file);
-    let mut plant = DfigPlant::new(DfigPlantParams::default(), DT).unwrap();
-    c.initialize(plant.steady_rotor_command());
+    let mut plant = Plant::new(&PlantSpec::dfig_on_stiff_grid(DfigParams::default()), DT).unwrap();
+    c.initialize(plant.steady_command(0));
     let mut trace = Vec::new();
     for k in 0..(seconds / DT).round() as usize {
         let t = k as f64 * DT;
         if k % 2 == 0 {
-            let e = plant.rotor_current_errors();
+            let e = plant.errors(0);
             let u = c.step(e, 2.0 * DT).unwrap();
-            plant.set_rotor_command(u);
+            plant.set_command(0, u);
         }
         event(t, &mut plant);
         plant.step().unwrap();
         if k % 20 == 0 {
-            trace.push((plant.time_s(), plant.measurements()));
+            trace.push((plant.time_s(), plant.dfig_measurements().unwrap()));
         }
     }
     trace
@@ -53,10 +55,10 @@ fn every_controller_holds_the_mppt_steady_state() {
 fn a_three_phase_fault_is_ridden_through_with_the_crowbar() {
     let trace = run("ch3_rt_it2flc.yaml", 2.5, |t, p| {
         if (t - 1.0).abs() < DT / 2.0 {
-            p.set_fault("fault_3ph", true).unwrap();
+            p.operate("fault_3ph", true, Some(SwitchKind::Fault)).unwrap();
         }
         if (t - 1.08).abs() < DT / 2.0 {
-            p.set_fault("fault_3ph", false).unwrap();
+            p.operate("fault_3ph", false, Some(SwitchKind::Fault)).unwrap();
         }
     });
     let during: Vec<_> = trace.iter().filter(|(t, _)| *t > 1.01 && *t < 1.075).collect();
@@ -73,12 +75,12 @@ fn a_three_phase_fault_is_ridden_through_with_the_crowbar() {
 fn runs_are_bit_identical() {
     let a = run("ch3_rt_it2flc.yaml", 0.3, |t, p| {
         if (t - 0.1).abs() < DT / 2.0 {
-            p.set_grid_voltage_scale(0.85)
+            p.set_input("grid.voltage_pu", 0.85).unwrap()
         }
     });
     let b = run("ch3_rt_it2flc.yaml", 0.3, |t, p| {
         if (t - 0.1).abs() < DT / 2.0 {
-            p.set_grid_voltage_scale(0.85)
+            p.set_input("grid.voltage_pu", 0.85).unwrap()
         }
     });
     assert_eq!(a, b);
@@ -91,7 +93,7 @@ fn a_wind_step_from_12_to_10_m_s_settles_on_the_mppt_curve() {
     // time constant of about 2H / (3 P) = 8 s: after 17 s it is within 0.03 pu and still falling.
     let trace = run("ch3_rt_it2flc.yaml", 18.0, |t, p| {
         if (t - 1.0).abs() < DT / 2.0 {
-            p.wind_m_s = 10.0;
+            p.set_input("dfig.wind_m_s", 10.0).unwrap();
         }
     });
     let mppt = t2grid::plant::turbine::Mppt::default();

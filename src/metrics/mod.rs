@@ -96,7 +96,7 @@ impl FeederMetrics {
         if rows.is_empty() || rows.iter().any(|r| r.feeder.is_none()) {
             return None;
         }
-        type Field = fn(&crate::plant::dfig_plant::FeederMeasurements) -> f64;
+        type Field = fn(&crate::plant::grid::FeederMeasurements) -> f64;
         let mean = |sel: &dyn Fn(&TraceRow) -> bool, value: Field| -> Option<f64> {
             let v: Vec<f64> = rows.iter().filter(|r| sel(r)).filter_map(|r| r.feeder.as_ref().map(value)).collect();
             (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)

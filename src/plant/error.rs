@@ -50,6 +50,17 @@ pub enum PlantErrorKind {
     /// The feeder's data could not be read, or its power flow has no solution.
     #[error("feeder: {0}")]
     Feeder(String),
+    /// A plant input (`dfig.wind_m_s`) that the plant does not have.
+    #[error("no input named `{name}`; the plant's inputs: {known}")]
+    UnknownInput {
+        /// The name asked for.
+        name: String,
+        /// The plant's inputs.
+        known: String,
+    },
+    /// A plant whose units and grid do not make a plant t2grid can build.
+    #[error("{0}")]
+    Structure(String),
     /// A name that no component, node or switch has.
     #[error("no {what} named `{name}`")]
     UnknownName {

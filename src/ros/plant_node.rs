@@ -10,6 +10,7 @@ use super::telemetry::{Both, Telemetry, TelemetrySink};
 use super::topics::{service_qos, PlantTopics};
 use super::{spin, RosError};
 use crate::params::{ParamMap, ParamValue};
+use crate::scenario::Action;
 use crate::sim::{ControlLink, SimError, Simulation, System};
 use ros2_client::dds::{Context, Node, NodeLoggingHandle, Server, ServiceMapping};
 use ros2_client::log::LogLevel;
@@ -136,13 +137,18 @@ impl PlantNode {
     fn poll_inputs(&mut self, sim: &mut Simulation) {
         while let Ok((name, value)) = self.changes.try_recv() {
             let v = value.as_f64().unwrap_or(f64::NAN);
-            match name.as_str() {
-                "q_ref_pu" => sim.plant_mut().q_ref_pu = v,
-                "wind_m_s" => sim.plant_mut().wind_m_s = v,
-                "telemetry_rate_hz" => self.telemetry.set_rate(v),
+            let applied = match name.as_str() {
+                "q_ref_pu" | "wind_m_s" => sim.apply(&Action::Input { input: format!("dfig.{name}"), value: v }),
+                "telemetry_rate_hz" => {
+                    self.telemetry.set_rate(v);
+                    Ok(())
+                }
                 _ => continue,
+            };
+            match applied {
+                Ok(()) => sim.record_event(format!("parameter {name} = {value}")),
+                Err(e) => self.log(LogLevel::Warn, &format!("parameter {name} = {value} not applied: {e}")),
             }
-            sim.record_event(format!("parameter {name} = {value}"));
         }
         // Other nodes' parameter changes (a controller's `ku` ...), at the sample they reach the
         // plant; the plant's own are recorded above, as it applies them.
@@ -157,16 +163,18 @@ impl PlantNode {
             }
         }
         while let Ok(Some((m, _))) = self.topics.wind_speed.take() {
-            if m.data.is_finite() && (0.0..=40.0).contains(&m.data) {
-                sim.plant_mut().wind_m_s = m.data;
-                sim.record_event(format!("/dfig/wind_speed: {} m/s", m.data));
-            } else {
+            let wind = Action::Input { input: "dfig.wind_m_s".into(), value: m.data };
+            if !(m.data.is_finite() && (0.0..=40.0).contains(&m.data)) {
                 self.log(LogLevel::Warn, &format!("/dfig/wind_speed {} ignored: expected 0..40 m/s", m.data));
+            } else if let Err(e) = sim.apply(&wind) {
+                self.log(LogLevel::Warn, &format!("/dfig/wind_speed {} ignored: {e}", m.data));
+            } else {
+                sim.record_event(format!("/dfig/wind_speed: {} m/s", m.data));
             }
         }
         while let Ok(Some((id, req))) = self.set_breaker.receive_request() {
-            let response = match sim.plant_mut().operate(&req.name, req.closed) {
-                Ok(()) => {
+            let response = match sim.operate(&req.name, req.closed) {
+                Ok(_) => {
                     let what =
                         format!("/plant/set_breaker: {} {}", req.name, if req.closed { "closed" } else { "opened" });
                     sim.record_event(what.clone());

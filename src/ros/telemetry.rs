@@ -47,7 +47,8 @@ pub struct Telemetry {
     rate_hz: f64,
     next_s: f64,
     /// Every breaker's state, one bit each (at most 64: each holds a switch of the network).
-    breakers: Option<u64>,
+    /// The switch states last sent (empty before the first).
+    breakers: Vec<bool>,
     /// The next /grid/buses [s]: once a cycle of the grid frequency.
     next_buses_s: f64,
 }
@@ -55,7 +56,7 @@ pub struct Telemetry {
 impl Telemetry {
     /// Telemetry at `rate_hz` of simulated time, from t = 0.
     pub fn new(rate_hz: f64) -> Self {
-        Self { rate_hz, next_s: 0.0, breakers: None, next_buses_s: 0.0 }
+        Self { rate_hz, next_s: 0.0, breakers: Vec::new(), next_buses_s: 0.0 }
     }
 
     /// Change the rate (the `telemetry_rate_hz` parameter), from the next emission on.
@@ -70,10 +71,10 @@ impl Telemetry {
 
     /// Emit what is due: the breakers if they changed, then /clock and /dfig/state.
     pub fn emit(&mut self, sim: &Simulation, sink: &mut dyn TelemetrySink) {
-        let mask = sim.plant().breaker_states().enumerate().fold(0u64, |m, (i, (_, c))| m | (c as u64) << i);
-        if self.breakers != Some(mask) {
+        let states = sim.plant().breaker_states().map(|(_, closed)| closed);
+        if self.breakers.is_empty() || !states.eq(self.breakers.iter().copied()) {
+            self.breakers = sim.plant().breaker_states().map(|(_, closed)| closed).collect();
             sink.breakers(&breaker_state(sim));
-            self.breakers = Some(mask);
         }
         self.emit_state(sim, sink);
         self.next_s += 1.0 / self.rate_hz;
@@ -81,14 +82,17 @@ impl Telemetry {
             if let Some(m) = grid_buses(sim) {
                 sink.grid_buses(&m);
             }
-            self.next_buses_s += 1.0 / sim.plant().bases().w * std::f64::consts::TAU;
+            let w = std::f64::consts::TAU * sim.plant().frequency_hz();
+            self.next_buses_s += 1.0 / w * std::f64::consts::TAU;
         }
     }
 
     /// The last word at the end of a run: /clock and /dfig/state at the final time.
     pub fn emit_state(&mut self, sim: &Simulation, sink: &mut dyn TelemetrySink) {
         sink.clock(&Clock { clock: Time::from_secs(sim.time_s()) });
-        sink.dfig_state(&dfig_state(sim));
+        if let Some(state) = dfig_state(sim) {
+            sink.dfig_state(&state);
+        }
     }
 }
 
@@ -102,10 +106,11 @@ pub fn breaker_state(sim: &Simulation) -> BreakerState {
     BreakerState { header: header(sim.time_s()), names, closed }
 }
 
-/// `/dfig/state` now.
-pub fn dfig_state(sim: &Simulation) -> DfigState {
-    let m = sim.plant().measurements();
-    DfigState {
+/// `/dfig/state` now, when the plant has a DFIG.
+pub fn dfig_state(sim: &Simulation) -> Option<DfigState> {
+    let dfig = sim.plant().dfig()?;
+    let m = dfig.measurements(sim.plant().network());
+    Some(DfigState {
         header: header(sim.time_s()),
         stator_voltage_pu: m.stator_voltage_pu,
         stator_p_pu: m.stator_p_pu,
@@ -119,10 +124,10 @@ pub fn dfig_state(sim: &Simulation) -> DfigState {
         torque_pu: m.torque_pu,
         mechanical_p_pu: m.mechanical_p_pu,
         pitch_deg: m.pitch_deg,
-        wind_m_s: sim.plant().wind_m_s,
+        wind_m_s: dfig.wind_m_s(),
         crowbar_on: m.crowbar_on,
         chopper_on: m.chopper_on,
-    }
+    })
 }
 
 /// `/grid/buses` now, when the plant's grid is a feeder: every bus phase (`848.a`), its

@@ -14,6 +14,7 @@
 //!   - {at_s: 2.0, q_ref_pu: 0.1}
 //! ```
 
+use crate::plant::switches::SwitchKind;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -61,6 +62,52 @@ pub enum Action {
         /// New reference [pu].
         q_ref_pu: f64,
     },
+    /// Set any input of the plant by name (`dfig.wind_m_s`, `grid.voltage_pu`: the plant's
+    /// inputs are listed when a name is unknown).
+    Input {
+        /// Input name, `UNIT.NAME`.
+        input: String,
+        /// New value.
+        value: f64,
+    },
+}
+
+/// What an action does to the plant: operate a named switch, or set a named input. Every way
+/// into the plant (scenario events, `/plant/set_breaker`, input topics) resolves to one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target<'a> {
+    /// Close (apply) or open (clear) a breaker or fault.
+    Switch {
+        /// Its name.
+        name: &'a str,
+        /// Closed (a fault: applied).
+        closed: bool,
+        /// What the event says it is.
+        kind: SwitchKind,
+    },
+    /// Set an input.
+    Input {
+        /// `UNIT.NAME`.
+        name: &'a str,
+        /// The value.
+        value: f64,
+    },
+}
+
+impl Action {
+    /// What the action does to the plant.
+    pub fn target(&self) -> Target<'_> {
+        match self {
+            Self::Fault { fault, on } => Target::Switch { name: fault, closed: *on, kind: SwitchKind::Fault },
+            Self::Breaker { breaker, closed } => {
+                Target::Switch { name: breaker, closed: *closed, kind: SwitchKind::Breaker }
+            }
+            Self::Wind { wind_m_s } => Target::Input { name: "dfig.wind_m_s", value: *wind_m_s },
+            Self::GridVoltage { grid_voltage_pu } => Target::Input { name: "grid.voltage_pu", value: *grid_voltage_pu },
+            Self::ReactivePower { q_ref_pu } => Target::Input { name: "dfig.q_ref_pu", value: *q_ref_pu },
+            Self::Input { input, value } => Target::Input { name: input, value: *value },
+        }
+    }
 }
 
 impl std::fmt::Display for Action {
@@ -71,6 +118,7 @@ impl std::fmt::Display for Action {
             Self::Wind { wind_m_s } => write!(f, "wind speed {wind_m_s} m/s"),
             Self::GridVoltage { grid_voltage_pu } => write!(f, "grid EMF {grid_voltage_pu} pu"),
             Self::ReactivePower { q_ref_pu } => write!(f, "reactive power reference {q_ref_pu} pu"),
+            Self::Input { input, value } => write!(f, "{input} = {value}"),
         }
     }
 }
@@ -158,6 +206,7 @@ impl Scenario {
                     !(grid_voltage_pu.is_finite() && *grid_voltage_pu >= 0.0 && *grid_voltage_pu < 2.0)
                 }
                 Action::ReactivePower { q_ref_pu } => !(q_ref_pu.is_finite() && q_ref_pu.abs() <= 1.0),
+                Action::Input { value, .. } => !value.is_finite(),
                 Action::Fault { .. } | Action::Breaker { .. } => false,
             };
             if bad {
@@ -191,8 +240,8 @@ impl Scenario {
 }
 
 /// The keys of each kind of event, beside `at_s`.
-const EVENT_FORMS: [&[&str]; 5] =
-    [&["fault", "on"], &["breaker", "closed"], &["wind_m_s"], &["grid_voltage_pu"], &["q_ref_pu"]];
+const EVENT_FORMS: [&[&str]; 6] =
+    [&["fault", "on"], &["breaker", "closed"], &["wind_m_s"], &["grid_voltage_pu"], &["q_ref_pu"], &["input", "value"]];
 
 /// What is wrong with the first event of `text` that is none of the event forms, said with the
 /// valid forms (serde's own message for an untagged enum names none of them).

@@ -17,9 +17,9 @@ pub use system::{load_pv_module, AnalogChannel, Fallback, NodeSettings, PlantPar
 pub use trace::{RunEvent, Trace, TraceRow};
 
 use crate::control::{ControlError, Controller, Dq};
-use crate::plant::dfig_plant::DfigPlant;
-use crate::plant::{PlantError, PlantErrorKind};
-use crate::scenario::{Action, Event, Scenario};
+use crate::plant::switches::SwitchKind;
+use crate::plant::{Plant, PlantError, PlantErrorKind};
+use crate::scenario::{Action, Event, Scenario, Target};
 use std::collections::VecDeque;
 use thiserror::Error;
 
@@ -225,18 +225,33 @@ pub fn run_with(
     Ok(sim.into_trace())
 }
 
-/// Every breaker or fault a scenario's events name exists in the plant (before anything runs).
-fn check_events(plant: &DfigPlant, scenario: &Scenario) -> Result<(), SimError> {
+/// Every breaker, fault and input a scenario's events name exists in the plant, and every input
+/// value is in its range (before anything runs).
+fn check_events(plant: &Plant, scenario: &Scenario) -> Result<(), SimError> {
     for e in &scenario.events {
-        let (what, name) = match &e.action {
-            Action::Fault { fault, .. } => ("fault", fault),
-            Action::Breaker { breaker, .. } => ("breaker", breaker),
-            _ => continue,
-        };
-        let is_fault = |n: &str| n.starts_with("fault_");
-        if !plant.breaker_states().any(|(n, _)| n == name && is_fault(n) == (what == "fault")) {
-            let source = PlantError::new(PlantErrorKind::UnknownName { what, name: name.clone() });
-            return Err(SimError::BadScenario { time_s: e.at_s, source });
+        let bad = |kind| SimError::BadScenario { time_s: e.at_s, source: PlantError::new(kind) };
+        match e.action.target() {
+            Target::Switch { name, kind, .. } => {
+                if plant.switch_kind(name) != Some(kind) {
+                    let what = kind.word();
+                    return Err(bad(PlantErrorKind::UnknownName { what, name: name.into() }));
+                }
+            }
+            Target::Input { name, value } => {
+                let Some((_, spec)) = plant.inputs().find(|(n, _)| n == name) else {
+                    let known = plant.inputs().map(|(n, _)| n).collect::<Vec<_>>().join(", ");
+                    return Err(bad(PlantErrorKind::UnknownInput { name: name.into(), known }));
+                };
+                let (lo, hi) = spec.range;
+                if !(value >= lo && value <= hi) {
+                    return Err(bad(PlantErrorKind::InvalidParameter {
+                        component: "scenario".into(),
+                        parameter: name.into(),
+                        value,
+                        expected: format!("{} in [{lo}, {hi}]", spec.what),
+                    }));
+                }
+            }
         }
     }
     Ok(())
@@ -258,7 +273,7 @@ fn trace_size(system: &System, scenario: &Scenario) -> Result<(u64, u64), SimErr
 /// its trace), without running it: what [`Simulation::new`] checks first.
 pub fn check_scenario(system: &System, scenario: &Scenario) -> Result<(), SimError> {
     trace_size(system, scenario)?;
-    check_events(&DfigPlant::new(system.dfig()?.clone(), system.config.step_s).map_err(SimError::Setup)?, scenario)
+    check_events(&Plant::new(system.units()?, system.config.step_s).map_err(SimError::Setup)?, scenario)
 }
 
 /// A run in progress, one network step at a time, so that a caller (the ROS 2 plant node) can
@@ -270,7 +285,7 @@ pub fn check_scenario(system: &System, scenario: &Scenario) -> Result<(), SimErr
 /// 4. record a trace row at the recording period.
 pub struct Simulation {
     config: SimConfig,
-    plant: DfigPlant,
+    plant: Plant,
     events: Vec<Event>,
     next_event: usize,
     steps: u64,
@@ -296,9 +311,13 @@ impl Simulation {
     pub fn new(system: &System, scenario: &Scenario, link: &mut dyn ControlLink) -> Result<Self, SimError> {
         let cfg = system.config;
         let (steps, rows) = trace_size(system, scenario)?;
-        let plant = DfigPlant::new(system.dfig()?.clone(), cfg.step_s).map_err(SimError::Setup)?;
+        let plant = Plant::new(system.units()?, cfg.step_s).map_err(SimError::Setup)?;
         check_events(&plant, scenario)?;
-        let steady = plant.steady_rotor_command();
+        if plant.loops().len() != 1 || plant.dfig().is_none() {
+            let message = "has more than the one DFIG loop an in-process run steps today".into();
+            return Err(SimError::WrongPlant { system: system.name.clone(), message });
+        }
+        let steady = plant.steady_command(0);
         link.initialize(steady)?;
         Ok(Self {
             config: cfg,
@@ -336,13 +355,13 @@ impl Simulation {
         self.plant.time_s()
     }
 
-    /// The plant, for inputs from outside the scenario (a breaker, the wind).
-    pub fn plant_mut(&mut self) -> &mut DfigPlant {
+    /// The plant, for what reads it from outside (a feeder's bus voltages).
+    pub fn plant_mut(&mut self) -> &mut Plant {
         &mut self.plant
     }
 
     /// The plant.
-    pub fn plant(&self) -> &DfigPlant {
+    pub fn plant(&self) -> &Plant {
         &self.plant
     }
 
@@ -376,17 +395,27 @@ impl Simulation {
         self.trace.events.push(RunEvent { t_s: self.time_s(), what });
     }
 
-    /// Apply one action to the plant.
+    /// Apply one action to the plant: the one way in for scenario events, `/plant/set_breaker`
+    /// and the input topics and parameters.
     pub fn apply(&mut self, action: &Action) -> Result<(), PlantError> {
-        let plant = &mut self.plant;
-        match action {
-            Action::Fault { fault, on } => plant.set_fault(fault, *on)?,
-            Action::Breaker { breaker, closed } => plant.set_breaker(breaker, *closed)?,
-            Action::Wind { wind_m_s } => plant.wind_m_s = *wind_m_s,
-            Action::GridVoltage { grid_voltage_pu } => plant.set_grid_voltage_scale(*grid_voltage_pu),
-            Action::ReactivePower { q_ref_pu } => plant.q_ref_pu = *q_ref_pu,
+        match action.target() {
+            Target::Switch { name, closed, kind } => self.plant.operate(name, closed, Some(kind)).map(drop),
+            Target::Input { name, value } => self.plant.set_input(name, value),
         }
-        Ok(())
+    }
+
+    /// Operate a breaker or fault by name whichever it is (`/plant/set_breaker`: `closed` is
+    /// applied for a fault); what it was.
+    pub fn operate(&mut self, name: &str, closed: bool) -> Result<SwitchKind, PlantError> {
+        let kind = self.plant.switch_kind(name).ok_or_else(|| {
+            PlantError::new(PlantErrorKind::UnknownName { what: "breaker or fault", name: name.into() })
+        })?;
+        let action = match kind {
+            SwitchKind::Fault => Action::Fault { fault: name.into(), on: closed },
+            SwitchKind::Breaker => Action::Breaker { breaker: name.into(), closed },
+        };
+        self.apply(&action)?;
+        Ok(kind)
     }
 
     /// Queue the command of the last sample (through the analog link, if any); record what the
@@ -426,7 +455,7 @@ impl Simulation {
         }
         for _ in 0..self.sampling.samples(self.k) {
             self.collect(link, t)?;
-            let mut error = self.plant.rotor_current_errors();
+            let mut error = self.plant.errors(0);
             if let Some(ch) = cfg.hil {
                 error = Dq { d: ch.pass(error.d), q: ch.pass(error.q) };
             }
@@ -444,7 +473,7 @@ impl Simulation {
                 self.collect(link, t)?;
             }
             if let Some(applied) = self.queue.pop_front() {
-                self.plant.set_rotor_command(applied);
+                self.plant.set_command(0, applied);
             }
         }
         self.plant.step()?;
@@ -453,13 +482,11 @@ impl Simulation {
         if self.step_in_row == self.record_steps {
             self.step_in_row = 0;
             self.collect(link, t)?;
-            self.trace.push(TraceRow::new(
-                self.plant.time_s(),
-                &self.plant.measurements(),
-                self.plant.feeder_measurements(),
-                self.plant.wind_m_s,
-                self.command,
-            ));
+            if let Some(dfig) = self.plant.dfig() {
+                let m = dfig.measurements(self.plant.network());
+                let (feeder, wind) = (self.plant.feeder_measurements(), dfig.wind_m_s());
+                self.trace.push(TraceRow::new(self.plant.time_s(), &m, feeder, wind, self.command));
+            }
         }
         self.sampling.advance(self.k);
         self.k += 1;

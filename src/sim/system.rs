@@ -2,10 +2,12 @@
 
 use crate::params::{ParamError, ParamErrorKind, ParamMap, ParamReader, ParamValue};
 use crate::plant::components::DfigPu;
-use crate::plant::dfig_plant::{DfigPlantParams, FeederParams, Ieee34Connection};
+use crate::plant::dfig::DfigParams;
 use crate::plant::feeder::emt::TapSettings;
 use crate::plant::feeder_plant::FeederPlantParams;
+use crate::plant::grid::{FeederParams, GridParams, Ieee34Connection, StiffGrid};
 use crate::plant::pv::array::PvModule;
+use crate::plant::{PlantSpec, UnitParams};
 use std::path::Path;
 
 /// Stepping settings (DESIGN.md §4).
@@ -94,8 +96,8 @@ pub struct NodeSettings {
 /// The plant of a system.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PlantParams {
-    /// A DFIG wind turbine on a grid (`smib`, `windfarm_25kv`).
-    Dfig(Box<DfigPlantParams>),
+    /// Units on a grid (`smib`, `windfarm_25kv`, `ieee34_dfig`).
+    Units(Box<PlantSpec>),
     /// A distribution feeder alone (`ieee34`).
     Feeder(FeederPlantParams),
 }
@@ -126,15 +128,22 @@ fn multiple(r: &ParamReader<'_>, key: &str, period: f64, step: f64) -> Result<()
 }
 
 impl System {
-    /// The DFIG plant's parameters; an error for a system without one.
-    pub fn dfig(&self) -> Result<&DfigPlantParams, super::SimError> {
+    /// The plant of units; an error for a feeder alone.
+    pub fn units(&self) -> Result<&PlantSpec, super::SimError> {
         match &self.plant {
-            PlantParams::Dfig(p) => Ok(p),
+            PlantParams::Units(p) => Ok(p),
             PlantParams::Feeder(_) => Err(super::SimError::WrongPlant {
                 system: self.name.clone(),
-                message: "is a feeder without a DFIG: it has no control loop, run it with `t2grid sim` alone".into(),
+                message: "is a feeder without units: it has no control loop, run it with `t2grid sim` alone".into(),
             }),
         }
+    }
+
+    /// The DFIG's parameters; an error for a system without one.
+    pub fn dfig(&self) -> Result<&DfigParams, super::SimError> {
+        self.units()?
+            .dfig()
+            .ok_or_else(|| super::SimError::WrongPlant { system: self.name.clone(), message: "has no DFIG".into() })
     }
 
     /// Read a system from the `plant` node of its parameter file.
@@ -189,7 +198,7 @@ impl System {
         };
         let plant = match name.as_str() {
             "ieee34" => PlantParams::Feeder(feeder_params(&r)?),
-            _ => PlantParams::Dfig(Box::new(dfig_params(&r, &name)?)),
+            _ => PlantParams::Units(Box::new(dfig_system(&r, &name)?)),
         };
         let params = r.with_defaults();
         r.finish()?;
@@ -203,9 +212,9 @@ impl System {
     }
 }
 
-/// The DFIG plant's parameters of system `name`.
-fn dfig_params(r: &ParamReader<'_>, name: &str) -> Result<DfigPlantParams, ParamError> {
-    let d = DfigPlantParams::default();
+/// The plant of a DFIG system `name`: the DFIG and its grid.
+fn dfig_system(r: &ParamReader<'_>, name: &str) -> Result<PlantSpec, ParamError> {
+    let d = DfigParams::default();
     let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(key, Some(default), min, max);
     let m = d.machine_pu;
     let machine_pu = DfigPu {
@@ -261,16 +270,22 @@ fn dfig_params(r: &ParamReader<'_>, name: &str) -> Result<DfigPlantParams, Param
     // The transformer's leakage is given on its own rating; the plant works on the machine's.
     let rating_va = f("rating_va", d.rating_va, 1e3, 1e9)?;
     let transformer_base = rating_va / f("transformer.rating_va", rating_va, 1e3, 1e9)?;
-    let plant = DfigPlantParams {
-        feeder,
-        ieee34,
+    let stiff = StiffGrid {
+        short_circuit_ratio: f("grid.short_circuit_ratio", 20.0, 1.01, 1e6)?,
+        x_over_r: f("grid.x_over_r", 10.0, 0.1, 1e3)?,
+    };
+    let grid = match (feeder, ieee34) {
+        (_, Some(c)) => GridParams::Ieee34(c),
+        (Some(f), None) => GridParams::Feeder25kV(stiff, f),
+        (None, None) => GridParams::Stiff(stiff),
+    };
+    let fault_r_ohm = f("fault_r_ohm", 1e-3, 1e-6, 1e6)?;
+    let plant = DfigParams {
         power_at_base_wind_pu: f("turbine.power_at_base_wind_pu", d.power_at_base_wind_pu, 0.05, 2.0)?,
         rating_va,
         v_rms_ll_v: f("v_rms_ll_v", d.v_rms_ll_v, 1.0, 1e6)?,
         frequency_hz: f("frequency_hz", d.frequency_hz, 1.0, 1000.0)?,
         machine_pu,
-        short_circuit_ratio: f("grid.short_circuit_ratio", d.short_circuit_ratio, 1.01, 1e6)?,
-        grid_x_over_r: f("grid.x_over_r", d.grid_x_over_r, 0.1, 1e3)?,
         transformer_x_pu: f("transformer.x_pu", d.transformer_x_pu, 1e-4, 1.0)? * transformer_base,
         transformer_r_pu: f("transformer.r_pu", d.transformer_r_pu, 0.0, 1.0)? * transformer_base,
         converter_fraction: f("converter.rating_fraction", d.converter_fraction, 0.05, 1.0)?,
@@ -283,7 +298,6 @@ fn dfig_params(r: &ParamReader<'_>, name: &str) -> Result<DfigPlantParams, Param
         gsc_current_pi: pair("gsc.current_pi", d.gsc_current_pi)?,
         gsc_dc_pi: pair("gsc.dc_voltage_pi", d.gsc_dc_pi)?,
         q_ref_pu: f("q_ref_pu", d.q_ref_pu, -1.0, 1.0)?,
-        fault_r_ohm: f("fault_r_ohm", d.fault_r_ohm, 1e-6, 1e6)?,
         rated_speed_pu: f("rated_speed_pu", d.rated_speed_pu, 0.8, 1.5)?,
         crowbar_r_pu: f("crowbar.r_pu", d.crowbar_r_pu, 1e-3, 10.0)?,
         crowbar_trigger_current_pu: f("crowbar.trigger_current_pu", d.crowbar_trigger_current_pu, 0.5, 20.0)?,
@@ -299,7 +313,7 @@ fn dfig_params(r: &ParamReader<'_>, name: &str) -> Result<DfigPlantParams, Param
     if plant.chopper_off_pu >= plant.chopper_on_pu {
         return Err(r.error("chopper.off_pu", ParamErrorKind::Invalid("must be below chopper.on_pu".into())));
     }
-    Ok(plant)
+    Ok(PlantSpec { grid, fault_r_ohm, units: vec![UnitParams::Dfig(Box::new(plant))] })
 }
 
 /// The feeder plant's parameters (system `ieee34`).

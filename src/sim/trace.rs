@@ -1,7 +1,8 @@
 //! The recorded trace of a run (CSV until the bag writer of the bags issue replaces it).
 
 use crate::control::Dq;
-use crate::plant::dfig_plant::{DfigMeasurements, FeederMeasurements};
+use crate::plant::dfig::DfigMeasurements;
+use crate::plant::grid::FeederMeasurements;
 use std::io::Write;
 
 /// One recorded instant, per unit unless named otherwise.

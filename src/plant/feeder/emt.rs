@@ -314,6 +314,11 @@ impl FeederNetwork {
         Ok(())
     }
 
+    /// Every load breaker (`load.s890`) and its switch.
+    pub fn load_switches(&self) -> impl Iterator<Item = (&str, SwitchId)> + '_ {
+        self.load_switches.iter().map(|(n, s)| (n.as_str(), *s))
+    }
+
     /// Every load breaker (`load.s890`) with its state.
     pub fn load_states<'a>(&'a self, net: &'a Network) -> impl Iterator<Item = (&'a str, bool)> + 'a {
         let state = net.switches();

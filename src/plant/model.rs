@@ -1,0 +1,317 @@
+//! A plant: the network, its units and one registry of named switches and faults
+//! (DESIGN.md §5). A step: every unit's controls before the network step, the network, the
+//! feeder's measurements, every unit's controls after it, the faults' clearing.
+
+use super::components::{Cplx, Fault, FaultKind, ThreePhaseSource};
+use super::dfig::{DfigMeasurements, DfigParams, DfigStart, DfigUnit};
+use super::error::{PlantError, PlantErrorKind};
+use super::feeder::emt::FeederNetwork;
+use super::feeder::BusPhasor;
+use super::grid::{add_grid, feeder_operating_point, FeederMeasurements, GridParams};
+use super::network::{Handle, Network, NetworkBuilder};
+use super::switches::{SwitchKind, Switches};
+use super::unit::{InputSpec, LoopSpec, Unit};
+use crate::frames::Dq;
+
+/// A unit of a plant and its parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub enum UnitParams {
+    /// A DFIG wind turbine.
+    Dfig(Box<DfigParams>),
+}
+
+/// What a plant is made of.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantSpec {
+    /// The grid.
+    pub grid: GridParams,
+    /// Fault resistance [ohm] of the faults `fault_3ph` and `fault_slg` (at the unit's terminals
+    /// on a stiff grid, at the feeder's fault bus on the IEEE feeder; 0.001).
+    pub fault_r_ohm: f64,
+    /// The units.
+    pub units: Vec<UnitParams>,
+}
+
+impl PlantSpec {
+    /// The thesis's `smib` case: `dfig` through its transformer to a stiff grid (short-circuit
+    /// ratio 20, X/R 10), faults of 1 mOhm at its terminals.
+    pub fn dfig_on_stiff_grid(dfig: DfigParams) -> Self {
+        Self {
+            grid: GridParams::Stiff(super::grid::StiffGrid { short_circuit_ratio: 20.0, x_over_r: 10.0 }),
+            fault_r_ohm: 1e-3,
+            units: vec![UnitParams::Dfig(Box::new(dfig))],
+        }
+    }
+
+    /// The DFIG's parameters, when the plant has a DFIG.
+    pub fn dfig(&self) -> Option<&DfigParams> {
+        self.units.iter().map(|UnitParams::Dfig(d)| d.as_ref()).next()
+    }
+
+    /// The DFIG's parameters, to change them (sweeps perturb them).
+    pub fn dfig_mut(&mut self) -> Option<&mut DfigParams> {
+        self.units.iter_mut().map(|UnitParams::Dfig(d)| d.as_mut()).next()
+    }
+}
+
+/// One control loop of the plant: its unit and its place among the unit's loops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantLoop {
+    /// The loop.
+    pub spec: LoopSpec,
+    unit: usize,
+    ix: usize,
+}
+
+/// A plant in operation.
+pub struct Plant {
+    net: Network,
+    units: Vec<Box<dyn Unit>>,
+    loops: Vec<PlantLoop>,
+    switches: Switches,
+    source: Handle<ThreePhaseSource>,
+    ieee34: Option<FeederNetwork>,
+    fault_bus_name: Option<String>,
+    feeder_measurements: Option<FeederMeasurements>,
+    frequency_hz: f64,
+}
+
+impl Plant {
+    /// Build the plant at step `dt_s`, started in the joint steady state of its units and grid.
+    pub fn new(spec: &PlantSpec, dt_s: f64) -> Result<Self, PlantError> {
+        spec.grid.validate()?;
+        let UnitParams::Dfig(dfig) = spec.units.first().ok_or_else(|| {
+            PlantError::new(PlantErrorKind::Structure("a plant needs at least one unit (a DFIG)".into()))
+        })?;
+        if spec.units.len() > 1 {
+            let message = "a plant of several units on one grid is not built yet: one DFIG per plant".into();
+            return Err(PlantError::new(PlantErrorKind::Structure(message)));
+        }
+        let start = DfigStart::new((**dfig).clone())?;
+        let frequency_hz = dfig.frequency_hz;
+        // On a feeder the unit's terminal voltage is the network's: the magnitude whose
+        // injection the feeder's power flow answers with the same voltage at the transformer,
+        // and the angle of that voltage (the whole unit is started rotated by it).
+        let ((steady, connection), rotation, feeder_start) = match &spec.grid {
+            GridParams::Ieee34(c) => {
+                let op = |v: f64| {
+                    let (s, conn) = start.operating_point(v);
+                    ((s, conn), conn)
+                };
+                let (state, rotation, circuit, pf) = feeder_operating_point(c, frequency_hz, start.rating_va(), op)?;
+                (state, rotation, Some((circuit, pf)))
+            }
+            _ => (start.operating_point(1.0), Cplx::new(1.0, 0.0), None),
+        };
+        let mut b = NetworkBuilder::new();
+        b.damp_inductors(INDUCTOR_DAMPING);
+        let terminal = b.bus3("stator");
+        let grid = add_grid(&mut b, &spec.grid, terminal, &connection, rotation, feeder_start, dt_s)?;
+        // The faults: at the unit's terminals, or at the feeder's fault bus.
+        let (fault_r, fault_bus_name) = match &spec.grid {
+            GridParams::Ieee34(c) => (c.feeder.fault_r_ohm, Some(c.feeder.fault_bus.clone())),
+            _ => (spec.fault_r_ohm, None),
+        };
+        let switches_3ph = ["a", "b", "c"].map(|ph| b.switch(format!("fault_3ph.{ph}"), false));
+        let fault_3ph = b.add(Fault::new("fault_3ph", grid.fault_bus, FaultKind::ThreePhase, fault_r, &switches_3ph)?);
+        let switch_slg = b.switch("fault_slg.a", false);
+        let fault_slg =
+            b.add(Fault::new("fault_slg", grid.fault_bus, FaultKind::LineToGround(0), fault_r, &[switch_slg])?);
+        let mut switches = Switches::default();
+        switches.add_fault("fault_3ph", fault_3ph);
+        switches.add_fault("fault_slg", fault_slg);
+        for (name, s) in grid.breakers {
+            switches.add_breaker(name, s);
+        }
+        let unit = start.add(&mut b, terminal, steady, rotation, dt_s)?;
+        let net = b.build(dt_s)?;
+        let units: Vec<Box<dyn Unit>> = vec![Box::new(unit)];
+        let loops = units
+            .iter()
+            .enumerate()
+            .flat_map(|(u, unit)| {
+                unit.loops().iter().enumerate().map(move |(ix, spec)| PlantLoop { spec: *spec, unit: u, ix })
+            })
+            .collect();
+        let mut plant = Self {
+            net,
+            units,
+            loops,
+            switches,
+            source: grid.source,
+            ieee34: grid.ieee34,
+            fault_bus_name,
+            feeder_measurements: None,
+            frequency_hz,
+        };
+        plant.feeder_measurements = plant.measure_feeder();
+        Ok(plant)
+    }
+
+    /// Simulation time [s].
+    pub fn time_s(&self) -> f64 {
+        self.net.time_s()
+    }
+
+    /// The grid's frequency [Hz].
+    pub fn frequency_hz(&self) -> f64 {
+        self.frequency_hz
+    }
+
+    /// The electrical network.
+    pub fn network(&self) -> &Network {
+        &self.net
+    }
+
+    /// The plant's control loops, in order (a loop's index is its place here).
+    pub fn loops(&self) -> &[PlantLoop] {
+        &self.loops
+    }
+
+    /// Loop `l`'s command that holds the initial steady state.
+    pub fn steady_command(&self, l: usize) -> Dq {
+        let lp = self.loops[l];
+        self.units[lp.unit].steady_command(lp.ix)
+    }
+
+    /// Loop `l`'s errors now.
+    pub fn errors(&mut self, l: usize) -> Dq {
+        let lp = self.loops[l];
+        self.units[lp.unit].errors(&self.net, lp.ix)
+    }
+
+    /// Loop `l`'s command, applied from the next step.
+    pub fn set_command(&mut self, l: usize, command: Dq) {
+        let lp = self.loops[l];
+        self.units[lp.unit].set_command(lp.ix, command);
+    }
+
+    /// Advance one network step.
+    pub fn step(&mut self) -> Result<(), PlantError> {
+        for unit in &mut self.units {
+            unit.before_step(&mut self.net);
+        }
+        self.net.step()?;
+        if let Some(feeder) = &mut self.ieee34 {
+            if feeder.after_step(&mut self.net) {
+                self.feeder_measurements = self.measure_feeder();
+            }
+        }
+        for unit in &mut self.units {
+            unit.after_step(&mut self.net)?;
+        }
+        self.switches.after_step(&mut self.net);
+        Ok(())
+    }
+
+    /// Close (apply) or open (clear) a breaker or fault by name; `expected` when the caller
+    /// names the kind (a scenario's `fault:` or `breaker:`).
+    pub fn operate(
+        &mut self,
+        name: &str,
+        closed: bool,
+        expected: Option<SwitchKind>,
+    ) -> Result<SwitchKind, PlantError> {
+        self.switches.operate(&mut self.net, name, closed, expected)
+    }
+
+    /// What a named switch is, if the plant has it.
+    pub fn switch_kind(&self, name: &str) -> Option<SwitchKind> {
+        self.switches.kind(name)
+    }
+
+    /// Every breaker and fault with its state (a fault is closed while any phase conducts).
+    pub fn breaker_states(&self) -> impl Iterator<Item = (&str, bool)> + '_ {
+        self.switches.states(&self.net)
+    }
+
+    /// Every input of the plant, `UNIT.NAME` (`dfig.wind_m_s`) and the grid's `grid.voltage_pu`,
+    /// with its range.
+    pub fn inputs(&self) -> impl Iterator<Item = (String, InputSpec)> + '_ {
+        let grid = std::iter::once(("grid.voltage_pu".to_string(), GRID_VOLTAGE));
+        grid.chain(
+            self.units.iter().flat_map(|u| u.inputs().iter().map(move |i| (format!("{}.{}", u.name(), i.name), *i))),
+        )
+    }
+
+    /// Set input `name` (`dfig.wind_m_s`, `grid.voltage_pu`): an error naming the plant's
+    /// inputs when it has no such input, or the range when `value` is outside it.
+    pub fn set_input(&mut self, name: &str, value: f64) -> Result<(), PlantError> {
+        let spec = self.inputs().find(|(n, _)| n == name).map(|(_, s)| s).ok_or_else(|| {
+            let known: Vec<String> = self.inputs().map(|(n, _)| n).collect();
+            PlantError::new(PlantErrorKind::UnknownInput { name: name.into(), known: known.join(", ") })
+        })?;
+        let (lo, hi) = spec.range;
+        if !(value >= lo && value <= hi) {
+            return Err(PlantError::new(PlantErrorKind::InvalidParameter {
+                component: "plant".into(),
+                parameter: name.into(),
+                value,
+                expected: format!("{} in [{lo}, {hi}]", spec.what),
+            }));
+        }
+        match name.split_once('.') {
+            Some(("grid", _)) => self.net.get_mut(self.source).set_scale(value),
+            Some((unit, input)) => {
+                if let Some(u) = self.units.iter_mut().find(|u| u.name() == unit) {
+                    u.set_input(input, value);
+                }
+            }
+            None => {}
+        }
+        Ok(())
+    }
+
+    /// An input's value now.
+    pub fn input(&self, name: &str) -> Option<f64> {
+        let (unit, input) = name.split_once('.')?;
+        self.units.iter().find(|u| u.name() == unit)?.input(input)
+    }
+
+    /// The DFIG, when the plant has one.
+    pub fn dfig(&self) -> Option<&DfigUnit> {
+        self.units.iter().find_map(|u| u.as_any().downcast_ref::<DfigUnit>())
+    }
+
+    /// The DFIG's measurements, when the plant has one.
+    pub fn dfig_measurements(&self) -> Option<DfigMeasurements> {
+        self.dfig().map(|d| d.measurements(&self.net))
+    }
+
+    /// The IEEE feeder, when it is the grid (bus phasors, taps).
+    pub fn feeder_mut(&mut self) -> Option<&mut FeederNetwork> {
+        self.ieee34.as_mut()
+    }
+
+    /// Every feeder bus phase's phasor over the last cycle, when the grid is the IEEE feeder.
+    pub fn bus_phasors(&self) -> Option<Vec<BusPhasor>> {
+        self.ieee34.as_ref().map(FeederNetwork::bus_phasors)
+    }
+
+    /// The feeder's measurements, when the grid is the IEEE feeder: taken at the end of each
+    /// cycle (they are fundamentals over a cycle), held in between.
+    pub fn feeder_measurements(&self) -> Option<FeederMeasurements> {
+        self.feeder_measurements
+    }
+
+    fn measure_feeder(&self) -> Option<FeederMeasurements> {
+        let f = self.ieee34.as_ref()?;
+        let fault_bus = self.fault_bus_name.as_deref()?;
+        let mean = |bus: &str| f.bus_voltage_pu(bus).map_or(f64::NAN, |v| v.iter().sum::<f64>() / 3.0);
+        let s = f.source_power_va();
+        Some(FeederMeasurements {
+            substation_v_pu: mean(f.substation_bus()),
+            substation_p_mw: s.re / 1e6,
+            substation_q_mvar: s.im / 1e6,
+            fault_bus_v_pu: mean(fault_bus),
+        })
+    }
+}
+
+/// Every inductive branch damped by a parallel resistor `alpha 2L/dt`
+/// ([`NetworkBuilder::damp_inductors`]) against the trapezoidal rule's numerical oscillation when
+/// a switch interrupts an inductive current; 10 keeps the error below 0.1 % at 60 Hz and 50 us.
+const INDUCTOR_DAMPING: f64 = 10.0;
+
+/// The grid's EMF scale: a remote sag (0.85 for 0.15 pu).
+const GRID_VOLTAGE: InputSpec = InputSpec { name: "voltage_pu", range: (0.0, 2.0), what: "grid EMF scale [pu]" };
