@@ -331,14 +331,16 @@ fn a_killed_controller_triggers_the_configured_fallback_and_the_record_says_so()
     // Lost after the controller answered samples (how many depends on the machine's load).
     assert!(t_lost > 0.002 && t_lost < 3.0, "{line}");
     let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let header: Vec<&str> = trace.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    let (d, q) = (col("command_d_pu"), col("command_q_pu"));
     let after: Vec<&str> = trace
         .lines()
         .skip(1)
         .filter(|l| l.split(',').next().unwrap().parse::<f64>().unwrap() > t_lost + 1e-3)
         .collect();
     assert!(
-        after.len() > 10
-            && after.iter().all(|l| l.split(',').nth(12) == Some("0") && l.split(',').nth(13) == Some("0"))
+        after.len() > 10 && after.iter().all(|l| l.split(',').nth(d) == Some("0") && l.split(',').nth(q) == Some("0"))
     );
 
     let out = dir.path().join("trip");

@@ -21,7 +21,7 @@ fn digest(trace: &Trace) -> u64 {
             h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
         }
     };
-    for r in &trace.rows {
+    for r in &trace.dfig_rows().expect("a DFIG run") {
         // The values' bits in the order the digests were first taken: the crowbar last.
         let c = r.columns();
         for (_, x) in c.iter().enumerate().filter(|(i, _)| *i != TraceRow::CROWBAR) {
@@ -53,7 +53,7 @@ fn lines_of(chapter: &str) -> Vec<String> {
         let (_, map) = ParamFile::load(&scenario.controllers.file(kind).unwrap()).unwrap().only_node().unwrap();
         let mut controller = DqController::from_params(map).unwrap();
         let trace = sim::run(&system, &scenario, &mut controller, |_| {}).unwrap();
-        format!("{name} {kind} {} {:016x}", trace.rows.len(), digest(&trace))
+        format!("{name} {kind} {} {:016x}", trace.len(), digest(&trace))
     })
 }
 

@@ -80,14 +80,14 @@ fn lockstep_equals_in_process(system: &System, domain: u16) {
     let commands = node.create_subscription::<VoltageCommand>(&t_cmd, None).unwrap();
     let mut link = LockstepLink::new(errors, commands);
     let started = std::time::Instant::now();
-    let over_dds = sim::run_with(&system, &scenario, &mut link, |_| {}).unwrap();
+    let over_dds = sim::run_with(&system, &scenario, &mut [&mut link], |_| {}).unwrap();
     let wall = started.elapsed().as_secs_f64();
     stop.store(true, Ordering::Relaxed);
     node_thread.join().unwrap().unwrap();
 
     let mut c = controller();
     let in_process = sim::run(&system, &scenario, &mut c, |_| {}).unwrap();
-    assert_eq!(over_dds.rows.len(), in_process.rows.len());
+    assert_eq!(over_dds.len(), in_process.len());
     assert!(over_dds == in_process, "the DDS lockstep trace differs from the in-process one");
     eprintln!("lockstep over DDS: {} samples in {wall:.2} s ({:.1} us per round trip)", 3000, wall / 3000.0 * 1e6);
 }

@@ -71,7 +71,7 @@ fn with_the_hil_link_the_controller_sees_quantized_errors() {
     }
     assert!(c.seen.iter().any(|e| e.d.abs() > 10.0 * step), "the fault moves the errors");
     // The quantized loop still returns to the steady state.
-    let last = trace.rows.last().unwrap();
+    let last = *trace.dfig_rows().unwrap().last().unwrap();
     assert!((last.stator_voltage_pu - 1.0).abs() < 0.02 && (last.dc_link_pu - 1.0).abs() < 0.03, "{last:?}");
 
     // Without the link the errors are not on the grid.
@@ -94,7 +94,7 @@ fn the_controller_on_its_own_thread_gives_the_same_trace_bit_for_bit() {
         let same = sim::run(&system, &scenario(), &mut it2(), |_| {}).unwrap();
         for placement in [sim::ControllerPlacement::OwnThread, sim::ControllerPlacement::Adaptive] {
             let other = sim::run_placed(&system, &scenario(), &mut it2(), placement, |_| {}).unwrap();
-            assert_eq!(same.rows.len(), other.rows.len());
+            assert_eq!(same.len(), other.len());
             assert!(same == other, "command delay {delay}, {placement:?}: the traces differ");
         }
     }

@@ -188,7 +188,7 @@ fn plant_node(
     }
     let stop = super::stop_flag()?;
     let started = std::time::Instant::now();
-    let mut sim = Simulation::new(system, scenario, &mut link)
+    let mut sim = Simulation::new(system, scenario, &mut [&mut link])
         .with_context(|| format!("starting {} over ROS 2 (is a controller node running?)", scenario.name))?;
     let end = node.run(&mut sim, &mut link, pacing, stop);
     let wall = started.elapsed().as_secs_f64();

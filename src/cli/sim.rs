@@ -291,7 +291,7 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
         f(std::io::BufWriter::new(file)).with_context(|| format!("writing {}", path.display()))
     };
     write(&out.join("buses.csv"), &|w| trace.write_csv(w))?;
-    let events = Trace { events: trace.events.clone(), ..Trace::default() };
+    let events = Trace::of_events(trace.events.clone());
     write(&out.join("events.csv"), &|w| events.write_events_csv(w))?;
     println!(
         "{}: {} ({} s simulated in {:.2} s wall, {})",
@@ -511,7 +511,8 @@ impl Comparison {
         let mut rows = Vec::new();
         for ((kind, _, _), trace) in self.runs.iter().zip(traces) {
             write_trace(trace, &out.join(format!("trace_{}.csv", kind.name())))?;
-            rows.push((*kind, RunMetrics::of(trace, on, off), trace));
+            let dfig = trace.dfig_rows().unwrap_or_default();
+            rows.push((*kind, RunMetrics::of_rows(&dfig, on, off), dfig));
         }
         let bags: Vec<&PathBuf> = self.runs.iter().filter_map(|r| r.2.as_ref()).collect();
         if rows.is_empty() {
@@ -636,7 +637,7 @@ impl Comparison {
         std::fs::write(out.join("comparison.csv"), csv)?;
         std::fs::write(out.join("comparison.json"), serde_json::to_string_pretty(&json)?)?;
         let series = |f: fn(&t2grid::sim::TraceRow) -> f64| -> Vec<(&str, Vec<(f64, f64)>)> {
-            rows.iter().map(|(k, _, tr)| (k.name(), tr.rows.iter().map(|r| (r.t_s, f(r))).collect())).collect()
+            rows.iter().map(|(k, _, tr)| (k.name(), tr.iter().map(|r| (r.t_s, f(r))).collect())).collect()
         };
         let mut panels = vec![
             Panel { title: "stator voltage", y_label: "pu", series: series(|r| r.stator_voltage_pu) },

@@ -71,9 +71,14 @@ pub fn settling_time(rows: &[TraceRow], t_clear_s: f64, value: impl Fn(&TraceRow
 }
 
 impl RunMetrics {
-    /// Metrics of `trace` for a disturbance from `on_s` to `off_s` (equal for a step).
+    /// Metrics of a DFIG run's `trace` for a disturbance from `on_s` to `off_s` (equal for a
+    /// step); of no rows when the plant has no DFIG.
     pub fn of(trace: &Trace, on_s: f64, off_s: f64) -> Self {
-        let rows = &trace.rows;
+        Self::of_rows(&trace.dfig_rows().unwrap_or_default(), on_s, off_s)
+    }
+
+    /// Metrics of a DFIG run's rows.
+    pub fn of_rows(rows: &[TraceRow], on_s: f64, off_s: f64) -> Self {
         let after: Vec<&TraceRow> = rows.iter().filter(|r| r.t_s >= on_s).collect();
         let during: Vec<f64> =
             rows.iter().filter(|r| r.t_s >= on_s + 0.01 && r.t_s <= off_s).map(|r| r.stator_voltage_pu).collect();
@@ -207,10 +212,10 @@ impl RideThroughCurve {
         p[p.len() - 1].1
     }
 
-    /// Check the stator voltage of `trace` from the disturbance at `on_s` to the end.
-    pub fn check(&self, trace: &Trace, on_s: f64) -> RideThrough {
+    /// Check the stator voltage of a DFIG run's `rows` from the disturbance at `on_s` to the end.
+    pub fn check(&self, rows: &[TraceRow], on_s: f64) -> RideThrough {
         let mut worst = RideThrough { pass: true, worst_margin_pu: f64::INFINITY, worst_at_s: on_s };
-        for r in trace.rows.iter().filter(|r| r.t_s >= on_s) {
+        for r in rows.iter().filter(|r| r.t_s >= on_s) {
             let margin = r.stator_voltage_pu - self.v_min_pu(r.t_s - on_s);
             if margin < worst.worst_margin_pu {
                 worst = RideThrough { pass: margin >= 0.0, worst_margin_pu: margin, worst_at_s: r.t_s };
@@ -280,10 +285,9 @@ mod tests {
         let rows: Vec<TraceRow> = (0..3000)
             .map(|k| row(k as f64 * 1e-3, if (1.0..1.1).contains(&(k as f64 * 1e-3)) { 0.05 } else { 1.0 }))
             .collect();
-        let trace = Trace { rows, events: Vec::new() };
-        assert!(c.check(&trace, 1.0).pass, "0.05 pu for 0.1 s is inside a 150 ms zero-voltage ride-through");
+        assert!(c.check(&rows, 1.0).pass, "0.05 pu for 0.1 s is inside a 150 ms zero-voltage ride-through");
         let cat2 = RideThroughCurve::parse("cat2", "t_s,v_min_pu\n0,0.3\n").unwrap();
-        let v = cat2.check(&trace, 1.0);
+        let v = cat2.check(&rows, 1.0);
         assert!(!v.pass && (v.worst_margin_pu + 0.25).abs() < 1e-12);
         assert!(RideThroughCurve::parse("bad", "t,v\n0,1\n").unwrap_err().contains("header"));
         assert!(RideThroughCurve::parse("bad", "t_s,v_min_pu\n1,0.5\n0.5,0.5\n")
@@ -304,7 +308,7 @@ mod tests {
             .collect();
         let s = settling_time(&rows, 1.0, |r| r.stator_voltage_pu).unwrap();
         assert!(s > 0.15 && s <= 0.231, "{s}");
-        let m = RunMetrics::of(&Trace { rows, events: Vec::new() }, 1.0, 1.0);
+        let m = RunMetrics::of_rows(&rows, 1.0, 1.0);
         assert!(m.voltage_during_fault_pu.is_none());
     }
 }

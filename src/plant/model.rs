@@ -268,6 +268,23 @@ impl Plant {
         self.units.iter().find(|u| u.name() == unit)?.input(input)
     }
 
+    /// The units' trace columns in order: `(unit name, column, flag)`.
+    pub fn trace_columns(&self) -> impl Iterator<Item = (&'static str, &'static str, bool)> + '_ {
+        self.units.iter().flat_map(|u| u.trace_columns().iter().map(move |(c, flag)| (u.name(), *c, *flag)))
+    }
+
+    /// Every unit's trace values now, in the order of [`Plant::trace_columns`].
+    pub fn push_trace(&self, out: &mut Vec<f64>) {
+        for u in &self.units {
+            u.push_trace(&self.net, out);
+        }
+    }
+
+    /// How many units the plant has.
+    pub fn unit_count(&self) -> usize {
+        self.units.len()
+    }
+
     /// The DFIG, when the plant has one.
     pub fn dfig(&self) -> Option<&DfigUnit> {
         self.units.iter().find_map(|u| u.as_any().downcast_ref::<DfigUnit>())

@@ -58,6 +58,10 @@ pub trait Unit: Send {
     fn input(&self, name: &str) -> Option<f64>;
     /// Set an input (in its range: [`Unit::inputs`]; the plant checks before it calls).
     fn set_input(&mut self, name: &str, value: f64);
+    /// Its columns in a run's trace: `(name with its unit or pu, a 0/1 flag)`.
+    fn trace_columns(&self) -> &'static [(&'static str, bool)];
+    /// One value per trace column, now, pushed onto `out`.
+    fn push_trace(&self, net: &Network, out: &mut Vec<f64>);
     /// The unit as `Any`, for what reads one kind of unit's own measurements (telemetry).
     fn as_any(&self) -> &dyn Any;
 }

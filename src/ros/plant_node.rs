@@ -214,7 +214,7 @@ impl PlantNode {
             if let (Pacing::WallClock { factor }, true) = (pacing, sim.at_control_sample()) {
                 wait_until(started + Duration::from_secs_f64(sim.time_s() / factor), || link.idle());
             }
-            sim.step(link)?;
+            sim.step(&mut [&mut *link])?;
         }
         self.emit(|t, sink| t.emit_state(sim, sink));
         Ok(RunEnd::Completed)

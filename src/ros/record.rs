@@ -281,7 +281,7 @@ fn record_run(
     stop: &AtomicBool,
     mut progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
-    let mut sim = Simulation::new(system, scenario, &mut link)?;
+    let mut sim = Simulation::new(system, scenario, &mut [&mut link])?;
     let mut telemetry = Telemetry::new(system.node.telemetry_rate_hz);
     let progress_every = (0.1 / system.config.step_s).round().max(1.0) as u64;
     while !sim.done() {
@@ -295,7 +295,7 @@ fn record_run(
             sim.record_event(format!("run stopped by a signal at {:.6} s", sim.time_s()));
             break;
         }
-        sim.step(&mut link)?;
+        sim.step(&mut [&mut link])?;
     }
     telemetry.emit_state(&sim, &mut *link.bag);
     Ok(sim.into_trace())

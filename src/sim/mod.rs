@@ -14,7 +14,7 @@ mod trace;
 pub use controller_thread::{with_controller_thread, ControllerThread, ThreadUsage};
 pub use jobs::{Jobs, JobsError};
 pub use system::{load_pv_module, AnalogChannel, Fallback, NodeSettings, PlantParams, SimConfig, System};
-pub use trace::{RunEvent, Trace, TraceRow};
+pub use trace::{RunEvent, Trace, TraceColumn, TraceRow};
 
 use crate::control::{ControlError, Controller, Dq};
 use crate::plant::switches::SwitchKind;
@@ -199,28 +199,42 @@ pub fn run_placed(
     progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
     match placement {
-        ControllerPlacement::SameThread => run_with(system, scenario, &mut InProcess(controller), progress),
+        ControllerPlacement::SameThread => run_with(system, scenario, &mut [&mut InProcess(controller)], progress),
         ControllerPlacement::OwnThread | ControllerPlacement::Adaptive => {
             let adaptive = placement == ControllerPlacement::Adaptive;
-            with_controller_thread(controller, adaptive, |link| run_with(system, scenario, link, progress))
+            with_controller_thread(controller, adaptive, |link| run_with(system, scenario, &mut [link], progress))
         }
     }
 }
 
-/// Run `scenario` on `system` with the controller behind `link`.
+/// Run `scenario` on `system` with one controller per loop, in the order of the plant's loops
+/// ([`Plant::loops`]), in process on this thread.
+pub fn run_loops(
+    system: &System,
+    scenario: &Scenario,
+    controllers: &mut [&mut dyn Controller],
+    progress: impl FnMut(f64),
+) -> Result<Trace, SimError> {
+    let mut in_process: Vec<InProcess<'_>> = controllers.iter_mut().map(|c| InProcess(&mut **c)).collect();
+    let mut links: Vec<&mut dyn ControlLink> = in_process.iter_mut().map(|l| l as &mut dyn ControlLink).collect();
+    run_with(system, scenario, &mut links, progress)
+}
+
+/// Run `scenario` on `system` with each loop's controller behind its link (`links` in the order
+/// of the plant's loops).
 pub fn run_with(
     system: &System,
     scenario: &Scenario,
-    link: &mut dyn ControlLink,
+    links: &mut [&mut dyn ControlLink],
     mut progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
-    let mut sim = Simulation::new(system, scenario, link)?;
+    let mut sim = Simulation::new(system, scenario, links)?;
     let progress_every = (0.1 / system.config.step_s).round().max(1.0) as u64;
     while !sim.done() {
         if sim.step_index().is_multiple_of(progress_every) {
             progress(sim.time_s());
         }
-        sim.step(link)?;
+        sim.step(links)?;
     }
     Ok(sim.into_trace())
 }
@@ -279,8 +293,9 @@ pub fn check_scenario(system: &System, scenario: &Scenario) -> Result<(), SimErr
 /// A run in progress, one network step at a time, so that a caller (the ROS 2 plant node) can
 /// interleave its own work - inputs from outside, telemetry, pacing - between steps. Each step:
 /// 1. apply the scenario events due at this time;
-/// 2. at a control sample: send the sample over the link, queue its command (received at once,
-///    or from a concurrent controller when it is due) and apply the one due now;
+/// 2. at a control sample, for every loop in turn: send the sample over the loop's link, queue
+///    its command (received at once, or from a concurrent controller when it is due) and apply
+///    the one due now;
 /// 3. step the plant;
 /// 4. record a trace row at the recording period.
 pub struct Simulation {
@@ -290,38 +305,55 @@ pub struct Simulation {
     next_event: usize,
     steps: u64,
     k: u64,
-    /// When the controller samples (src/sim/sampling.rs).
+    /// When the controllers sample (src/sim/sampling.rs).
     sampling: sampling::Sampling,
     /// Steps per trace row, and the step's place in it: a counter, because the step's own
     /// arithmetic is cheaper than a division every step.
     record_steps: u64,
     step_in_row: u64,
-    /// Samples taken.
+    /// Samples taken (every loop samples at once).
     seq: u64,
-    queue: VecDeque<Dq>,
-    command: Dq,
-    /// A sample was sent whose command has not been received yet.
-    in_flight: bool,
+    loops: Vec<LoopState>,
     trace: Trace,
 }
 
+/// One loop's commands between its controller and the plant.
+struct LoopState {
+    queue: VecDeque<Dq>,
+    /// The last command received.
+    command: Dq,
+    /// A sample was sent whose command has not been received yet.
+    in_flight: bool,
+}
+
 impl Simulation {
-    /// The plant of `system` in its initial steady state, the controller behind `link`
-    /// initialized for a bumpless start.
-    pub fn new(system: &System, scenario: &Scenario, link: &mut dyn ControlLink) -> Result<Self, SimError> {
+    /// The plant of `system` in its initial steady state, each loop's controller behind its link
+    /// (in the order of [`Plant::loops`]) initialized for a bumpless start.
+    pub fn new(system: &System, scenario: &Scenario, links: &mut [&mut dyn ControlLink]) -> Result<Self, SimError> {
         let cfg = system.config;
         let (steps, rows) = trace_size(system, scenario)?;
         let plant = Plant::new(system.units()?, cfg.step_s).map_err(SimError::Setup)?;
         check_events(&plant, scenario)?;
-        if plant.loops().len() != 1 || plant.dfig().is_none() {
-            let message = "has more than the one DFIG loop an in-process run steps today".into();
+        if links.len() != plant.loops().len() {
+            let names: Vec<&str> = plant.loops().iter().map(|l| l.spec.name).collect();
+            let message = format!(
+                "has {} control loop(s) ({}), and the run has {} controller(s)",
+                names.len(),
+                names.join(", "),
+                links.len()
+            );
             return Err(SimError::WrongPlant { system: system.name.clone(), message });
         }
-        let steady = plant.steady_command(0);
-        link.initialize(steady)?;
+        let mut loops = Vec::with_capacity(links.len());
+        for (l, link) in links.iter_mut().enumerate() {
+            let steady = plant.steady_command(l);
+            link.initialize(steady)?;
+            let queue = std::iter::repeat_n(steady, cfg.command_delay_periods).collect();
+            loops.push(LoopState { queue, command: steady, in_flight: false });
+        }
+        let columns = trace_columns(&plant);
         Ok(Self {
             config: cfg,
-            plant,
             events: scenario.events.clone(),
             next_event: 0,
             steps,
@@ -333,10 +365,9 @@ impl Simulation {
             record_steps: cfg.record_steps() as u64,
             step_in_row: 0,
             seq: 0,
-            queue: std::iter::repeat_n(steady, cfg.command_delay_periods).collect(),
-            command: steady,
-            in_flight: false,
-            trace: Trace::with_capacity(rows.min(TRACE_RESERVE_ROWS) as usize),
+            loops,
+            trace: Trace::new(columns, rows.min(TRACE_RESERVE_ROWS) as usize),
+            plant,
         })
     }
 
@@ -370,9 +401,9 @@ impl Simulation {
         &self.config
     }
 
-    /// The last command received from the controller.
-    pub fn last_command(&self) -> Dq {
-        self.command
+    /// The last command received from loop `l`'s controller.
+    pub fn last_command(&self, l: usize) -> Dq {
+        self.loops[l].command
     }
 
     /// True when the next step takes a control sample.
@@ -418,12 +449,13 @@ impl Simulation {
         Ok(kind)
     }
 
-    /// Queue the command of the last sample (through the analog link, if any); record what the
-    /// link has to say.
-    fn accept(&mut self, command: Dq, link: &mut dyn ControlLink, t_s: f64) {
-        self.command = command;
+    /// Queue loop `l`'s command of the last sample (through the analog link, if any); record
+    /// what the link has to say.
+    fn accept(&mut self, l: usize, command: Dq, link: &mut dyn ControlLink, t_s: f64) {
         let hil = self.config.hil;
-        self.queue.push_back(match hil {
+        let state = &mut self.loops[l];
+        state.command = command;
+        state.queue.push_back(match hil {
             Some(ch) => Dq { d: ch.pass(command.d), q: ch.pass(command.q) },
             None => command,
         });
@@ -432,18 +464,18 @@ impl Simulation {
         }
     }
 
-    /// Receive the command of a sample in flight, if one is.
-    fn collect(&mut self, link: &mut dyn ControlLink, t_s: f64) -> Result<(), SimError> {
-        if self.in_flight {
-            self.in_flight = false;
+    /// Receive loop `l`'s command of a sample in flight, if one is.
+    fn collect(&mut self, l: usize, link: &mut dyn ControlLink, t_s: f64) -> Result<(), SimError> {
+        if self.loops[l].in_flight {
+            self.loops[l].in_flight = false;
             let command = crate::timed!(crate::profiling::Stage::Controller, link.receive())?;
-            self.accept(command, link, t_s);
+            self.accept(l, command, link, t_s);
         }
         Ok(())
     }
 
-    /// One network step.
-    pub fn step(&mut self, link: &mut dyn ControlLink) -> Result<(), SimError> {
+    /// One network step, each loop's controller behind its link.
+    pub fn step(&mut self, links: &mut [&mut dyn ControlLink]) -> Result<(), SimError> {
         let cfg = self.config;
         let dt = cfg.step_s;
         let t = self.k as f64 * dt;
@@ -454,26 +486,29 @@ impl Simulation {
             self.trace.events.push(RunEvent { t_s: t, what: format!("scenario: {action}") });
         }
         for _ in 0..self.sampling.samples(self.k) {
-            self.collect(link, t)?;
-            let mut error = self.plant.errors(0);
-            if let Some(ch) = cfg.hil {
-                error = Dq { d: ch.pass(error.d), q: ch.pass(error.q) };
-            }
             self.seq += 1;
             let seq = self.seq;
-            let sent = crate::timed!(
-                crate::profiling::Stage::Controller,
-                link.send(seq, self.plant.time_s(), error, cfg.control_period_s)
-            )?;
-            match sent {
-                Some(command) => self.accept(command, link, t),
-                None => self.in_flight = true,
-            }
-            if cfg.command_delay_periods == 0 {
-                self.collect(link, t)?;
-            }
-            if let Some(applied) = self.queue.pop_front() {
-                self.plant.set_command(0, applied);
+            for (l, link) in links.iter_mut().enumerate() {
+                let link = &mut **link;
+                self.collect(l, link, t)?;
+                let mut error = self.plant.errors(l);
+                if let Some(ch) = cfg.hil {
+                    error = Dq { d: ch.pass(error.d), q: ch.pass(error.q) };
+                }
+                let sent = crate::timed!(
+                    crate::profiling::Stage::Controller,
+                    link.send(seq, self.plant.time_s(), error, cfg.control_period_s)
+                )?;
+                match sent {
+                    Some(command) => self.accept(l, command, link, t),
+                    None => self.loops[l].in_flight = true,
+                }
+                if cfg.command_delay_periods == 0 {
+                    self.collect(l, link, t)?;
+                }
+                if let Some(applied) = self.loops[l].queue.pop_front() {
+                    self.plant.set_command(l, applied);
+                }
             }
         }
         self.plant.step()?;
@@ -481,15 +516,41 @@ impl Simulation {
         self.step_in_row += 1;
         if self.step_in_row == self.record_steps {
             self.step_in_row = 0;
-            self.collect(link, t)?;
-            if let Some(dfig) = self.plant.dfig() {
-                let m = dfig.measurements(self.plant.network());
-                let (feeder, wind) = (self.plant.feeder_measurements(), dfig.wind_m_s());
-                self.trace.push(TraceRow::new(self.plant.time_s(), &m, feeder, wind, self.command));
+            for (l, link) in links.iter_mut().enumerate() {
+                self.collect(l, &mut **link, t)?;
             }
+            let (plant, loops) = (&self.plant, &self.loops);
+            self.trace.push_with(|row| {
+                row.push(plant.time_s());
+                plant.push_trace(row);
+                for state in loops {
+                    row.extend([state.command.d, state.command.q]);
+                }
+                row.extend(trace::feeder_values(plant.feeder_measurements()));
+            });
         }
         self.sampling.advance(self.k);
         self.k += 1;
         Ok(())
     }
+}
+
+/// A run's trace columns: time, every unit's, every loop's last command, the feeder's. A plant
+/// of one unit and one loop names them as the unit does; a plant of several prefixes each with
+/// its unit's (`pv.`) or loop's (`pv/inverter.`) name.
+fn trace_columns(plant: &Plant) -> Vec<TraceColumn> {
+    let column = |name: String, flag| TraceColumn { name, flag };
+    let several = plant.unit_count() > 1 || plant.loops().len() > 1;
+    let mut columns = vec![column("t_s".into(), false)];
+    for (unit, name, flag) in plant.trace_columns() {
+        columns.push(column(if several { format!("{unit}.{name}") } else { name.into() }, flag));
+    }
+    for l in plant.loops() {
+        for axis in ["d", "q"] {
+            let name = format!("command_{axis}_pu");
+            columns.push(column(if several { format!("{}.{name}", l.spec.name) } else { name }, false));
+        }
+    }
+    columns.extend(trace::FEEDER_COLUMNS.iter().map(|n| column(n.to_string(), false)));
+    columns
 }

@@ -270,9 +270,10 @@ fn ise_window(window_s: Option<[f64; 2]>, scenario: &Scenario) -> Result<[f64; 2
     }
 }
 
-/// ISE of the rotor-current errors over `[t0, t1]` from a trace [pu^2 s].
+/// ISE of the rotor-current errors over `[t0, t1]` from a DFIG run's trace [pu^2 s] (0 without
+/// a DFIG).
 pub fn window_ise(trace: &sim::Trace, [t0, t1]: [f64; 2]) -> f64 {
-    let rows = &trace.rows;
+    let rows = trace.dfig_rows().unwrap_or_default();
     let dt = if rows.len() > 1 { rows[1].t_s - rows[0].t_s } else { 0.0 };
     rows.iter()
         .filter(|r| r.t_s > t0 && r.t_s <= t1 + 1e-12)

@@ -51,6 +51,21 @@ const REFERENCE_MIN_VOLTAGE_PU: f64 = 0.1;
 /// The DFIG's loop.
 const LOOPS: [LoopSpec; 1] =
     [LoopSpec { name: "dfig/rsc", node: "dfig_rsc_controller", error_is: "rotor current [pu]" }];
+/// Its trace columns: its measurements, its raw errors and the crowbar's state.
+const TRACE_COLUMNS: [(&str, bool); 12] = [
+    ("stator_voltage_pu", false),
+    ("stator_p_pu", false),
+    ("stator_q_pu", false),
+    ("total_p_pu", false),
+    ("dc_link_pu", false),
+    ("rotor_current_pu", false),
+    ("stator_current_pu", false),
+    ("speed_pu", false),
+    ("wind_m_s", false),
+    ("error_d_pu", false),
+    ("error_q_pu", false),
+    ("crowbar", true),
+];
 /// Its inputs.
 const INPUTS: [InputSpec; 2] = [
     InputSpec { name: "wind_m_s", range: (0.0, 60.0), what: "wind speed [m/s]" },
@@ -608,6 +623,26 @@ impl Unit for DfigUnit {
             "q_ref_pu" => self.q_ref_pu = value,
             _ => {}
         }
+    }
+    fn trace_columns(&self) -> &'static [(&'static str, bool)] {
+        &TRACE_COLUMNS
+    }
+    fn push_trace(&self, net: &Network, out: &mut Vec<f64>) {
+        let m = self.measurements(net);
+        out.extend([
+            m.stator_voltage_pu,
+            m.stator_p_pu,
+            m.stator_q_pu,
+            m.total_p_pu,
+            m.dc_link_pu,
+            m.rotor_current.norm(),
+            m.stator_current_pu,
+            m.speed_pu,
+            self.wind_m_s,
+            m.rotor_current_error.re,
+            m.rotor_current_error.im,
+            f64::from(u8::from(m.crowbar_on)),
+        ]);
     }
     fn as_any(&self) -> &dyn std::any::Any {
         self
