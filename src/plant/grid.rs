@@ -124,7 +124,7 @@ pub fn feeder_operating_point<T>(
     c: &Ieee34Connection,
     frequency_hz: f64,
     rating_va: f64,
-    op: impl Fn(f64) -> (T, Connection),
+    op: impl Fn(f64) -> Result<(T, Connection), PlantError>,
 ) -> Result<(T, Cplx, FeederCircuit, powerflow::PowerFlow), PlantError> {
     let mut circuit = load_circuit(&c.feeder.script, frequency_hz)?;
     let nodes: Vec<usize> = (1..=3).map(|ph| circuit.node(&c.bus, ph)).collect::<Option<_>>().ok_or_else(|| {
@@ -133,7 +133,7 @@ pub fn feeder_operating_point<T>(
     let base = circuit.v_base_ln_v[nodes[0]];
     let mut v_mag = 1.0;
     for _ in 0..50 {
-        let (state, o) = op(v_mag);
+        let (state, o) = op(v_mag)?;
         // Power delivered into the feeder bus, per phase [VA].
         let s_phase = o.v_hv * o.i_out.conj() * (rating_va / 3.0);
         let injections: Vec<Injection> = nodes.iter().map(|&node| Injection { node, s_va: s_phase }).collect();

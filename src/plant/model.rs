@@ -3,12 +3,13 @@
 //! feeder's measurements, every unit's controls after it, the faults' clearing.
 
 use super::components::{Cplx, Fault, FaultKind, ThreePhaseSource};
-use super::dfig::{DfigMeasurements, DfigParams, DfigStart, DfigUnit};
+use super::dfig::{DfigMeasurements, DfigParams, DfigStart, DfigSteadyState, DfigUnit};
 use super::error::{PlantError, PlantErrorKind};
 use super::feeder::emt::FeederNetwork;
 use super::feeder::BusPhasor;
-use super::grid::{add_grid, feeder_operating_point, FeederMeasurements, GridParams};
+use super::grid::{add_grid, feeder_operating_point, Connection, FeederMeasurements, GridParams};
 use super::network::{Handle, Network, NetworkBuilder};
+use super::pv::unit::{PvMeasurements, PvParams, PvStart, PvSteadyState, PvUnit};
 use super::switches::{SwitchKind, Switches};
 use super::unit::{InputSpec, LoopSpec, Unit};
 use crate::frames::Dq;
@@ -18,6 +19,73 @@ use crate::frames::Dq;
 pub enum UnitParams {
     /// A DFIG wind turbine.
     Dfig(Box<DfigParams>),
+    /// A PV array and its inverter.
+    Pv(Box<PvParams>),
+}
+
+/// A unit before its network exists: its steady state for a terminal voltage, then its
+/// components added to the network.
+enum UnitStart {
+    Dfig(DfigStart),
+    Pv(PvStart),
+}
+
+/// A unit's steady state, for its components' initial values.
+enum UnitSteady {
+    Dfig(DfigSteadyState),
+    Pv(PvSteadyState),
+}
+
+impl UnitStart {
+    fn new(p: &UnitParams) -> Result<Self, PlantError> {
+        Ok(match p {
+            UnitParams::Dfig(d) => Self::Dfig(DfigStart::new((**d).clone())?),
+            UnitParams::Pv(pv) => Self::Pv(PvStart::new((**pv).clone())?),
+        })
+    }
+
+    fn rating_va(&self) -> f64 {
+        match self {
+            Self::Dfig(d) => d.rating_va(),
+            Self::Pv(p) => p.rating_va(),
+        }
+    }
+
+    /// The name of the unit's terminal bus.
+    fn terminal(&self) -> &'static str {
+        match self {
+            Self::Dfig(_) => "stator",
+            Self::Pv(_) => "pv_terminal",
+        }
+    }
+
+    fn operating_point(&self, v_mag: f64) -> Result<(UnitSteady, Connection), PlantError> {
+        Ok(match self {
+            Self::Dfig(d) => {
+                let (s, c) = d.operating_point(v_mag);
+                (UnitSteady::Dfig(s), c)
+            }
+            Self::Pv(p) => {
+                let (s, c) = p.operating_point(v_mag)?;
+                (UnitSteady::Pv(s), c)
+            }
+        })
+    }
+
+    fn add(
+        self,
+        b: &mut NetworkBuilder,
+        terminal: [super::network::NodeId; 3],
+        steady: UnitSteady,
+        rotation: Cplx,
+        dt_s: f64,
+    ) -> Result<Box<dyn Unit>, PlantError> {
+        Ok(match (self, steady) {
+            (Self::Dfig(d), UnitSteady::Dfig(s)) => Box::new(d.add(b, terminal, s, rotation, dt_s)?),
+            (Self::Pv(p), UnitSteady::Pv(s)) => Box::new(p.add(b, terminal, s, rotation)?),
+            _ => unreachable!("a unit's steady state is its own kind's"),
+        })
+    }
 }
 
 /// What a plant is made of.
@@ -45,12 +113,26 @@ impl PlantSpec {
 
     /// The DFIG's parameters, when the plant has a DFIG.
     pub fn dfig(&self) -> Option<&DfigParams> {
-        self.units.iter().map(|UnitParams::Dfig(d)| d.as_ref()).next()
+        self.units.iter().find_map(|u| match u {
+            UnitParams::Dfig(d) => Some(d.as_ref()),
+            _ => None,
+        })
     }
 
     /// The DFIG's parameters, to change them (sweeps perturb them).
     pub fn dfig_mut(&mut self) -> Option<&mut DfigParams> {
-        self.units.iter_mut().map(|UnitParams::Dfig(d)| d.as_mut()).next()
+        self.units.iter_mut().find_map(|u| match u {
+            UnitParams::Dfig(d) => Some(d.as_mut()),
+            _ => None,
+        })
+    }
+
+    /// The PV's parameters, when the plant has a PV unit.
+    pub fn pv(&self) -> Option<&PvParams> {
+        self.units.iter().find_map(|u| match u {
+            UnitParams::Pv(p) => Some(p.as_ref()),
+            _ => None,
+        })
     }
 }
 
@@ -80,32 +162,33 @@ impl Plant {
     /// Build the plant at step `dt_s`, started in the joint steady state of its units and grid.
     pub fn new(spec: &PlantSpec, dt_s: f64) -> Result<Self, PlantError> {
         spec.grid.validate()?;
-        let UnitParams::Dfig(dfig) = spec.units.first().ok_or_else(|| {
-            PlantError::new(PlantErrorKind::Structure("a plant needs at least one unit (a DFIG)".into()))
-        })?;
+        let first = spec
+            .units
+            .first()
+            .ok_or_else(|| PlantError::new(PlantErrorKind::Structure("a plant needs at least one unit".into())))?;
         if spec.units.len() > 1 {
-            let message = "a plant of several units on one grid is not built yet: one DFIG per plant".into();
+            let message = "a plant of several units on one grid is not built yet: one unit per plant".into();
             return Err(PlantError::new(PlantErrorKind::Structure(message)));
         }
-        let start = DfigStart::new((**dfig).clone())?;
-        let frequency_hz = dfig.frequency_hz;
+        let start = UnitStart::new(first)?;
+        let frequency_hz = match first {
+            UnitParams::Dfig(d) => d.frequency_hz,
+            UnitParams::Pv(p) => p.frequency_hz,
+        };
         // On a feeder the unit's terminal voltage is the network's: the magnitude whose
         // injection the feeder's power flow answers with the same voltage at the transformer,
         // and the angle of that voltage (the whole unit is started rotated by it).
         let ((steady, connection), rotation, feeder_start) = match &spec.grid {
             GridParams::Ieee34(c) => {
-                let op = |v: f64| {
-                    let (s, conn) = start.operating_point(v);
-                    ((s, conn), conn)
-                };
+                let op = |v: f64| start.operating_point(v).map(|(s, conn)| ((s, conn), conn));
                 let (state, rotation, circuit, pf) = feeder_operating_point(c, frequency_hz, start.rating_va(), op)?;
                 (state, rotation, Some((circuit, pf)))
             }
-            _ => (start.operating_point(1.0), Cplx::new(1.0, 0.0), None),
+            _ => (start.operating_point(1.0)?, Cplx::new(1.0, 0.0), None),
         };
         let mut b = NetworkBuilder::new();
         b.damp_inductors(INDUCTOR_DAMPING);
-        let terminal = b.bus3("stator");
+        let terminal = b.bus3(start.terminal());
         let grid = add_grid(&mut b, &spec.grid, terminal, &connection, rotation, feeder_start, dt_s)?;
         // The faults: at the unit's terminals, or at the feeder's fault bus.
         let (fault_r, fault_bus_name) = match &spec.grid {
@@ -125,7 +208,7 @@ impl Plant {
         }
         let unit = start.add(&mut b, terminal, steady, rotation, dt_s)?;
         let net = b.build(dt_s)?;
-        let units: Vec<Box<dyn Unit>> = vec![Box::new(unit)];
+        let units: Vec<Box<dyn Unit>> = vec![unit];
         let loops = units
             .iter()
             .enumerate()
@@ -293,6 +376,16 @@ impl Plant {
     /// The DFIG's measurements, when the plant has one.
     pub fn dfig_measurements(&self) -> Option<DfigMeasurements> {
         self.dfig().map(|d| d.measurements(&self.net))
+    }
+
+    /// The PV unit, when the plant has one.
+    pub fn pv(&self) -> Option<&PvUnit> {
+        self.units.iter().find_map(|u| u.as_any().downcast_ref::<PvUnit>())
+    }
+
+    /// The PV unit's measurements, when the plant has one.
+    pub fn pv_measurements(&self) -> Option<PvMeasurements> {
+        self.pv().map(|p| p.measurements(&self.net))
     }
 
     /// The IEEE feeder, when it is the grid (bus phasors, taps).

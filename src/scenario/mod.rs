@@ -62,6 +62,11 @@ pub enum Action {
         /// New reference [pu].
         q_ref_pu: f64,
     },
+    /// Step the PV array's irradiance [W/m2].
+    Irradiance {
+        /// New irradiance [W/m2].
+        irradiance_w_m2: f64,
+    },
     /// Set any input of the plant by name (`dfig.wind_m_s`, `grid.voltage_pu`: the plant's
     /// inputs are listed when a name is unknown).
     Input {
@@ -105,6 +110,9 @@ impl Action {
             Self::Wind { wind_m_s } => Target::Input { name: "dfig.wind_m_s", value: *wind_m_s },
             Self::GridVoltage { grid_voltage_pu } => Target::Input { name: "grid.voltage_pu", value: *grid_voltage_pu },
             Self::ReactivePower { q_ref_pu } => Target::Input { name: "dfig.q_ref_pu", value: *q_ref_pu },
+            Self::Irradiance { irradiance_w_m2 } => {
+                Target::Input { name: "pv.irradiance_w_m2", value: *irradiance_w_m2 }
+            }
             Self::Input { input, value } => Target::Input { name: input, value: *value },
         }
     }
@@ -118,6 +126,7 @@ impl std::fmt::Display for Action {
             Self::Wind { wind_m_s } => write!(f, "wind speed {wind_m_s} m/s"),
             Self::GridVoltage { grid_voltage_pu } => write!(f, "grid EMF {grid_voltage_pu} pu"),
             Self::ReactivePower { q_ref_pu } => write!(f, "reactive power reference {q_ref_pu} pu"),
+            Self::Irradiance { irradiance_w_m2 } => write!(f, "irradiance {irradiance_w_m2} W/m2"),
             Self::Input { input, value } => write!(f, "{input} = {value}"),
         }
     }
@@ -206,6 +215,7 @@ impl Scenario {
                     !(grid_voltage_pu.is_finite() && *grid_voltage_pu >= 0.0 && *grid_voltage_pu < 2.0)
                 }
                 Action::ReactivePower { q_ref_pu } => !(q_ref_pu.is_finite() && q_ref_pu.abs() <= 1.0),
+                Action::Irradiance { irradiance_w_m2 } => !(irradiance_w_m2.is_finite() && *irradiance_w_m2 >= 0.0),
                 Action::Input { value, .. } => !value.is_finite(),
                 Action::Fault { .. } | Action::Breaker { .. } => false,
             };

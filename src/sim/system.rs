@@ -6,7 +6,8 @@ use crate::plant::dfig::DfigParams;
 use crate::plant::feeder::emt::TapSettings;
 use crate::plant::feeder_plant::FeederPlantParams;
 use crate::plant::grid::{FeederParams, GridParams, Ieee34Connection, StiffGrid};
-use crate::plant::pv::array::PvModule;
+use crate::plant::pv::array::{PvArray, PvModule};
+use crate::plant::pv::unit::PvParams;
 use crate::plant::{PlantSpec, UnitParams};
 use std::path::Path;
 
@@ -169,7 +170,8 @@ impl System {
     /// Validate the `plant` node's parameters.
     pub fn from_params(map: &ParamMap) -> Result<Self, ParamError> {
         let r = ParamReader::new(map);
-        let name = r.choice("system", None, &["smib", "windfarm_25kv", "ieee34", "ieee34_dfig"])?.to_string();
+        let name =
+            r.choice("system", None, &["smib", "windfarm_25kv", "ieee34", "ieee34_dfig", "pv_smib"])?.to_string();
         let step_s = r.f64_in("step_s", Some(50e-6), 1e-6, 1e-3)?;
         let control_period_s = r.f64_in("control_period_s", Some(100e-6), 1e-6, 0.1)?;
         // A board with its own clock may sample off the plant's steps (src/sim/sampling.rs), up to
@@ -198,6 +200,7 @@ impl System {
         };
         let plant = match name.as_str() {
             "ieee34" => PlantParams::Feeder(feeder_params(&r)?),
+            "pv_smib" => PlantParams::Units(Box::new(pv_system(&r)?)),
             _ => PlantParams::Units(Box::new(dfig_system(&r, &name)?)),
         };
         let params = r.with_defaults();
@@ -314,6 +317,60 @@ fn dfig_system(r: &ParamReader<'_>, name: &str) -> Result<PlantSpec, ParamError>
         return Err(r.error("chopper.off_pu", ParamErrorKind::Invalid("must be below chopper.on_pu".into())));
     }
     Ok(PlantSpec { grid, fault_r_ohm, units: vec![UnitParams::Dfig(Box::new(plant))] })
+}
+
+/// A stiff grid's parameters (`grid.*`).
+fn stiff_grid(r: &ParamReader<'_>) -> Result<StiffGrid, ParamError> {
+    Ok(StiffGrid {
+        short_circuit_ratio: r.f64_in("grid.short_circuit_ratio", Some(20.0), 1.01, 1e6)?,
+        x_over_r: r.f64_in("grid.x_over_r", Some(10.0), 0.1, 1e3)?,
+    })
+}
+
+/// The plant of system `pv_smib`: the PV unit through its transformer to a stiff grid.
+fn pv_system(r: &ParamReader<'_>) -> Result<PlantSpec, ParamError> {
+    let grid = GridParams::Stiff(stiff_grid(r)?);
+    let fault_r_ohm = r.f64_in("fault_r_ohm", Some(1e-3), 1e-6, 1e6)?;
+    Ok(PlantSpec { grid, fault_r_ohm, units: vec![UnitParams::Pv(Box::new(pv_params(r)?))] })
+}
+
+/// The PV unit's parameters (`pv.*`): its module from `pv.module_file`.
+fn pv_params(r: &ParamReader<'_>) -> Result<PvParams, ParamError> {
+    let d = PvParams::default();
+    let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(key, Some(default), min, max);
+    let module_file = r.opt_string("pv.module_file")?.unwrap_or("params/pv_modules/kyocera_kd240gx_lfb.yaml");
+    r.defaulted("pv.module_file", ParamValue::String(module_file.to_string()));
+    let (_, module) = load_pv_module(&crate::share::resolve(Path::new(module_file)))?;
+    let array = PvArray {
+        module,
+        series: r.usize_in("pv.series", d.array.series as usize, 1, 10_000)? as u32,
+        strings: r.usize_in("pv.strings", d.array.strings as usize, 1, 1_000_000)? as u32,
+    };
+    let rating_va = f("pv.rating_va", d.rating_va, 1e3, 1e9)?;
+    let transformer_base = rating_va / f("pv.transformer.rating_va", rating_va, 1e3, 1e9)?;
+    Ok(PvParams {
+        array,
+        rating_va,
+        v_rms_ll_v: f("pv.v_rms_ll_v", d.v_rms_ll_v, 1.0, 1e6)?,
+        frequency_hz: f("frequency_hz", d.frequency_hz, 1.0, 1000.0)?,
+        transformer_x_pu: f("pv.transformer.x_pu", d.transformer_x_pu, 1e-4, 1.0)? * transformer_base,
+        transformer_r_pu: f("pv.transformer.r_pu", d.transformer_r_pu, 0.0, 1.0)? * transformer_base,
+        l1_x_pu: f("pv.filter.l1_x_pu", d.l1_x_pu, 1e-3, 1.0)?,
+        l1_r_pu: f("pv.filter.l1_r_pu", d.l1_r_pu, 0.0, 1.0)?,
+        l2_x_pu: f("pv.filter.l2_x_pu", d.l2_x_pu, 1e-3, 1.0)?,
+        l2_r_pu: f("pv.filter.l2_r_pu", d.l2_r_pu, 0.0, 1.0)?,
+        cf_b_pu: f("pv.filter.cf_b_pu", d.cf_b_pu, 1e-3, 1.0)?,
+        cf_damping_r_pu: f("pv.filter.cf_damping_r_pu", d.cf_damping_r_pu, 1e-4, 10.0)?,
+        dc_link_c_f: f("pv.dc_link_c_f", d.dc_link_c_f, 1e-5, 10.0)?,
+        max_modulation: f("pv.max_modulation", d.max_modulation, 0.1, 1.2)?,
+        current_loop_hz: f("pv.current_loop_hz", d.current_loop_hz, 1.0, 2000.0)?,
+        current_limit_pu: f("pv.current_limit_pu", d.current_limit_pu, 0.1, 2.0)?,
+        p_set_pu: f("pv.p_set_pu", d.p_set_pu, 0.0, 1.2)?,
+        mppt: r.bool_or("pv.mppt", d.mppt)?,
+        q_ref_pu: f("pv.q_ref_pu", d.q_ref_pu, -1.0, 1.0)?,
+        irradiance_w_m2: f("pv.irradiance_w_m2", d.irradiance_w_m2, 0.0, 1500.0)?,
+        temperature_c: f("pv.temperature_c", d.temperature_c, -40.0, 100.0)?,
+    })
 }
 
 /// The feeder plant's parameters (system `ieee34`).

@@ -1,3 +1,4 @@
-//! The PV unit's models: the array ([`array`]).
+//! The PV unit ([`unit`]) and its array's model ([`array`]).
 
 pub mod array;
+pub mod unit;

@@ -1,0 +1,536 @@
+//! The PV unit (THESIS.md ch 5.2): the array on a DC link capacitor, a single-stage three-phase
+//! voltage-source converter (averaged) with an LCL filter (eqs 5.7-5.13), its PLL, its current
+//! control and its reference calculator.
+//!
+//! Loop `pv/inverter` is the power loop: the unit forms the errors `P_ref - P` (d) and
+//! `Q_ref - Q` (q) at its terminals [pu of its rating], the controller (PI, type-1, type-2: the
+//! thesis's controllers take power errors) answers with the grid current reference - active
+//! current on d, reactive current (positive: generated) on q [pu] - and the unit's inner current
+//! loop drives the converter to it. The DC link is not regulated: it settles where the array
+//! gives what the converter draws, on the array's stable side of its maximum power point, and
+//! the reference calculator backs the power reference off when the DC voltage falls below it.
+
+use super::array::{ArrayDiode, PvArray};
+use crate::frames::Dq;
+use crate::plant::components::{abc_of, alpha_beta, dq_to_abc, AveragedConverter, Capacitor, Cplx, Resistor, SeriesRl};
+use crate::plant::converter_control::{limit_magnitude, DcLink};
+use crate::plant::error::{check, PlantError, PlantErrorKind};
+use crate::plant::grid::Connection;
+use crate::plant::network::{Handle, Network, NetworkBuilder, NodeId, GROUND};
+use crate::plant::pll::Pll;
+use crate::plant::unit::{Bases, InputSpec, LoopSpec, Unit};
+
+/// Parameters of a PV unit (defaults: the chapter-5 PV of 1.2 MW; THESIS.md is silent on all
+/// but the model and its rating: docs/choices.md says why each).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PvParams {
+    /// The array.
+    pub array: PvArray,
+    /// Inverter rating [VA] (1.2 MVA).
+    pub rating_va: f64,
+    /// Terminal line-to-line voltage [V rms] (480).
+    pub v_rms_ll_v: f64,
+    /// Frequency [Hz] (60).
+    pub frequency_hz: f64,
+    /// Transformer leakage reactance and resistance [pu of the rating] (0.06, 0.006).
+    pub transformer_x_pu: f64,
+    /// Transformer resistance [pu].
+    pub transformer_r_pu: f64,
+    /// Converter-side filter inductor: reactance and resistance [pu] (0.10, 0.005).
+    pub l1_x_pu: f64,
+    /// Converter-side filter resistance [pu].
+    pub l1_r_pu: f64,
+    /// Grid-side filter inductor [pu] (0.04, 0.005).
+    pub l2_x_pu: f64,
+    /// Grid-side filter resistance [pu].
+    pub l2_r_pu: f64,
+    /// Filter capacitor susceptance [pu] (0.05: 5 % reactive power at rated voltage).
+    pub cf_b_pu: f64,
+    /// Damping resistor in series with the filter capacitor [pu] (0.25: a third of the
+    /// capacitor's reactance at the resonance).
+    pub cf_damping_r_pu: f64,
+    /// DC link capacitance [F] (20 mF).
+    pub dc_link_c_f: f64,
+    /// Largest modulation index (1.15: space-vector modulation).
+    pub max_modulation: f64,
+    /// Inner current loop bandwidth [Hz] (200).
+    pub current_loop_hz: f64,
+    /// Largest current reference [pu] (1.1).
+    pub current_limit_pu: f64,
+    /// Power set point [pu of the rating] in constant-power mode (0.8333: 1 MW).
+    pub p_set_pu: f64,
+    /// Track the array's maximum power point instead of the set point.
+    pub mppt: bool,
+    /// Reactive power reference, generated [pu] (0).
+    pub q_ref_pu: f64,
+    /// Irradiance [W/m2] (1000) and cell temperature [degC] (25) at the start.
+    pub irradiance_w_m2: f64,
+    /// Cell temperature [degC].
+    pub temperature_c: f64,
+}
+
+impl Default for PvParams {
+    fn default() -> Self {
+        Self {
+            array: PvArray { module: super::array::PvModule::KYOCERA_KD240GX_LFB, series: 28, strings: 179 },
+            rating_va: 1.2e6,
+            v_rms_ll_v: 480.0,
+            frequency_hz: 60.0,
+            transformer_x_pu: 0.06,
+            transformer_r_pu: 0.006,
+            l1_x_pu: 0.10,
+            l1_r_pu: 0.005,
+            l2_x_pu: 0.04,
+            l2_r_pu: 0.005,
+            cf_b_pu: 0.05,
+            cf_damping_r_pu: 0.25,
+            dc_link_c_f: 20e-3,
+            max_modulation: 1.15,
+            current_loop_hz: 200.0,
+            current_limit_pu: 1.1,
+            p_set_pu: 1.0 / 1.2,
+            mppt: false,
+            q_ref_pu: 0.0,
+            irradiance_w_m2: 1000.0,
+            temperature_c: 25.0,
+        }
+    }
+}
+
+impl PvParams {
+    /// The LCL filter's resonance [Hz]: `f = (1 / 2 pi) sqrt((L1 + L2) / (L1 L2 Cf))`
+    /// (the damping resistor aside).
+    pub fn lcl_resonance_hz(&self) -> f64 {
+        self.frequency_hz * ((self.l1_x_pu + self.l2_x_pu) / (self.l1_x_pu * self.l2_x_pu * self.cf_b_pu)).sqrt()
+    }
+}
+
+/// The DC guard: below the array's maximum-power-point voltage the active current the converter
+/// may draw falls, to none at this share below it. The power loop is slow (its controller is the
+/// thesis's), the DC link fast: without the guard a sudden loss of irradiance would pull the
+/// link past the maximum power point onto the array's unstable side and collapse it.
+const DC_GUARD_SPAN: f64 = 0.05;
+
+const LOOPS: [LoopSpec; 1] =
+    [LoopSpec { name: "pv/inverter", node: "pv_controller", error_is: "active and reactive power [pu]" }];
+const INPUTS: [InputSpec; 4] = [
+    InputSpec { name: "irradiance_w_m2", range: (0.0, 1500.0), what: "irradiance [W/m2]" },
+    InputSpec { name: "temperature_c", range: (-40.0, 100.0), what: "cell temperature [degC]" },
+    InputSpec { name: "p_set_pu", range: (0.0, 1.2), what: "power set point [pu]" },
+    InputSpec { name: "q_ref_pu", range: (-1.0, 1.0), what: "reactive power reference, generated [pu]" },
+];
+const TRACE_COLUMNS: [(&str, bool); 12] = [
+    ("p_pu", false),
+    ("q_pu", false),
+    ("terminal_voltage_pu", false),
+    ("dc_link_v", false),
+    ("array_p_pu", false),
+    ("p_ref_pu", false),
+    ("current_d_pu", false),
+    ("current_q_pu", false),
+    ("error_d_pu", false),
+    ("error_q_pu", false),
+    ("irradiance_w_m2", false),
+    ("temperature_c", false),
+];
+
+/// The PV unit's measurements for telemetry and metrics, per unit of its rating unless named.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PvMeasurements {
+    /// Active power delivered at the terminals [pu].
+    pub p_pu: f64,
+    /// Reactive power delivered [pu].
+    pub q_pu: f64,
+    /// Terminal voltage magnitude [pu].
+    pub terminal_voltage_pu: f64,
+    /// Grid current in the PLL frame: active (d) and reactive, generated (q) [pu].
+    pub current: Dq,
+    /// DC link voltage [V].
+    pub dc_link_v: f64,
+    /// Power from the array [pu].
+    pub array_p_pu: f64,
+    /// Array current [A].
+    pub array_current_a: f64,
+    /// The power reference the errors were formed with [pu].
+    pub p_ref_pu: f64,
+    /// The loop's errors [pu].
+    pub error: Dq,
+    /// Irradiance [W/m2].
+    pub irradiance_w_m2: f64,
+    /// Cell temperature [degC].
+    pub temperature_c: f64,
+}
+
+/// Per-unit filter quantities in the PLL frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Filter {
+    z1: Cplx,
+    z2: Cplx,
+    /// The capacitor branch's impedance `R_d + 1 / (j b)` [pu].
+    z_c: Cplx,
+}
+
+/// A PV unit before its network exists.
+pub struct PvStart {
+    p: PvParams,
+    bases: Bases,
+    filter: Filter,
+    diode: ArrayDiode,
+}
+
+/// The PV's steady state for the grid.
+#[derive(Debug, Clone, Copy)]
+pub struct PvSteadyState {
+    v_t: Cplx,
+    i2: Cplx,
+    v_cf: Cplx,
+    i_c: Cplx,
+    i1: Cplx,
+    e: Cplx,
+    dc_v: f64,
+}
+
+impl PvStart {
+    /// Check the parameters.
+    pub fn new(p: PvParams) -> Result<Self, PlantError> {
+        p.array.validate()?;
+        let c = |ok, name, v, expected| check(ok, "pv", name, v, expected);
+        c(p.rating_va > 0.0, "rating_va", p.rating_va, "a positive rating [VA]")?;
+        c(p.l1_x_pu > 0.0, "l1_x_pu", p.l1_x_pu, "a positive reactance [pu]")?;
+        c(p.l2_x_pu > 0.0, "l2_x_pu", p.l2_x_pu, "a positive reactance [pu]")?;
+        c(p.cf_b_pu > 0.0, "cf_b_pu", p.cf_b_pu, "a positive susceptance [pu]")?;
+        c(p.dc_link_c_f > 0.0, "dc_link_c_f", p.dc_link_c_f, "a positive capacitance [F]")?;
+        c(p.current_loop_hz > 0.0, "current_loop_hz", p.current_loop_hz, "a positive bandwidth [Hz]")?;
+        let bases = Bases::new(p.rating_va, p.v_rms_ll_v, p.frequency_hz);
+        let filter = Filter {
+            z1: Cplx::new(p.l1_r_pu, p.l1_x_pu),
+            z2: Cplx::new(p.l2_r_pu, p.l2_x_pu),
+            z_c: Cplx::new(p.cf_damping_r_pu, -1.0 / p.cf_b_pu),
+        };
+        let diode = p.array.at(p.irradiance_w_m2, p.temperature_c);
+        Ok(Self { p, bases, filter, diode })
+    }
+
+    /// The unit's rating [VA].
+    pub fn rating_va(&self) -> f64 {
+        self.p.rating_va
+    }
+
+    /// The steady state at terminal voltage `v_mag` [pu]: the power reference delivered (the
+    /// set point, or the maximum power point, whichever is lower), the Q reference; an error
+    /// when the array cannot give what the converter needs.
+    pub fn operating_point(&self, v_mag: f64) -> Result<(PvSteadyState, Connection), PlantError> {
+        let p = &self.p;
+        let f = &self.filter;
+        let p_ref = reference_power(p, &self.diode, p.p_set_pu);
+        let v_t = Cplx::new(v_mag, 0.0);
+        // S = v conj(i) towards the grid; q of the reactive current is generated Q.
+        let i2 = Cplx::new(p_ref, -p.q_ref_pu) / v_mag;
+        let v_cf = v_t + f.z2 * i2;
+        let i_c = v_cf / f.z_c;
+        let i1 = i2 + i_c;
+        let e = v_cf + f.z1 * i1;
+        let p_dc_w = (e * i1.conj()).re * self.bases.s;
+        let dc_v = dc_voltage_for(&self.diode, p_dc_w).ok_or_else(|| {
+            let (v, i) = self.diode.max_power_point();
+            PlantError::new(PlantErrorKind::Structure(format!(
+                "the PV array gives at most {:.0} kW at {} W/m2 and {} degC; its converter needs {:.0} kW for p_set_pu {}",
+                v * i / 1e3,
+                p.irradiance_w_m2,
+                p.temperature_c,
+                p_dc_w / 1e3,
+                p.p_set_pu
+            )))
+        })?;
+        let z_t = Cplx::new(p.transformer_r_pu, p.transformer_x_pu);
+        let c = Connection {
+            bases: self.bases,
+            v_rms_ll_v: p.v_rms_ll_v,
+            frequency_hz: p.frequency_hz,
+            z_transformer: z_t,
+            i_out: i2,
+            v_hv: v_t - z_t * i2,
+        };
+        Ok((PvSteadyState { v_t, i2, v_cf, i_c, i1, e, dc_v }, c))
+    }
+
+    /// Add the filter and the converter at `terminal`, in steady state `s`.
+    pub fn add(
+        self,
+        b: &mut NetworkBuilder,
+        terminal: [NodeId; 3],
+        s: PvSteadyState,
+        rotation: Cplx,
+    ) -> Result<PvUnit, PlantError> {
+        let Self { p, bases, filter, diode } = self;
+        let w = bases.w;
+        let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
+        let filter_bus = b.bus3("pv_filter");
+        let damping_bus = b.bus3("pv_filter_damping");
+        let c_f = p.cf_b_pu / (w * bases.z);
+        let (i2, u2) = (to_abc(s.i2, bases.i), to_abc(filter.z2 * s.i2, bases.v));
+        let (i_c, v_x) = (to_abc(s.i_c, bases.i), to_abc(s.v_cf - s.i_c * p.cf_damping_r_pu, bases.v));
+        let mut grid_side = [None; 3];
+        for k in 0..3 {
+            let l2 = SeriesRl::new(
+                format!("pv_l2.{k}"),
+                filter_bus[k],
+                terminal[k],
+                p.l2_r_pu * bases.z,
+                p.l2_x_pu * bases.z / w,
+            )?;
+            grid_side[k] = Some(b.add(l2.with_initial(i2[k], u2[k])));
+            b.add(Resistor::new(format!("pv_rd.{k}"), filter_bus[k], damping_bus[k], p.cf_damping_r_pu * bases.z)?);
+            b.add(Capacitor::new(format!("pv_cf.{k}"), damping_bus[k], GROUND, c_f)?.with_initial(v_x[k], i_c[k]));
+        }
+        let mut conv = AveragedConverter::new("pv_vsc", filter_bus, p.l1_r_pu * bases.z, p.l1_x_pu * bases.z / w)?;
+        conv.set_initial(to_abc(s.v_cf, bases.v), to_abc(s.e, bases.v), to_abc(s.i1, bases.i));
+        let vsc = b.add(conv);
+        let l2 = grid_side.map(|h| h.expect("three phases added"));
+        // IMC current loop on the grid current with L = L1 + L2 (below the resonance): the
+        // closed loop is first order at the bandwidth, i / i* = w_c / (s + w_c).
+        let w_c = std::f64::consts::TAU * p.current_loop_hz;
+        let kp = w_c * (p.l1_x_pu + p.l2_x_pu) / w;
+        let ki = w_c * (p.l1_r_pu + p.l2_r_pu);
+        // The integrator holds what the steady state needs beyond the feed-forward terms.
+        let integral = s.e - s.v_t - Cplx::new(0.0, p.l1_x_pu + p.l2_x_pu) * s.i2;
+        let unit = PvUnit {
+            terminal,
+            vsc,
+            l2,
+            pll: Pll::new(p.frequency_hz, rotation.arg()),
+            terminal_v: to_abc(s.v_t, bases.v),
+            dc_link: DcLink::new(p.dc_link_c_f, s.dc_v),
+            diode,
+            mpp_v: diode.max_power_point().0,
+            kp,
+            ki,
+            current_integral: integral,
+            current_reference: Cplx::new(s.i2.re, -s.i2.im),
+            irradiance_w_m2: p.irradiance_w_m2,
+            temperature_c: p.temperature_c,
+            p_ref_pu: reference_power(&p, &diode, p.p_set_pu),
+            last_error: Dq::default(),
+            k_per_v: 1.0 / bases.v,
+            k_per_i: 1.0 / bases.i,
+            bases,
+            p,
+        };
+        Ok(unit)
+    }
+}
+
+/// The share of the array's maximum power the reference may ask for: the rest covers the
+/// converter's and filter's losses, so the DC link settles on the array's stable side of its
+/// maximum power point (an ideal tracker would sit on the point itself, the edge).
+const MPP_HEADROOM: f64 = 0.98;
+
+/// The power the unit is asked for before the DC guard [pu]: the set point, or what the array
+/// can give (its maximum power less the headroom) when that is lower, or always in MPPT mode.
+fn reference_power(p: &PvParams, diode: &ArrayDiode, p_set_pu: f64) -> f64 {
+    let (v, i) = diode.max_power_point();
+    let available = MPP_HEADROOM * v * i / p.rating_va;
+    if p.mppt {
+        available
+    } else {
+        p_set_pu.min(available)
+    }
+}
+
+/// The DC voltage on the array's stable side (above its maximum power point) where it gives
+/// `p_w`: bisection, the power falling from the maximum power point to 0 at open circuit.
+fn dc_voltage_for(diode: &ArrayDiode, p_w: f64) -> Option<f64> {
+    let (v_mp, i_mp) = diode.max_power_point();
+    if p_w > v_mp * i_mp {
+        return None;
+    }
+    let (mut lo, mut hi) = (v_mp, diode.open_circuit_v());
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid * diode.current_a(mid) > p_w {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// The PV unit.
+pub struct PvUnit {
+    p: PvParams,
+    bases: Bases,
+    terminal: [NodeId; 3],
+    vsc: Handle<AveragedConverter>,
+    l2: [Handle<SeriesRl>; 3],
+    pll: Pll,
+    /// Terminal phase voltages after the last step [V] (the steady state's before the first).
+    terminal_v: [f64; 3],
+    dc_link: DcLink,
+    diode: ArrayDiode,
+    /// The array's maximum-power-point voltage at the present irradiance and temperature [V].
+    mpp_v: f64,
+    kp: f64,
+    ki: f64,
+    current_integral: Cplx,
+    /// The controller's command: active and reactive (generated) current [pu].
+    current_reference: Cplx,
+    irradiance_w_m2: f64,
+    temperature_c: f64,
+    p_ref_pu: f64,
+    last_error: Dq,
+    k_per_v: f64,
+    k_per_i: f64,
+}
+
+impl PvUnit {
+    /// The grid current (towards the terminals) and the terminal voltage in the PLL frame [pu].
+    fn terminal_pll(&self, net: &Network) -> (Cplx, Cplx) {
+        let i = self.l2.map(|h| net.get(h).current());
+        let v = self.terminal_v;
+        let rot = self.pll.rotation.conj();
+        (alpha_beta(i) * rot * self.k_per_i, alpha_beta(v) * rot * self.k_per_v)
+    }
+
+    /// The largest active current the DC guard lets the converter draw at DC voltage `dc_v` [pu].
+    fn guarded_current_pu(&self, dc_v: f64) -> f64 {
+        let shortfall = ((self.mpp_v - dc_v) / (self.mpp_v * DC_GUARD_SPAN)).clamp(0.0, 1.0);
+        self.p.current_limit_pu * (1.0 - shortfall)
+    }
+
+    /// The array at new conditions.
+    fn update_array(&mut self) {
+        self.diode = self.p.array.at(self.irradiance_w_m2, self.temperature_c);
+        self.mpp_v = self.diode.max_power_point().0;
+    }
+
+    /// Measurements for telemetry and metrics.
+    pub fn measurements(&self, net: &Network) -> PvMeasurements {
+        let (i, v) = self.terminal_pll(net);
+        let s = v * i.conj();
+        let v_dc = self.dc_link.v_v;
+        let i_pv = self.diode.current_a(v_dc);
+        PvMeasurements {
+            p_pu: s.re,
+            q_pu: s.im,
+            terminal_voltage_pu: v.norm(),
+            current: Dq { d: i.re, q: -i.im },
+            dc_link_v: v_dc,
+            array_p_pu: v_dc * i_pv / self.bases.s,
+            array_current_a: i_pv,
+            p_ref_pu: self.p_ref_pu,
+            error: self.last_error,
+            irradiance_w_m2: self.irradiance_w_m2,
+            temperature_c: self.temperature_c,
+        }
+    }
+
+    /// The inverter's current-loop gains `[kp, ki]` [pu, pu/s].
+    pub fn current_loop_gains(&self) -> [f64; 2] {
+        [self.kp, self.ki]
+    }
+}
+
+impl Unit for PvUnit {
+    fn name(&self) -> &'static str {
+        "pv"
+    }
+    fn loops(&self) -> &'static [LoopSpec] {
+        &LOOPS
+    }
+    fn steady_command(&self, _ix: usize) -> Dq {
+        Dq { d: self.current_reference.re, q: self.current_reference.im }
+    }
+    fn errors(&mut self, net: &Network, _ix: usize) -> Dq {
+        let (i, v) = self.terminal_pll(net);
+        let s = v * i.conj();
+        self.p_ref_pu = reference_power(&self.p, &self.diode, self.p.p_set_pu);
+        self.last_error = Dq { d: self.p_ref_pu - s.re, q: self.p.q_ref_pu - s.im };
+        self.last_error
+    }
+    fn set_command(&mut self, _ix: usize, c: Dq) {
+        let limit = self.p.current_limit_pu;
+        self.current_reference = limit_magnitude(Cplx::new(c.d, c.q), limit);
+    }
+    fn before_step(&mut self, net: &mut Network) {
+        let dt = net.dt_s();
+        // The current and the voltage of the last step in the frame of that step; the EMF for
+        // the next step in the frame the PLL advances to.
+        let i = alpha_beta(self.l2.map(|h| net.get(h).current())) * self.pll.rotation.conj() * self.k_per_i;
+        let v_t = self.pll.step(self.terminal_v, dt) * self.k_per_v;
+        // The reference in the frame's convention (q of the current is minus the reactive one),
+        // its active part within the DC guard.
+        let i_d = self.current_reference.re.min(self.guarded_current_pu(self.dc_link.v_v));
+        let i_ref = Cplx::new(i_d, -self.current_reference.im);
+        let err = i_ref - i;
+        self.current_integral += err * (self.ki * dt);
+        let x_filter = self.p.l1_x_pu + self.p.l2_x_pu;
+        let e = v_t + err * self.kp + self.current_integral + Cplx::new(0.0, x_filter) * i;
+        let limit = self.dc_link.v_v * self.p.max_modulation / 2.0 * self.k_per_v;
+        let e = limit_magnitude(e, limit);
+        net.get_mut(self.vsc).set_emf(abc_of(e * self.bases.v * self.pll.rotation));
+    }
+    fn after_step(&mut self, net: &mut Network) -> Result<(), PlantError> {
+        let dt = net.dt_s();
+        self.terminal_v = self.terminal.map(|n| net.voltage(n));
+        let v_dc = self.dc_link.v_v;
+        let p_array = v_dc * self.diode.current_a(v_dc);
+        let p_ac = net.get(self.vsc).emf_power_w();
+        self.dc_link.step(p_ac - p_array, dt);
+        if !self.dc_link.v_v.is_finite() {
+            let kind = PlantErrorKind::Diverged { variable: "pv dc link voltage".into(), value: self.dc_link.v_v };
+            return Err(PlantError::new(kind).at(net.time_s()));
+        }
+        Ok(())
+    }
+    fn inputs(&self) -> &'static [InputSpec] {
+        &INPUTS
+    }
+    fn input(&self, name: &str) -> Option<f64> {
+        match name {
+            "irradiance_w_m2" => Some(self.irradiance_w_m2),
+            "temperature_c" => Some(self.temperature_c),
+            "p_set_pu" => Some(self.p.p_set_pu),
+            "q_ref_pu" => Some(self.p.q_ref_pu),
+            _ => None,
+        }
+    }
+    fn set_input(&mut self, name: &str, value: f64) {
+        match name {
+            "irradiance_w_m2" => {
+                self.irradiance_w_m2 = value;
+                self.update_array();
+            }
+            "temperature_c" => {
+                self.temperature_c = value;
+                self.update_array();
+            }
+            "p_set_pu" => self.p.p_set_pu = value,
+            "q_ref_pu" => self.p.q_ref_pu = value,
+            _ => {}
+        }
+    }
+    fn trace_columns(&self) -> &'static [(&'static str, bool)] {
+        &TRACE_COLUMNS
+    }
+    fn push_trace(&self, net: &Network, out: &mut Vec<f64>) {
+        let m = self.measurements(net);
+        out.extend([
+            m.p_pu,
+            m.q_pu,
+            m.terminal_voltage_pu,
+            m.dc_link_v,
+            m.array_p_pu,
+            m.p_ref_pu,
+            m.current.d,
+            m.current.q,
+            m.error.d,
+            m.error.q,
+            m.irradiance_w_m2,
+            m.temperature_c,
+        ]);
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
