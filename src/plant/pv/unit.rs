@@ -145,6 +145,8 @@ pub struct PvMeasurements {
     pub terminal_voltage_pu: f64,
     /// Grid current in the PLL frame: active (d) and reactive, generated (q) [pu].
     pub current: Dq,
+    /// The converter's current through L1, as `current` [pu].
+    pub converter_current: Dq,
     /// DC link voltage [V].
     pub dc_link_v: f64,
     /// Power from the array [pu].
@@ -287,13 +289,14 @@ impl PvStart {
         conv.set_initial(to_abc(s.v_cf, bases.v), to_abc(s.e, bases.v), to_abc(s.i1, bases.i));
         let vsc = b.add(conv);
         let l2 = grid_side.map(|h| h.expect("three phases added"));
-        // IMC current loop on the grid current with L = L1 + L2 (below the resonance): the
-        // closed loop is first order at the bandwidth, i / i* = w_c / (s + w_c).
+        // Internal-model current loop on the converter's current through L1, the capacitor's
+        // voltage fed forward: the closed loop is first order at the bandwidth,
+        // i1 / i1* = w_c / (s + w_c) (kp = w_c L1, ki = w_c R1).
         let w_c = std::f64::consts::TAU * p.current_loop_hz;
-        let kp = w_c * (p.l1_x_pu + p.l2_x_pu) / w;
-        let ki = w_c * (p.l1_r_pu + p.l2_r_pu);
+        let kp = w_c * p.l1_x_pu / w;
+        let ki = w_c * p.l1_r_pu;
         // The integrator holds what the steady state needs beyond the feed-forward terms.
-        let integral = s.e - s.v_t - Cplx::new(0.0, p.l1_x_pu + p.l2_x_pu) * s.i2;
+        let integral = s.e - s.v_cf - Cplx::new(0.0, p.l1_x_pu) * s.i1;
         let unit = PvUnit {
             terminal,
             vsc,
@@ -307,6 +310,7 @@ impl PvStart {
             ki,
             current_integral: integral,
             current_reference: Cplx::new(s.i2.re, -s.i2.im),
+            z_c: filter.z_c,
             irradiance_w_m2: p.irradiance_w_m2,
             temperature_c: p.temperature_c,
             p_ref_pu: reference_power(&p, &diode, p.p_set_pu),
@@ -375,6 +379,8 @@ pub struct PvUnit {
     current_integral: Cplx,
     /// The controller's command: active and reactive (generated) current [pu].
     current_reference: Cplx,
+    /// The filter capacitor branch's impedance [pu].
+    z_c: Cplx,
     irradiance_w_m2: f64,
     temperature_c: f64,
     p_ref_pu: f64,
@@ -392,6 +398,13 @@ impl PvUnit {
         (alpha_beta(i) * rot * self.k_per_i, alpha_beta(v) * rot * self.k_per_v)
     }
 
+    /// The filter capacitor's voltage and the converter's current in the PLL frame [pu].
+    fn converter_pll(&self, net: &Network) -> (Cplx, Cplx) {
+        let vsc = net.get(self.vsc);
+        let rot = self.pll.rotation.conj();
+        (alpha_beta(vsc.bus_voltages()) * rot * self.k_per_v, alpha_beta(vsc.currents()) * rot * self.k_per_i)
+    }
+
     /// The largest active current the DC guard lets the converter draw at DC voltage `dc_v` [pu].
     fn guarded_current_pu(&self, dc_v: f64) -> f64 {
         let shortfall = ((self.mpp_v - dc_v) / (self.mpp_v * DC_GUARD_SPAN)).clamp(0.0, 1.0);
@@ -407,10 +420,12 @@ impl PvUnit {
     /// Measurements for telemetry and metrics.
     pub fn measurements(&self, net: &Network) -> PvMeasurements {
         let (i, v) = self.terminal_pll(net);
+        let (_, i1) = self.converter_pll(net);
         let s = v * i.conj();
         let v_dc = self.dc_link.v_v;
         let i_pv = self.diode.current_a(v_dc);
         PvMeasurements {
+            converter_current: Dq { d: i1.re, q: -i1.im },
             p_pu: s.re,
             q_pu: s.im,
             terminal_voltage_pu: v.norm(),
@@ -423,6 +438,11 @@ impl PvUnit {
             irradiance_w_m2: self.irradiance_w_m2,
             temperature_c: self.temperature_c,
         }
+    }
+
+    /// The unit's parameters (its set points as they are now).
+    pub fn params(&self) -> &PvParams {
+        &self.p
     }
 
     /// The inverter's current-loop gains `[kp, ki]` [pu, pu/s].
@@ -454,18 +474,18 @@ impl Unit for PvUnit {
     }
     fn before_step(&mut self, net: &mut Network) {
         let dt = net.dt_s();
-        // The current and the voltage of the last step in the frame of that step; the EMF for
-        // the next step in the frame the PLL advances to.
-        let i = alpha_beta(self.l2.map(|h| net.get(h).current())) * self.pll.rotation.conj() * self.k_per_i;
-        let v_t = self.pll.step(self.terminal_v, dt) * self.k_per_v;
-        // The reference in the frame's convention (q of the current is minus the reactive one),
-        // its active part within the DC guard.
+        // The last step's currents and voltages in the frame of that step; the EMF for the next
+        // step in the frame the PLL advances to.
+        let (v_cf, i1) = self.converter_pll(net);
+        self.pll.step(self.terminal_v, dt);
+        // The grid current reference in the frame's convention (q of the current is minus the
+        // reactive one), its active part within the DC guard; the converter's current is it plus
+        // the filter capacitor's.
         let i_d = self.current_reference.re.min(self.guarded_current_pu(self.dc_link.v_v));
-        let i_ref = Cplx::new(i_d, -self.current_reference.im);
-        let err = i_ref - i;
+        let i1_ref = Cplx::new(i_d, -self.current_reference.im) + v_cf / self.z_c;
+        let err = i1_ref - i1;
         self.current_integral += err * (self.ki * dt);
-        let x_filter = self.p.l1_x_pu + self.p.l2_x_pu;
-        let e = v_t + err * self.kp + self.current_integral + Cplx::new(0.0, x_filter) * i;
+        let e = v_cf + err * self.kp + self.current_integral + Cplx::new(0.0, self.p.l1_x_pu) * i1;
         let limit = self.dc_link.v_v * self.p.max_modulation / 2.0 * self.k_per_v;
         let e = limit_magnitude(e, limit);
         net.get_mut(self.vsc).set_emf(abc_of(e * self.bases.v * self.pll.rotation));
