@@ -93,9 +93,9 @@ fn the_lcl_filter_rings_at_its_resonance() {
     let mut b = NetworkBuilder::new();
     let filter = b.bus3("filter");
     let mut cap = Vec::new();
-    for k in 0..3 {
-        cap.push(b.add(Capacitor::new(format!("cf.{k}"), filter[k], GROUND, p.cf_b_pu / (w * z)).unwrap()));
-        b.add(SeriesRl::new(format!("l2.{k}"), filter[k], GROUND, 0.0, p.l2_x_pu * z / w).unwrap());
+    for (k, node) in filter.into_iter().enumerate() {
+        cap.push(b.add(Capacitor::new(format!("cf.{k}"), node, GROUND, p.cf_b_pu / (w * z)).unwrap()));
+        b.add(SeriesRl::new(format!("l2.{k}"), node, GROUND, 0.0, p.l2_x_pu * z / w).unwrap());
     }
     let vsc = b.add(AveragedConverter::new("vsc", filter, 0.0, p.l1_x_pu * z / w).unwrap());
     let mut net = b.build(DT).unwrap();
