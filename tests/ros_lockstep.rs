@@ -1,6 +1,6 @@
-//! A lockstep run over DDS (two ros2-client participants on loopback, domain 92: the plant here,
-//! the controller node on its own thread) gives the same trace, bit for bit, as the in-process
-//! run of the same scenario.
+//! A lockstep run over DDS (two ros2-client participants on loopback: the plant here, the
+//! controller node on its own thread) gives the same trace, bit for bit, as the in-process run
+//! of the same scenario: the DFIG's loop and the PV's.
 
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions};
@@ -16,9 +16,12 @@ use t2grid::sim::{self, System};
 
 const DOMAIN: u16 = 92;
 const BOARD_DOMAIN: u16 = 90;
+const PV_DOMAIN: u16 = 87;
 
-fn controller() -> DqController {
-    let (_, map) = ParamFile::load(Path::new("params/controllers/ch3_rt_it2flc.yaml")).unwrap().only_node().unwrap();
+const DFIG_FAULT: &str = "name: t\nsystem: smib\nduration_s: 0.3\nevents:\n  - {at_s: 0.1, fault: fault_3ph, on: true}\n  - {at_s: 0.18, fault: fault_3ph, on: false}\n";
+
+fn controller(file: &str) -> DqController {
+    let (_, map) = ParamFile::load(Path::new(file)).unwrap().only_node().unwrap();
     DqController::from_params(map).unwrap()
 }
 
@@ -32,7 +35,15 @@ fn qos() -> QosProfile {
 #[test]
 fn lockstep_over_dds_equals_the_in_process_run() {
     let system = System::load_named("smib", Path::new(".")).unwrap();
-    lockstep_equals_in_process(&system, DOMAIN);
+    lockstep_equals_in_process(&system, DOMAIN, DFIG_FAULT, "params/controllers/ch3_rt_it2flc.yaml");
+}
+
+/// The PV's loop `pv/inverter` through a fault at its terminals, with its type-2 controller.
+#[test]
+fn the_pv_loop_over_dds_equals_the_in_process_run() {
+    let system = System::load_named("pv_smib", Path::new(".")).unwrap();
+    let text = "name: t\nsystem: pv_smib\nduration_s: 0.3\nevents:\n  - {at_s: 0.1, fault: fault_3ph, on: true}\n  - {at_s: 0.15, fault: fault_3ph, on: false}\n";
+    lockstep_equals_in_process(&system, PV_DOMAIN, text, "params/controllers/ch5_pv_it2flc.yaml");
 }
 
 /// The thesis's rig in chapters 4 and 5: the plant at 55 us, the board at 50 us on its own
@@ -43,15 +54,16 @@ fn a_board_off_the_plant_steps_gives_the_same_trace_over_dds() {
     system.config.step_s = 55e-6;
     system.config.control_period_s = 50e-6;
     system.config.record_period_s = 550e-6;
-    lockstep_equals_in_process(&system, BOARD_DOMAIN);
+    lockstep_equals_in_process(&system, BOARD_DOMAIN, DFIG_FAULT, "params/controllers/ch3_rt_it2flc.yaml");
 }
 
-fn lockstep_equals_in_process(system: &System, domain: u16) {
+fn lockstep_equals_in_process(system: &System, domain: u16, text: &str, controller_file: &'static str) {
     let system = system.clone();
-    let text = "name: t\nsystem: smib\nduration_s: 0.3\nevents:\n  - {at_s: 0.1, fault: fault_3ph, on: true}\n  - {at_s: 0.18, fault: fault_3ph, on: false}\n";
     let scenario = Scenario::from_yaml_str(text, Path::new("t.yaml")).unwrap();
-    let error_topic = Name::new("/dfig/rsc", "error").unwrap();
-    let command_topic = Name::new("/dfig/rsc", "command").unwrap();
+    let spec = system.single_loop().unwrap();
+    let namespace = format!("/{}", spec.name);
+    let error_topic = Name::new(&namespace, "error").unwrap();
+    let command_topic = Name::new(&namespace, "command").unwrap();
     let (ep, et) = type_names::ERROR_SIGNALS;
     let (cp, ct) = type_names::VOLTAGE_COMMAND;
 
@@ -62,12 +74,12 @@ fn lockstep_equals_in_process(system: &System, domain: u16) {
     let (et2, ct2, error_topic2, command_topic2) = (et, ct, error_topic.clone(), command_topic.clone());
     let node_thread = std::thread::spawn(move || {
         let ctx = t2grid::ros::context(domain, true).unwrap();
-        let mut node = ctx.new_node(NodeName::new("/", "dfig_rsc_controller").unwrap(), NodeOptions::new()).unwrap();
+        let mut node = ctx.new_node(NodeName::new("/", spec.node).unwrap(), NodeOptions::new()).unwrap();
         let t_err = node.create_topic(&error_topic2, MessageTypeName::new(ep, et2), &qos()).unwrap();
         let t_cmd = node.create_topic(&command_topic2, MessageTypeName::new(cp, ct2), &qos()).unwrap();
         let mut errors = node.create_subscription::<ErrorSignals>(&t_err, None).unwrap();
         let commands = node.create_publisher::<VoltageCommand>(&t_cmd, None).unwrap();
-        let c = std::sync::Mutex::new(controller());
+        let c = std::sync::Mutex::new(controller(controller_file));
         serve(&c, &mut errors, &commands, dt, &stop_c)
     });
 
@@ -85,9 +97,18 @@ fn lockstep_equals_in_process(system: &System, domain: u16) {
     stop.store(true, Ordering::Relaxed);
     node_thread.join().unwrap().unwrap();
 
-    let mut c = controller();
+    let mut c = controller(controller_file);
     let in_process = sim::run(&system, &scenario, &mut c, |_| {}).unwrap();
     assert_eq!(over_dds.len(), in_process.len());
-    assert!(over_dds == in_process, "the DDS lockstep trace differs from the in-process one");
-    eprintln!("lockstep over DDS: {} samples in {wall:.2} s ({:.1} us per round trip)", 3000, wall / 3000.0 * 1e6);
+    if over_dds != in_process {
+        let bits = |r: &[f64]| r.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let first = (0..over_dds.len()).find(|&i| bits(over_dds.row(i)) != bits(in_process.row(i)));
+        panic!(
+            "the DDS lockstep trace differs from the in-process one: first at row {first:?}: {:?} against {:?}",
+            over_dds.row(first.unwrap_or(0)),
+            in_process.row(first.unwrap_or(0))
+        );
+    }
+    let samples = (scenario.duration_s / system.config.control_period_s).round();
+    eprintln!("lockstep over DDS: {samples} samples in {wall:.2} s ({:.1} us per round trip)", wall / samples * 1e6);
 }

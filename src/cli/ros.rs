@@ -12,6 +12,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use t2grid::control::DqController;
 use t2grid::params::{ParamFile, ParamValue};
+use t2grid::plant::unit::LoopSpec;
 use t2grid::ros::controller_node::ControllerNode;
 use t2grid::ros::lockstep::LockstepLink;
 use t2grid::ros::plant_node::{Pacing, PlantNode, RunEnd};
@@ -73,7 +74,8 @@ impl PlantFlags {
 
 #[derive(Debug, Subcommand)]
 pub enum NodeCommand {
-    /// The controller node `/dfig_rsc_controller`: answers the plant's samples until stopped.
+    /// A controller node (`/dfig_rsc_controller`, `/pv_controller`): answers its loop's samples
+    /// until stopped.
     Controller(ControllerNodeArgs),
     /// The plant node `/plant`: runs the scenario of a `/scenario` node (or the one named here)
     /// with a controller node on the domain.
@@ -107,6 +109,9 @@ pub struct ControllerNodeArgs {
     /// `control_period_s` than its system file's.
     #[arg(long)]
     control_period_s: Option<f64>,
+    /// The loop to serve (`dfig/rsc`, `pv/inverter`; default: the system's one loop).
+    #[arg(long = "loop", value_name = "LOOP")]
+    control_loop: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -123,11 +128,11 @@ fn load_controller(scenario: &Scenario, choice: &ControllerChoice) -> Result<(Dq
     Ok((DqController::from_params(map)?, file, kind.name()))
 }
 
-/// Serve `controller` as `/dfig_rsc_controller` until `stop`.
-fn controller_node(controller: DqController, control_period_s: f64, stop: &AtomicBool) -> Result<()> {
-    let mut node =
-        ControllerNode::new(&super::ros_context()?, "dfig_rsc_controller", &ControlLoop::dfig_rsc(), controller)?;
-    node.serve(control_period_s, stop).map_err(|e| anyhow!("/dfig_rsc_controller: {e}"))
+/// Serve `controller` on loop `spec` as its node (`/dfig_rsc_controller`, `/pv_controller`)
+/// until `stop`.
+fn controller_node(spec: LoopSpec, controller: DqController, control_period_s: f64, stop: &AtomicBool) -> Result<()> {
+    let mut node = ControllerNode::new(&super::ros_context()?, spec.node, &ControlLoop::new(spec.name), controller)?;
+    node.serve(control_period_s, stop).map_err(|e| anyhow!("/{}: {e}", spec.node))
 }
 
 /// Run the plant as `/plant` against whichever controller node answers on the domain; write the
@@ -163,7 +168,7 @@ fn plant_node(
     super::make_out_dir(&out)?;
     let system = &flags.system(system)?;
     let mut node = PlantNode::new(&ctx, system)?;
-    let control_loop = ControlLoop::dfig_rsc();
+    let control_loop = ControlLoop::new(system.single_loop()?.name);
     let (errors, commands) = control_loop.plant_end(node.node_mut()).map_err(|e| anyhow!(e))?;
     let mut link = LockstepLink::new(errors, commands)
         .named(control_loop.namespace())
@@ -300,12 +305,13 @@ pub fn run_run(mut a: RunArgs) -> Result<()> {
     let (_, path) = Scenario::load(&a.scenario, t2grid::share::root()?)?;
     let (controller, file, label) = load_controller(&scenario, &a.choice)?;
     let stop = Arc::new(AtomicBool::new(false));
-    let dt = a.plant.system(system)?.config.control_period_s;
+    let system = a.plant.system(system)?;
+    let (dt, spec) = (system.config.control_period_s, system.single_loop()?);
     let stop_c = stop.clone();
-    let controller = std::thread::spawn(move || controller_node(controller, dt, &stop_c));
+    let controller = std::thread::spawn(move || controller_node(spec, controller, dt, &stop_c));
     let bag = a.bag.dir(&scenario.name, &format!("{label}-ros"));
     let stop_r = stop.clone();
-    let shared = bag.as_deref().map(RunBag::create).transpose()?.map(SharedBag::new);
+    let shared = bag.as_deref().map(|dir| RunBag::create(dir, spec.name)).transpose()?.map(SharedBag::new);
     let recorder = bag.clone().zip(shared.clone()).map(|(dir, shared)| {
         std::thread::spawn(move || recorder_node(|ctx| RecorderNode::in_process(ctx, shared), &dir, &stop_r))
     });
@@ -343,16 +349,26 @@ fn run_one_node(c: NodeCommand) -> Result<()> {
     match c {
         NodeCommand::Controller(a) => {
             let (scenario, system) = load(&a.scenario)?;
+            let loops = system.loops();
+            let spec = match &a.control_loop {
+                None => system.single_loop()?,
+                Some(name) => *loops.iter().find(|l| l.name == name).ok_or_else(|| {
+                    let known: Vec<&str> = loops.iter().map(|l| l.name).collect();
+                    anyhow!("--loop {name}: system `{}` has the loops {}", system.name, known.join(", "))
+                })?,
+            };
             let (controller, file, _) = load_controller(&scenario, &a.choice)?;
             eprintln!(
-                "/dfig_rsc_controller serving {} on domain {}",
+                "/{} serving {} on /{} (domain {})",
+                spec.node,
                 file.display(),
+                spec.name,
                 t2grid::ros::domain_id_from_env()
             );
             let stop = super::stop_flag()?;
             let dt = a.control_period_s.unwrap_or(system.config.control_period_s);
             anyhow::ensure!(dt.is_finite() && dt > 0.0, "--control-period-s {dt}: expected a positive time [s]");
-            controller_node(controller, dt, stop)
+            controller_node(spec, controller, dt, stop)
         }
         NodeCommand::Plant(a) => {
             plant_node(a.scenario.as_deref(), &a.plant, "a controller node", |s| out_dir(&a.plant, s, "node"), None)

@@ -127,6 +127,18 @@ impl PlantSpec {
         })
     }
 
+    /// The plant's control loops, in the order of [`Plant::loops`] (known before it is built).
+    pub fn loops(&self) -> Vec<LoopSpec> {
+        self.units
+            .iter()
+            .flat_map(|u| match u {
+                UnitParams::Dfig(_) => super::dfig::LOOPS.as_slice(),
+                UnitParams::Pv(_) => super::pv::unit::LOOPS.as_slice(),
+            })
+            .copied()
+            .collect()
+    }
+
     /// The PV's parameters, when the plant has a PV unit.
     pub fn pv(&self) -> Option<&PvParams> {
         self.units.iter().find_map(|u| match u {

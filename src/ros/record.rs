@@ -78,12 +78,19 @@ pub struct RunBag {
 }
 
 impl RunBag {
-    /// Create the bag directory `dir` with every run topic.
-    pub fn create(dir: &Path) -> Result<Self, BagError> {
+    /// Create the bag directory `dir` with every run topic, the control loop's those of loop
+    /// `loop_name` (`dfig/rsc`, `pv/inverter`).
+    pub fn create(dir: &Path, loop_name: &str) -> Result<Self, BagError> {
         let mut writer = BagWriter::create(dir)?;
         let ids = TOPICS
             .iter()
-            .map(|(name, (pkg, ty))| writer.add_topic(&super::naming::get().full(name), &format!("{pkg}/msg/{ty}")))
+            .map(|(name, (pkg, ty))| {
+                let name = match name.strip_prefix("/dfig/rsc/") {
+                    Some(leaf) => format!("/{loop_name}/{leaf}"),
+                    None => name.to_string(),
+                };
+                writer.add_topic(&super::naming::get().full(&name), &format!("{pkg}/msg/{ty}"))
+            })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self { writer: BackgroundWriter::new(writer)?, ids, last_clock_ns: 0, error: None })
     }

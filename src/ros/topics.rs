@@ -124,9 +124,14 @@ pub struct ControlLoop {
 }
 
 impl ControlLoop {
+    /// Loop `name` (DESIGN.md §3: `dfig/rsc`, `pv/inverter`): its topics under `/NAME`.
+    pub fn new(name: &str) -> Self {
+        Self { namespace: format!("/{name}") }
+    }
+
     /// The rotor-side current loop of the DFIG.
     pub fn dfig_rsc() -> Self {
-        Self { namespace: "/dfig/rsc".into() }
+        Self::new("dfig/rsc")
     }
 
     /// The loop's topic namespace (`/dfig/rsc`).

@@ -140,6 +140,30 @@ impl System {
         }
     }
 
+    /// The system's control loops (none for a feeder alone).
+    pub fn loops(&self) -> Vec<crate::plant::unit::LoopSpec> {
+        match &self.plant {
+            PlantParams::Units(p) => p.loops(),
+            PlantParams::Feeder(_) => Vec::new(),
+        }
+    }
+
+    /// The system's one control loop: an error naming its loops when it has none or several
+    /// (the commands that run one controller).
+    pub fn single_loop(&self) -> Result<crate::plant::unit::LoopSpec, super::SimError> {
+        match self.loops().as_slice() {
+            [one] => Ok(*one),
+            loops => Err(super::SimError::WrongPlant {
+                system: self.name.clone(),
+                message: format!(
+                    "has {} control loops ({}); this command runs one",
+                    loops.len(),
+                    loops.iter().map(|l| l.name).collect::<Vec<_>>().join(", ")
+                ),
+            }),
+        }
+    }
+
     /// The DFIG's parameters; an error for a system without one.
     pub fn dfig(&self) -> Result<&DfigParams, super::SimError> {
         self.units()?

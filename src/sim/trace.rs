@@ -34,14 +34,24 @@ pub struct RunEvent {
     pub what: String,
 }
 
-/// A run's rows in time order, and its events.
-#[derive(Debug, Clone, PartialEq, Default)]
+/// A run's rows in time order, and its events. Two traces are equal when their columns,
+/// events and every value's bits are (a column of NaN equals itself).
+#[derive(Debug, Clone, Default)]
 pub struct Trace {
     columns: Vec<TraceColumn>,
     /// Row-major values, `columns.len()` per row.
     values: Vec<f64>,
     /// The events, in time order.
     pub events: Vec<RunEvent>,
+}
+
+impl PartialEq for Trace {
+    fn eq(&self, other: &Self) -> bool {
+        self.columns == other.columns
+            && self.events == other.events
+            && self.values.len() == other.values.len()
+            && self.values.iter().zip(&other.values).all(|(a, b)| a.to_bits() == b.to_bits())
+    }
 }
 
 impl Trace {

@@ -49,7 +49,7 @@ const REFERENCE_MIN_SPEED_PU: f64 = 0.5;
 const REFERENCE_MIN_VOLTAGE_PU: f64 = 0.1;
 
 /// The DFIG's loop.
-const LOOPS: [LoopSpec; 1] =
+pub const LOOPS: [LoopSpec; 1] =
     [LoopSpec { name: "dfig/rsc", node: "dfig_rsc_controller", error_is: "rotor current [pu]" }];
 /// Its trace columns: its measurements, its raw errors and the crowbar's state.
 const TRACE_COLUMNS: [(&str, bool); 12] = [

@@ -111,7 +111,8 @@ impl PvParams {
 /// link past the maximum power point onto the array's unstable side and collapse it.
 const DC_GUARD_SPAN: f64 = 0.05;
 
-const LOOPS: [LoopSpec; 1] =
+/// The PV's loop.
+pub const LOOPS: [LoopSpec; 1] =
     [LoopSpec { name: "pv/inverter", node: "pv_controller", error_is: "active and reactive power [pu]" }];
 const INPUTS: [InputSpec; 4] = [
     InputSpec { name: "irradiance_w_m2", range: (0.0, 1500.0), what: "irradiance [W/m2]" },
