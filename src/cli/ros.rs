@@ -311,7 +311,8 @@ pub fn run_run(mut a: RunArgs) -> Result<()> {
     let controller = std::thread::spawn(move || controller_node(spec, controller, dt, &stop_c));
     let bag = a.bag.dir(&scenario.name, &format!("{label}-ros"));
     let stop_r = stop.clone();
-    let shared = bag.as_deref().map(|dir| RunBag::create(dir, spec.name)).transpose()?.map(SharedBag::new);
+    let units = system.unit_names();
+    let shared = bag.as_deref().map(|dir| RunBag::create(dir, &units, spec.name)).transpose()?.map(SharedBag::new);
     let recorder = bag.clone().zip(shared.clone()).map(|(dir, shared)| {
         std::thread::spawn(move || recorder_node(|ctx| RecorderNode::in_process(ctx, shared), &dir, &stop_r))
     });

@@ -195,7 +195,7 @@ fn run_one(
         Some(dir) => {
             // Bad input leaves no bag behind.
             sim::check_scenario(system, scenario).with_context(context)?;
-            let mut run_bag = RunBag::create(dir, system.single_loop()?.name)?;
+            let mut run_bag = RunBag::create(dir, &system.unit_names(), system.single_loop()?.name)?;
             let stop = super::stop_flag()?;
             let trace =
                 run_in_process(system, scenario, text, &mut controller, placement, &mut run_bag, stop, progress);
@@ -268,7 +268,7 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
     let bag_dir = a.bag.dir(&scenario.name, "feeder");
     let trace = match &bag_dir {
         Some(dir) => {
-            let mut bag = RunBag::create(dir, "dfig/rsc")?;
+            let mut bag = RunBag::create(dir, &["dfig"], "dfig/rsc")?;
             bag.timeline(&scenario_text(&a.scenario)?);
             let f = system.params.get("frequency_hz").and_then(|v| v.as_f64()).unwrap_or(60.0);
             let result = {

@@ -127,6 +127,17 @@ impl PlantSpec {
         })
     }
 
+    /// The names of its units (`dfig`, `pv`), in order.
+    pub fn unit_names(&self) -> Vec<&'static str> {
+        self.units
+            .iter()
+            .map(|u| match u {
+                UnitParams::Dfig(_) => "dfig",
+                UnitParams::Pv(_) => "pv",
+            })
+            .collect()
+    }
+
     /// The plant's control loops, in the order of [`Plant::loops`] (known before it is built).
     pub fn loops(&self) -> Vec<LoopSpec> {
         self.units

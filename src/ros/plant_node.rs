@@ -3,7 +3,9 @@
 //! system parameter a ROS 2 parameter (the live ones: `q_ref_pu`, `wind_m_s`,
 //! `telemetry_rate_hz`; the rest are fixed for the run and say so when set).
 
-use super::msgs::{type_names, BreakerState, BusVoltages, Clock, DfigState, SetBreakerRequest, SetBreakerResponse};
+use super::msgs::{
+    type_names, BreakerState, BusVoltages, Clock, DfigState, PvState, SetBreakerRequest, SetBreakerResponse,
+};
 use super::params::{declare, Apply};
 use super::record::SharedBag;
 use super::telemetry::{Both, Telemetry, TelemetrySink};
@@ -88,7 +90,7 @@ impl PlantNode {
         let options = declare(&system.params, applier(system.params.clone(), sink));
         let name = super::naming::node_name("plant").map_err(err)?;
         let mut node = ctx.new_node(name, options).map_err(|e| err(format!("creating /plant: {e:?}")))?;
-        let topics = PlantTopics::new(&mut node).map_err(err)?;
+        let topics = PlantTopics::new(&mut node, &system.unit_names()).map_err(err)?;
         let (pkg, ty) = type_names::SET_BREAKER;
         let (ns, base) = super::naming::topic("/plant", "set_breaker");
         let service = Name::new(&ns, &base).map_err(|e| err(format!("{e:?}")))?;
@@ -172,6 +174,13 @@ impl PlantNode {
                 sim.record_event(format!("/dfig/wind_speed: {} m/s", m.data));
             }
         }
+        while let Some(Ok(Some((m, _)))) = self.topics.irradiance.as_ref().map(|s| s.take()) {
+            let irradiance = Action::Input { input: "pv.irradiance_w_m2".into(), value: m.data };
+            match sim.apply(&irradiance) {
+                Ok(()) => sim.record_event(format!("/pv/irradiance: {} W/m2", m.data)),
+                Err(e) => self.log(LogLevel::Warn, &format!("/pv/irradiance {} ignored: {e}", m.data)),
+            }
+        }
         while let Ok(Some((id, req))) = self.set_breaker.receive_request() {
             let response = match sim.operate(&req.name, req.closed) {
                 Ok(_) => {
@@ -231,6 +240,11 @@ impl TelemetrySink for PlantTopics {
     }
     fn dfig_state(&mut self, m: &DfigState) {
         let _ = self.dfig_state.publish(m.clone());
+    }
+    fn pv_state(&mut self, m: &PvState) {
+        if let Some(p) = &self.pv_state {
+            let _ = p.publish(m.clone());
+        }
     }
     fn breakers(&mut self, m: &BreakerState) {
         let _ = self.breakers.publish(m.clone());

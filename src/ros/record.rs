@@ -5,7 +5,8 @@
 //! /clock), so both paths give the same bag for the same run.
 
 use super::msgs::{
-    type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Header, StringMsg, Time, VoltageCommand,
+    type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Header, PvState, StringMsg, Time,
+    VoltageCommand,
 };
 use super::telemetry::Telemetry;
 use super::telemetry::TelemetrySink;
@@ -21,8 +22,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
-/// Every topic a t2grid run records, `(name, (package, type))`; all are in every bag, with or
-/// without messages, so that bags of the same run list the same topics.
+/// Every topic of a DFIG run, `(name, (package, type))`, in the order of [`run_topics`].
 pub const TOPICS: [(&str, (&str, &str)); 10] = [
     ("/scenario/timeline", type_names::STRING),
     ("/clock", type_names::CLOCK),
@@ -36,7 +36,7 @@ pub const TOPICS: [(&str, (&str, &str)); 10] = [
     ("/grid/buses", type_names::BUS_VOLTAGES),
 ];
 
-/// A topic of [`TOPICS`], by position.
+/// A topic a run may record.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[allow(missing_docs)]
 pub enum RunTopic {
@@ -50,6 +50,45 @@ pub enum RunTopic {
     WindSpeed,
     ParameterEvents,
     GridBuses,
+    PvState,
+    Irradiance,
+}
+
+const RUN_TOPIC_COUNT: usize = 12;
+
+/// The topics of a run of a plant with `units` (`dfig`, `pv`) and its loop `loop_name`, each
+/// with its name and type, in the order a bag lists them: the run's, each unit's state, the
+/// loop's, each unit's inputs, the parameter events and the feeder's buses. Every run of the
+/// same system lists the same topics, with or without messages.
+pub fn run_topics(units: &[&str], loop_name: &str) -> Vec<(RunTopic, String, (&'static str, &'static str))> {
+    let t = |topic, name: &str, ty| (topic, name.to_string(), ty);
+    let mut topics = vec![
+        t(RunTopic::Timeline, "/scenario/timeline", type_names::STRING),
+        t(RunTopic::Clock, "/clock", type_names::CLOCK),
+        t(RunTopic::Breakers, "/plant/breakers", type_names::BREAKER_STATE),
+    ];
+    for unit in units {
+        match *unit {
+            "dfig" => topics.push(t(RunTopic::DfigState, "/dfig/state", type_names::DFIG_STATE)),
+            "pv" => topics.push(t(RunTopic::PvState, "/pv/state", type_names::PV_STATE)),
+            _ => {}
+        }
+    }
+    topics.extend([
+        t(RunTopic::Error, &format!("/{loop_name}/error"), type_names::ERROR_SIGNALS),
+        t(RunTopic::Command, &format!("/{loop_name}/command"), type_names::VOLTAGE_COMMAND),
+        t(RunTopic::LoopDelay, &format!("/{loop_name}/loop_delay"), type_names::FLOAT64),
+    ]);
+    for unit in units {
+        match *unit {
+            "dfig" => topics.push(t(RunTopic::WindSpeed, "/dfig/wind_speed", type_names::FLOAT64)),
+            "pv" => topics.push(t(RunTopic::Irradiance, "/pv/irradiance", type_names::FLOAT64)),
+            _ => {}
+        }
+    }
+    topics.push(t(RunTopic::ParameterEvents, "/parameter_events", type_names::PARAMETER_EVENT));
+    topics.push(t(RunTopic::GridBuses, "/grid/buses", type_names::BUS_VOLTAGES));
+    topics
 }
 
 /// Whether a message of sample `seq` is new: the plant re-sends an unanswered sample and the
@@ -71,27 +110,23 @@ pub fn log_time_ns(t: Time) -> u64 {
 /// The bag of one run, written on its own thread (the run only serializes).
 pub struct RunBag {
     writer: BackgroundWriter,
-    ids: Vec<TopicId>,
+    /// Each run topic's channel, when the run has it.
+    ids: [Option<TopicId>; RUN_TOPIC_COUNT],
     last_clock_ns: u64,
     /// The first write error (telemetry sinks cannot fail; [`RunBag::finish`] reports it).
     error: Option<BagError>,
 }
 
 impl RunBag {
-    /// Create the bag directory `dir` with every run topic, the control loop's those of loop
-    /// `loop_name` (`dfig/rsc`, `pv/inverter`).
-    pub fn create(dir: &Path, loop_name: &str) -> Result<Self, BagError> {
+    /// Create the bag directory `dir` with every topic of a run of `units` and loop
+    /// `loop_name` ([`run_topics`]).
+    pub fn create(dir: &Path, units: &[&str], loop_name: &str) -> Result<Self, BagError> {
         let mut writer = BagWriter::create(dir)?;
-        let ids = TOPICS
-            .iter()
-            .map(|(name, (pkg, ty))| {
-                let name = match name.strip_prefix("/dfig/rsc/") {
-                    Some(leaf) => format!("/{loop_name}/{leaf}"),
-                    None => name.to_string(),
-                };
-                writer.add_topic(&super::naming::get().full(&name), &format!("{pkg}/msg/{ty}"))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let mut ids = [None; RUN_TOPIC_COUNT];
+        for (topic, name, (pkg, ty)) in run_topics(units, loop_name) {
+            ids[topic as usize] =
+                Some(writer.add_topic(&super::naming::get().full(&name), &format!("{pkg}/msg/{ty}"))?);
+        }
         Ok(Self { writer: BackgroundWriter::new(writer)?, ids, last_clock_ns: 0, error: None })
     }
 
@@ -105,7 +140,8 @@ impl RunBag {
         if topic == RunTopic::Clock {
             self.last_clock_ns = log_time_ns;
         }
-        if let Err(e) = self.writer.write(self.ids[topic as usize], log_time_ns, msg) {
+        let Some(id) = self.ids[topic as usize] else { return };
+        if let Err(e) = self.writer.write(id, log_time_ns, msg) {
             self.error.get_or_insert(e);
         }
     }
@@ -141,6 +177,9 @@ impl TelemetrySink for RunBag {
     }
     fn dfig_state(&mut self, m: &DfigState) {
         self.write(RunTopic::DfigState, log_time_ns(m.header.stamp), m);
+    }
+    fn pv_state(&mut self, m: &PvState) {
+        self.write(RunTopic::PvState, log_time_ns(m.header.stamp), m);
     }
     fn breakers(&mut self, m: &BreakerState) {
         self.write(RunTopic::Breakers, log_time_ns(m.header.stamp), m);
@@ -182,6 +221,9 @@ impl TelemetrySink for SharedBag {
     }
     fn dfig_state(&mut self, m: &DfigState) {
         self.with(|b| b.dfig_state(m));
+    }
+    fn pv_state(&mut self, m: &PvState) {
+        self.with(|b| b.pv_state(m));
     }
     fn breakers(&mut self, m: &BreakerState) {
         self.with(|b| b.breakers(m));

@@ -114,7 +114,7 @@ impl RecorderNode {
     /// `/recorder` on `ctx`, writing every run topic that arrives over DDS into the new bag
     /// directory `dir`.
     pub fn new(ctx: &Context, dir: &Path) -> Result<Self, RosError> {
-        let bag = RunBag::create(dir, "dfig/rsc")
+        let bag = RunBag::create(dir, &["dfig"], "dfig/rsc")
             .map_err(|e| RosError { domain_id: ctx.domain_id(), message: e.to_string() })?;
         Self::build(ctx, SharedBag::new(bag), false)
     }

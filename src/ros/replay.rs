@@ -106,11 +106,14 @@ fn publish(w: &DataWriter<RawCdr, RawAdapter>, topic: &str, at_s: f64, mut data:
     }
 }
 
-/// The QoS a topic is published with (the run's own, DESIGN.md §3).
+/// The QoS a topic is published with (the run's own, DESIGN.md §3): latched for the breakers and
+/// the timeline, the control loops' for every loop's errors and commands, /clock and the inputs.
 fn qos_of(topic: &str) -> QosProfile {
+    let loop_topic = topic.ends_with("/error") || topic.ends_with("/command");
     match topic {
         "/plant/breakers" | "/scenario/timeline" => latched_qos(),
-        "/dfig/rsc/error" | "/dfig/rsc/command" | "/clock" | "/dfig/wind_speed" => control_qos(),
+        "/clock" | "/dfig/wind_speed" | "/pv/irradiance" => control_qos(),
+        _ if loop_topic => control_qos(),
         _ => telemetry_qos(),
     }
 }

@@ -4,7 +4,7 @@
 //! One schedule for both outlets - the plant node's DDS publishers and the in-process bag - so
 //! that a run recorded either way holds the same messages.
 
-use super::msgs::{BreakerState, BusVoltages, Clock, DfigState, Header, Time};
+use super::msgs::{BreakerState, BusVoltages, Clock, DfigState, Header, PvState, Time};
 use crate::sim::Simulation;
 
 /// Where telemetry goes.
@@ -13,6 +13,8 @@ pub trait TelemetrySink {
     fn clock(&mut self, m: &Clock);
     /// `/dfig/state`.
     fn dfig_state(&mut self, m: &DfigState);
+    /// `/pv/state`.
+    fn pv_state(&mut self, m: &PvState);
     /// `/plant/breakers`.
     fn breakers(&mut self, m: &BreakerState);
     /// `/grid/buses`.
@@ -30,6 +32,10 @@ impl TelemetrySink for Both<'_> {
     fn dfig_state(&mut self, m: &DfigState) {
         self.0.dfig_state(m);
         self.1.dfig_state(m);
+    }
+    fn pv_state(&mut self, m: &PvState) {
+        self.0.pv_state(m);
+        self.1.pv_state(m);
     }
     fn breakers(&mut self, m: &BreakerState) {
         self.0.breakers(m);
@@ -93,6 +99,9 @@ impl Telemetry {
         if let Some(state) = dfig_state(sim) {
             sink.dfig_state(&state);
         }
+        if let Some(state) = pv_state(sim) {
+            sink.pv_state(&state);
+        }
     }
 }
 
@@ -127,6 +136,21 @@ pub fn dfig_state(sim: &Simulation) -> Option<DfigState> {
         wind_m_s: dfig.wind_m_s(),
         crowbar_on: m.crowbar_on,
         chopper_on: m.chopper_on,
+    })
+}
+
+/// `/pv/state` now, when the plant has a PV unit.
+pub fn pv_state(sim: &Simulation) -> Option<PvState> {
+    let m = sim.plant().pv_measurements()?;
+    Some(PvState {
+        header: header(sim.time_s()),
+        irradiance_w_m2: m.irradiance_w_m2,
+        temperature_c: m.temperature_c,
+        array_v: m.dc_link_v,
+        array_a: m.array_current_a,
+        p_pu: m.p_pu,
+        q_pu: m.q_pu,
+        voltage_pu: m.terminal_voltage_pu,
     })
 }
 

@@ -2,7 +2,7 @@
 //! can be chosen apart from the others.
 
 use super::msgs::{
-    type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand,
+    type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, PvState, StringMsg, VoltageCommand,
 };
 use ros2_client::dds::rustdds::Topic;
 use ros2_client::dds::{Node, Publisher, Subscription};
@@ -84,6 +84,8 @@ pub struct PlantTopics {
     pub clock: Publisher<Clock>,
     /// `/dfig/state`.
     pub dfig_state: Publisher<DfigState>,
+    /// `/pv/state`, when the plant has a PV unit.
+    pub pv_state: Option<Publisher<PvState>>,
     /// `/plant/breakers` (transient-local).
     pub breakers: Publisher<BreakerState>,
     /// `/grid/buses` (published when the grid is a feeder; always offered, so that every run
@@ -91,17 +93,31 @@ pub struct PlantTopics {
     pub grid_buses: Publisher<BusVoltages>,
     /// `/dfig/wind_speed` (std_msgs/Float64, m/s), an input a user may publish by hand.
     pub wind_speed: Subscription<Float64>,
+    /// `/pv/irradiance` (std_msgs/Float64, W/m2), when the plant has a PV unit.
+    pub irradiance: Option<Subscription<Float64>>,
     /// `/parameter_events`: every node's parameter changes, written into the run's events.
     pub parameter_events: Subscription<ros2_client::parameters::raw::ParameterEvent>,
 }
 
 impl PlantTopics {
-    /// Create them on the plant's node.
-    pub fn new(node: &mut Node) -> Result<Self, String> {
+    /// Create them on the plant's node, for a plant of `units` (`dfig`, `pv`).
+    pub fn new(node: &mut Node, units: &[&str]) -> Result<Self, String> {
         let wind = topic(node, "/dfig", "wind_speed", type_names::FLOAT64, &control_qos())?;
+        let has_pv = units.contains(&"pv");
+        let pv_state =
+            has_pv.then(|| publisher(node, "/pv", "state", type_names::PV_STATE, telemetry_qos())).transpose()?;
+        let irradiance = match has_pv {
+            true => {
+                let t = topic(node, "/pv", "irradiance", type_names::FLOAT64, &control_qos())?;
+                Some(node.create_subscription(&t, None).map_err(|e| format!("subscription /pv/irradiance: {e:?}"))?)
+            }
+            false => None,
+        };
         Ok(Self {
             clock: publisher(node, "/", "clock", type_names::CLOCK, control_qos())?,
             dfig_state: publisher(node, "/dfig", "state", type_names::DFIG_STATE, telemetry_qos())?,
+            pv_state,
+            irradiance,
             breakers: publisher(node, "/plant", "breakers", type_names::BREAKER_STATE, latched_qos())?,
             grid_buses: publisher(node, "/grid", "buses", type_names::BUS_VOLTAGES, telemetry_qos())?,
             wind_speed: node

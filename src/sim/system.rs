@@ -148,6 +148,14 @@ impl System {
         }
     }
 
+    /// The names of its units (`dfig`, `pv`; none for a feeder alone).
+    pub fn unit_names(&self) -> Vec<&'static str> {
+        match &self.plant {
+            PlantParams::Units(p) => p.unit_names(),
+            PlantParams::Feeder(_) => Vec::new(),
+        }
+    }
+
     /// The system's one control loop: an error naming its loops when it has none or several
     /// (the commands that run one controller).
     pub fn single_loop(&self) -> Result<crate::plant::unit::LoopSpec, super::SimError> {
