@@ -223,6 +223,7 @@ fn plant(c: &mut Criterion) {
     real_time_factors("smib", &["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"], 7);
     hand_over_round_trip();
     real_time_factors("ieee34_dfig", &["ch4_pi.yaml", "ch4_it2flc.yaml"], 3);
+    real_time_factors("pv_smib", &["ch5_pv_pi.yaml", "ch5_pv_it2flc.yaml"], 3);
     feeder_real_time_factor();
     for sections in [5, 10, 20, 40, 80] {
         let (step, solve) = chain_step_us(sections);
@@ -232,6 +233,15 @@ fn plant(c: &mut Criterion) {
     let u = p.steady_command(0);
     p.set_command(0, u);
     c.bench_function("smib_plant_step_50us", |b| b.iter(|| p.step().unwrap()));
+    let pv_system = System::load_named("pv_smib", Path::new(".")).unwrap();
+    let mut pv = Plant::new(pv_system.units().unwrap(), 50e-6).unwrap();
+    let u = pv.steady_command(0);
+    pv.set_command(0, u);
+    c.bench_function("pv_smib_plant_step_50us", |b| b.iter(|| pv.step().unwrap()));
+    c.bench_function("pv_array_current_at_a_voltage", |b| {
+        let array = pv_system.units().unwrap().pv().unwrap().array.at(800.0, 40.0);
+        b.iter(|| black_box(array.current_a(black_box(900.0))))
+    });
     let mut it2 = controller("ch3_rt_it2flc.yaml");
     c.bench_function("smib_rotor_errors_and_it2_sample", |b| {
         b.iter(|| {

@@ -1,5 +1,6 @@
 //! The hot paths allocate nothing: a counting global allocator over many evaluations of every
-//! thesis controller (all type-reduction methods and algorithms among them).
+//! thesis controller (all type-reduction methods and algorithms among them) and many steps of
+//! the plants of units (the DFIG's, the PV's). One test at a time: the counter is global.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -22,6 +23,7 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn controller(file: &str, algorithm: Option<Algorithm>) -> DqController {
     let (_, map) = ParamFile::load(format!("params/controllers/{file}").as_ref()).unwrap().only_node().unwrap();
@@ -34,6 +36,7 @@ fn controller(file: &str, algorithm: Option<Algorithm>) -> DqController {
 
 #[test]
 fn controller_steps_and_fuzzy_evaluation_allocate_nothing() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let mut controllers = vec![controller("ch3_rt_pi.yaml", None)];
     for file in ["ch3_rt_it2flc.yaml", "ch3_matlab_it2flc.yaml", "ch4_it2flc.yaml", "ch3_rt_t1flc.yaml"] {
         for alg in Algorithm::ALL {
@@ -49,5 +52,34 @@ fn controller_steps_and_fuzzy_evaluation_allocate_nothing() {
         }
         let after = ALLOCATIONS.load(Ordering::SeqCst);
         assert_eq!(after - before, 0, "{:?} allocated {} times in 2000 steps", c.kind(), after - before);
+    }
+}
+
+#[test]
+fn plant_steps_with_their_loops_allocate_nothing() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    for system in ["smib", "pv_smib"] {
+        let s = t2grid::sim::System::load_named(system, std::path::Path::new(".")).unwrap();
+        let mut plant = t2grid::plant::Plant::new(s.units().unwrap(), s.config.step_s).unwrap();
+        let mut c = controller(if system == "smib" { "ch3_rt_it2flc.yaml" } else { "ch5_pv_it2flc.yaml" }, None);
+        c.initialize(plant.steady_command(0));
+        let mut step = |plant: &mut t2grid::plant::Plant, k: usize| {
+            if k % 2 == 0 {
+                let e = plant.errors(0);
+                let u = c.step(e, 100e-6).unwrap();
+                plant.set_command(0, u);
+            }
+            plant.step().unwrap();
+        };
+        // The first steps factorize the network's matrix (once per switch state).
+        for k in 0..100 {
+            step(&mut plant, k);
+        }
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        for k in 0..4000 {
+            step(&mut plant, k);
+        }
+        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        assert_eq!(after - before, 0, "{system}: {} allocations in 4000 steps", after - before);
     }
 }

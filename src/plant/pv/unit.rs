@@ -225,7 +225,7 @@ impl PvStart {
     pub fn operating_point(&self, v_mag: f64) -> Result<(PvSteadyState, Connection), PlantError> {
         let p = &self.p;
         let f = &self.filter;
-        let p_ref = reference_power(p, &self.diode, p.p_set_pu);
+        let p_ref = reference_power(p, self.diode.max_power_point(), p.p_set_pu);
         let v_t = Cplx::new(v_mag, 0.0);
         // S = v conj(i) towards the grid; q of the reactive current is generated Q.
         let i2 = Cplx::new(p_ref, -p.q_ref_pu) / v_mag;
@@ -306,7 +306,7 @@ impl PvStart {
             terminal_v: to_abc(s.v_t, bases.v),
             dc_link: DcLink::new(p.dc_link_c_f, s.dc_v),
             diode,
-            mpp_v: diode.max_power_point().0,
+            mpp: diode.max_power_point(),
             kp,
             ki,
             current_integral: integral,
@@ -314,7 +314,7 @@ impl PvStart {
             z_c: filter.z_c,
             irradiance_w_m2: p.irradiance_w_m2,
             temperature_c: p.temperature_c,
-            p_ref_pu: reference_power(&p, &diode, p.p_set_pu),
+            p_ref_pu: reference_power(&p, diode.max_power_point(), p.p_set_pu),
             last_error: Dq::default(),
             k_per_v: 1.0 / bases.v,
             k_per_i: 1.0 / bases.i,
@@ -332,8 +332,7 @@ const MPP_HEADROOM: f64 = 0.98;
 
 /// The power the unit is asked for before the DC guard [pu]: the set point, or what the array
 /// can give (its maximum power less the headroom) when that is lower, or always in MPPT mode.
-fn reference_power(p: &PvParams, diode: &ArrayDiode, p_set_pu: f64) -> f64 {
-    let (v, i) = diode.max_power_point();
+fn reference_power(p: &PvParams, (v, i): (f64, f64), p_set_pu: f64) -> f64 {
     let available = MPP_HEADROOM * v * i / p.rating_va;
     if p.mppt {
         available
@@ -373,8 +372,9 @@ pub struct PvUnit {
     terminal_v: [f64; 3],
     dc_link: DcLink,
     diode: ArrayDiode,
-    /// The array's maximum-power-point voltage at the present irradiance and temperature [V].
-    mpp_v: f64,
+    /// The array's maximum power point `(V, A)` at the present irradiance and temperature (found
+    /// when they change, not every sample).
+    mpp: (f64, f64),
     kp: f64,
     ki: f64,
     current_integral: Cplx,
@@ -408,14 +408,15 @@ impl PvUnit {
 
     /// The largest active current the DC guard lets the converter draw at DC voltage `dc_v` [pu].
     fn guarded_current_pu(&self, dc_v: f64) -> f64 {
-        let shortfall = ((self.mpp_v - dc_v) / (self.mpp_v * DC_GUARD_SPAN)).clamp(0.0, 1.0);
+        let v_mpp = self.mpp.0;
+        let shortfall = ((v_mpp - dc_v) / (v_mpp * DC_GUARD_SPAN)).clamp(0.0, 1.0);
         self.p.current_limit_pu * (1.0 - shortfall)
     }
 
     /// The array at new conditions.
     fn update_array(&mut self) {
         self.diode = self.p.array.at(self.irradiance_w_m2, self.temperature_c);
-        self.mpp_v = self.diode.max_power_point().0;
+        self.mpp = self.diode.max_power_point();
     }
 
     /// Measurements for telemetry and metrics.
@@ -465,7 +466,7 @@ impl Unit for PvUnit {
     fn errors(&mut self, net: &Network, _ix: usize) -> Dq {
         let (i, v) = self.terminal_pll(net);
         let s = v * i.conj();
-        self.p_ref_pu = reference_power(&self.p, &self.diode, self.p.p_set_pu);
+        self.p_ref_pu = reference_power(&self.p, self.mpp, self.p.p_set_pu);
         self.last_error = Dq { d: self.p_ref_pu - s.re, q: self.p.q_ref_pu - s.im };
         self.last_error
     }
