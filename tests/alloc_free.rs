@@ -64,7 +64,7 @@ fn plant_steps_with_their_loops_allocate_nothing() {
         let mut c = controller(if system == "smib" { "ch3_rt_it2flc.yaml" } else { "ch5_pv_it2flc.yaml" }, None);
         c.initialize(plant.steady_command(0));
         let mut step = |plant: &mut t2grid::plant::Plant, k: usize| {
-            if k % 2 == 0 {
+            if k.is_multiple_of(2) {
                 let e = plant.errors(0);
                 let u = c.step(e, 100e-6).unwrap();
                 plant.set_command(0, u);
