@@ -45,9 +45,9 @@ fn the_unit_starts_in_its_steady_state_and_the_power_balances() {
     // The array's power reaches the terminals less the filter's copper and damping losses.
     let m = run.last().unwrap();
     let i2 = (m.current.d.powi(2) + m.current.q.powi(2)).sqrt();
-    let i_c = m.terminal_voltage_pu * pv.cf_b_pu;
+    let i_c = m.terminal_voltage_pu * pv.filter.cf_b_pu;
     let i1 = (i2 * i2 + i_c * i_c).sqrt();
-    let losses = pv.l2_r_pu * i2 * i2 + pv.l1_r_pu * i1 * i1 + pv.cf_damping_r_pu * i_c * i_c;
+    let losses = pv.filter.l2_r_pu * i2 * i2 + pv.filter.l1_r_pu * i1 * i1 + pv.filter.cf_damping_r_pu * i_c * i_c;
     assert!(
         (m.array_p_pu - (m.p_pu + losses)).abs() < 2e-4,
         "array {} terminals {} losses {losses}",
@@ -68,7 +68,7 @@ fn the_current_loop_answers_a_step_as_a_first_order_lag() {
     let step = 0.2;
     let run_start_q = p.pv_measurements().unwrap().converter_current.q;
     let run = hold(&mut p, Dq { d: steady.d, q: steady.q + step }, 2000);
-    let tau = 1.0 / (TAU * pv.current_loop_hz);
+    let tau = 1.0 / (TAU * pv.filter.current_loop_hz);
     for (k, m) in run.iter().enumerate() {
         let t = (k + 1) as f64 * DT;
         // The command applies from the step after it is set; the capacitor's voltage, which the
@@ -94,10 +94,10 @@ fn the_lcl_filter_rings_at_its_resonance() {
     let filter = b.bus3("filter");
     let mut cap = Vec::new();
     for (k, node) in filter.into_iter().enumerate() {
-        cap.push(b.add(Capacitor::new(format!("cf.{k}"), node, GROUND, p.cf_b_pu / (w * z)).unwrap()));
-        b.add(SeriesRl::new(format!("l2.{k}"), node, GROUND, 0.0, p.l2_x_pu * z / w).unwrap());
+        cap.push(b.add(Capacitor::new(format!("cf.{k}"), node, GROUND, p.filter.cf_b_pu / (w * z)).unwrap()));
+        b.add(SeriesRl::new(format!("l2.{k}"), node, GROUND, 0.0, p.filter.l2_x_pu * z / w).unwrap());
     }
-    let vsc = b.add(AveragedConverter::new("vsc", filter, 0.0, p.l1_x_pu * z / w).unwrap());
+    let vsc = b.add(AveragedConverter::new("vsc", filter, 0.0, p.filter.l1_x_pu * z / w).unwrap());
     let mut net = b.build(DT).unwrap();
     net.get_mut(vsc).set_emf([100.0, -50.0, -50.0]);
     let v: Vec<f64> = (0..4000)

@@ -27,6 +27,7 @@ pub mod drive_train;
 pub mod feeder;
 pub mod feeder_plant;
 pub mod grid;
+pub mod inverter;
 pub mod lanes;
 pub mod model;
 pub mod network;

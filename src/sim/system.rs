@@ -6,6 +6,7 @@ use crate::plant::dfig::DfigParams;
 use crate::plant::feeder::emt::TapSettings;
 use crate::plant::feeder_plant::FeederPlantParams;
 use crate::plant::grid::{FeederParams, GridParams, Ieee34Connection, StiffGrid};
+use crate::plant::inverter::LclParams;
 use crate::plant::pv::array::{PvArray, PvModule};
 use crate::plant::pv::unit::PvParams;
 use crate::plant::{PlantSpec, UnitParams};
@@ -387,21 +388,31 @@ fn pv_params(r: &ParamReader<'_>) -> Result<PvParams, ParamError> {
         frequency_hz: f("frequency_hz", d.frequency_hz, 1.0, 1000.0)?,
         transformer_x_pu: f("pv.transformer.x_pu", d.transformer_x_pu, 1e-4, 1.0)? * transformer_base,
         transformer_r_pu: f("pv.transformer.r_pu", d.transformer_r_pu, 0.0, 1.0)? * transformer_base,
-        l1_x_pu: f("pv.filter.l1_x_pu", d.l1_x_pu, 1e-3, 1.0)?,
-        l1_r_pu: f("pv.filter.l1_r_pu", d.l1_r_pu, 0.0, 1.0)?,
-        l2_x_pu: f("pv.filter.l2_x_pu", d.l2_x_pu, 1e-3, 1.0)?,
-        l2_r_pu: f("pv.filter.l2_r_pu", d.l2_r_pu, 0.0, 1.0)?,
-        cf_b_pu: f("pv.filter.cf_b_pu", d.cf_b_pu, 1e-3, 1.0)?,
-        cf_damping_r_pu: f("pv.filter.cf_damping_r_pu", d.cf_damping_r_pu, 1e-4, 10.0)?,
+        filter: lcl_params(r, "pv")?,
         dc_link_c_f: f("pv.dc_link_c_f", d.dc_link_c_f, 1e-5, 10.0)?,
-        max_modulation: f("pv.max_modulation", d.max_modulation, 0.1, 1.2)?,
-        current_loop_hz: f("pv.current_loop_hz", d.current_loop_hz, 1.0, 2000.0)?,
         current_limit_pu: f("pv.current_limit_pu", d.current_limit_pu, 0.1, 2.0)?,
         p_set_pu: f("pv.p_set_pu", d.p_set_pu, 0.0, 1.2)?,
         mppt: r.bool_or("pv.mppt", d.mppt)?,
         q_ref_pu: f("pv.q_ref_pu", d.q_ref_pu, -1.0, 1.0)?,
         irradiance_w_m2: f("pv.irradiance_w_m2", d.irradiance_w_m2, 0.0, 1500.0)?,
         temperature_c: f("pv.temperature_c", d.temperature_c, -40.0, 100.0)?,
+    })
+}
+
+/// An inverter's LCL filter and current loop (`UNIT.filter.*`, `UNIT.max_modulation`,
+/// `UNIT.current_loop_hz`).
+fn lcl_params(r: &ParamReader<'_>, unit: &str) -> Result<LclParams, ParamError> {
+    let d = LclParams::default();
+    let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(&format!("{unit}.{key}"), Some(default), min, max);
+    Ok(LclParams {
+        l1_x_pu: f("filter.l1_x_pu", d.l1_x_pu, 1e-3, 1.0)?,
+        l1_r_pu: f("filter.l1_r_pu", d.l1_r_pu, 0.0, 1.0)?,
+        l2_x_pu: f("filter.l2_x_pu", d.l2_x_pu, 1e-3, 1.0)?,
+        l2_r_pu: f("filter.l2_r_pu", d.l2_r_pu, 0.0, 1.0)?,
+        cf_b_pu: f("filter.cf_b_pu", d.cf_b_pu, 1e-3, 1.0)?,
+        cf_damping_r_pu: f("filter.cf_damping_r_pu", d.cf_damping_r_pu, 1e-4, 10.0)?,
+        max_modulation: f("max_modulation", d.max_modulation, 0.1, 1.2)?,
+        current_loop_hz: f("current_loop_hz", d.current_loop_hz, 1.0, 2000.0)?,
     })
 }
 

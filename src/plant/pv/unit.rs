@@ -8,16 +8,17 @@
 //! current on d, reactive current (positive: generated) on q [pu] - and the unit's inner current
 //! loop drives the converter to it. The DC link is not regulated: it settles where the array
 //! gives what the converter draws, on the array's stable side of its maximum power point, and
-//! the reference calculator backs the power reference off when the DC voltage falls below it.
+//! a DC guard lowers the active current when the DC voltage falls below it. The inverter
+//! (filter, PLL, current loop) is the one the battery shares (src/plant/inverter.rs).
 
 use super::array::{ArrayDiode, PvArray};
 use crate::frames::Dq;
-use crate::plant::components::{abc_of, alpha_beta, dq_to_abc, AveragedConverter, Capacitor, Cplx, Resistor, SeriesRl};
+use crate::plant::components::Cplx;
 use crate::plant::converter_control::{limit_magnitude, DcLink};
 use crate::plant::error::{check, PlantError, PlantErrorKind};
 use crate::plant::grid::Connection;
-use crate::plant::network::{Handle, Network, NetworkBuilder, NodeId, GROUND};
-use crate::plant::pll::Pll;
+use crate::plant::inverter::{InverterSteady, LclInverter, LclParams};
+use crate::plant::network::{Network, NetworkBuilder, NodeId};
 use crate::plant::unit::{Bases, InputSpec, LoopSpec, Unit};
 
 /// Parameters of a PV unit (defaults: the chapter-5 PV of 1.2 MW; THESIS.md is silent on all
@@ -36,25 +37,10 @@ pub struct PvParams {
     pub transformer_x_pu: f64,
     /// Transformer resistance [pu].
     pub transformer_r_pu: f64,
-    /// Converter-side filter inductor: reactance and resistance [pu] (0.10, 0.005).
-    pub l1_x_pu: f64,
-    /// Converter-side filter resistance [pu].
-    pub l1_r_pu: f64,
-    /// Grid-side filter inductor [pu] (0.04, 0.005).
-    pub l2_x_pu: f64,
-    /// Grid-side filter resistance [pu].
-    pub l2_r_pu: f64,
-    /// Filter capacitor susceptance [pu] (0.05: 5 % reactive power at rated voltage).
-    pub cf_b_pu: f64,
-    /// Damping resistor in series with the filter capacitor [pu] (0.25: a third of the
-    /// capacitor's reactance at the resonance).
-    pub cf_damping_r_pu: f64,
+    /// The LCL filter and its current loop.
+    pub filter: LclParams,
     /// DC link capacitance [F] (20 mF).
     pub dc_link_c_f: f64,
-    /// Largest modulation index (1.15: space-vector modulation).
-    pub max_modulation: f64,
-    /// Inner current loop bandwidth [Hz] (200).
-    pub current_loop_hz: f64,
     /// Largest current reference [pu] (1.1).
     pub current_limit_pu: f64,
     /// Power set point [pu of the rating] in constant-power mode (0.8333: 1 MW).
@@ -78,15 +64,8 @@ impl Default for PvParams {
             frequency_hz: 60.0,
             transformer_x_pu: 0.06,
             transformer_r_pu: 0.006,
-            l1_x_pu: 0.10,
-            l1_r_pu: 0.005,
-            l2_x_pu: 0.04,
-            l2_r_pu: 0.005,
-            cf_b_pu: 0.05,
-            cf_damping_r_pu: 0.25,
+            filter: LclParams::default(),
             dc_link_c_f: 20e-3,
-            max_modulation: 1.15,
-            current_loop_hz: 200.0,
             current_limit_pu: 1.1,
             p_set_pu: 1.0 / 1.2,
             mppt: false,
@@ -98,10 +77,9 @@ impl Default for PvParams {
 }
 
 impl PvParams {
-    /// The LCL filter's resonance [Hz]: `f = (1 / 2 pi) sqrt((L1 + L2) / (L1 L2 Cf))`
-    /// (the damping resistor aside).
+    /// The LCL filter's resonance [Hz] ([`LclParams::resonance_hz`]).
     pub fn lcl_resonance_hz(&self) -> f64 {
-        self.frequency_hz * ((self.l1_x_pu + self.l2_x_pu) / (self.l1_x_pu * self.l2_x_pu * self.cf_b_pu)).sqrt()
+        self.filter.resonance_hz(self.frequency_hz)
     }
 }
 
@@ -164,32 +142,17 @@ pub struct PvMeasurements {
     pub temperature_c: f64,
 }
 
-/// Per-unit filter quantities in the PLL frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Filter {
-    z1: Cplx,
-    z2: Cplx,
-    /// The capacitor branch's impedance `R_d + 1 / (j b)` [pu].
-    z_c: Cplx,
-}
-
 /// A PV unit before its network exists.
 pub struct PvStart {
     p: PvParams,
     bases: Bases,
-    filter: Filter,
     diode: ArrayDiode,
 }
 
 /// The PV's steady state for the grid.
 #[derive(Debug, Clone, Copy)]
 pub struct PvSteadyState {
-    v_t: Cplx,
-    i2: Cplx,
-    v_cf: Cplx,
-    i_c: Cplx,
-    i1: Cplx,
-    e: Cplx,
+    inverter: InverterSteady,
     dc_v: f64,
 }
 
@@ -199,19 +162,11 @@ impl PvStart {
         p.array.validate()?;
         let c = |ok, name, v, expected| check(ok, "pv", name, v, expected);
         c(p.rating_va > 0.0, "rating_va", p.rating_va, "a positive rating [VA]")?;
-        c(p.l1_x_pu > 0.0, "l1_x_pu", p.l1_x_pu, "a positive reactance [pu]")?;
-        c(p.l2_x_pu > 0.0, "l2_x_pu", p.l2_x_pu, "a positive reactance [pu]")?;
-        c(p.cf_b_pu > 0.0, "cf_b_pu", p.cf_b_pu, "a positive susceptance [pu]")?;
         c(p.dc_link_c_f > 0.0, "dc_link_c_f", p.dc_link_c_f, "a positive capacitance [F]")?;
-        c(p.current_loop_hz > 0.0, "current_loop_hz", p.current_loop_hz, "a positive bandwidth [Hz]")?;
+        p.filter.validate("pv")?;
         let bases = Bases::new(p.rating_va, p.v_rms_ll_v, p.frequency_hz);
-        let filter = Filter {
-            z1: Cplx::new(p.l1_r_pu, p.l1_x_pu),
-            z2: Cplx::new(p.l2_r_pu, p.l2_x_pu),
-            z_c: Cplx::new(p.cf_damping_r_pu, -1.0 / p.cf_b_pu),
-        };
         let diode = p.array.at(p.irradiance_w_m2, p.temperature_c);
-        Ok(Self { p, bases, filter, diode })
+        Ok(Self { p, bases, diode })
     }
 
     /// The unit's rating [VA].
@@ -224,16 +179,12 @@ impl PvStart {
     /// when the array cannot give what the converter needs.
     pub fn operating_point(&self, v_mag: f64) -> Result<(PvSteadyState, Connection), PlantError> {
         let p = &self.p;
-        let f = &self.filter;
         let p_ref = reference_power(p, self.diode.max_power_point(), p.p_set_pu);
         let v_t = Cplx::new(v_mag, 0.0);
         // S = v conj(i) towards the grid; q of the reactive current is generated Q.
         let i2 = Cplx::new(p_ref, -p.q_ref_pu) / v_mag;
-        let v_cf = v_t + f.z2 * i2;
-        let i_c = v_cf / f.z_c;
-        let i1 = i2 + i_c;
-        let e = v_cf + f.z1 * i1;
-        let p_dc_w = (e * i1.conj()).re * self.bases.s;
+        let inverter = p.filter.steady(v_t, i2);
+        let p_dc_w = inverter.dc_power_pu() * self.bases.s;
         let dc_v = dc_voltage_for(&self.diode, p_dc_w).ok_or_else(|| {
             let (v, i) = self.diode.max_power_point();
             PlantError::new(PlantErrorKind::Structure(format!(
@@ -254,7 +205,7 @@ impl PvStart {
             i_out: i2,
             v_hv: v_t - z_t * i2,
         };
-        Ok((PvSteadyState { v_t, i2, v_cf, i_c, i1, e, dc_v }, c))
+        Ok((PvSteadyState { inverter, dc_v }, c))
     }
 
     /// Add the filter and the converter at `terminal`, in steady state `s`.
@@ -265,63 +216,22 @@ impl PvStart {
         s: PvSteadyState,
         rotation: Cplx,
     ) -> Result<PvUnit, PlantError> {
-        let Self { p, bases, filter, diode } = self;
-        let w = bases.w;
-        let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
-        let filter_bus = b.bus3("pv_filter");
-        let damping_bus = b.bus3("pv_filter_damping");
-        let c_f = p.cf_b_pu / (w * bases.z);
-        let (i2, u2) = (to_abc(s.i2, bases.i), to_abc(filter.z2 * s.i2, bases.v));
-        let (i_c, v_x) = (to_abc(s.i_c, bases.i), to_abc(s.v_cf - s.i_c * p.cf_damping_r_pu, bases.v));
-        let mut grid_side = [None; 3];
-        for k in 0..3 {
-            let l2 = SeriesRl::new(
-                format!("pv_l2.{k}"),
-                filter_bus[k],
-                terminal[k],
-                p.l2_r_pu * bases.z,
-                p.l2_x_pu * bases.z / w,
-            )?;
-            grid_side[k] = Some(b.add(l2.with_initial(i2[k], u2[k])));
-            b.add(Resistor::new(format!("pv_rd.{k}"), filter_bus[k], damping_bus[k], p.cf_damping_r_pu * bases.z)?);
-            b.add(Capacitor::new(format!("pv_cf.{k}"), damping_bus[k], GROUND, c_f)?.with_initial(v_x[k], i_c[k]));
-        }
-        let mut conv = AveragedConverter::new("pv_vsc", filter_bus, p.l1_r_pu * bases.z, p.l1_x_pu * bases.z / w)?;
-        conv.set_initial(to_abc(s.v_cf, bases.v), to_abc(s.e, bases.v), to_abc(s.i1, bases.i));
-        let vsc = b.add(conv);
-        let l2 = grid_side.map(|h| h.expect("three phases added"));
-        // Internal-model current loop on the converter's current through L1, the capacitor's
-        // voltage fed forward: the closed loop is first order at the bandwidth,
-        // i1 / i1* = w_c / (s + w_c) (kp = w_c L1, ki = w_c R1).
-        let w_c = std::f64::consts::TAU * p.current_loop_hz;
-        let kp = w_c * p.l1_x_pu / w;
-        let ki = w_c * p.l1_r_pu;
-        // The integrator holds what the steady state needs beyond the feed-forward terms.
-        let integral = s.e - s.v_cf - Cplx::new(0.0, p.l1_x_pu) * s.i1;
-        let unit = PvUnit {
-            terminal,
-            vsc,
-            l2,
-            pll: Pll::new(p.frequency_hz, rotation.arg()),
-            terminal_v: to_abc(s.v_t, bases.v),
+        let Self { p, bases, diode } = self;
+        let i = &s.inverter;
+        let inverter = LclInverter::add(b, "pv", terminal, p.filter, bases, p.frequency_hz, i, rotation)?;
+        Ok(PvUnit {
+            inverter,
             dc_link: DcLink::new(p.dc_link_c_f, s.dc_v),
             diode,
             mpp: diode.max_power_point(),
-            kp,
-            ki,
-            current_integral: integral,
-            current_reference: Cplx::new(s.i2.re, -s.i2.im),
-            z_c: filter.z_c,
+            current_reference: Cplx::new(i.i2.re, -i.i2.im),
             irradiance_w_m2: p.irradiance_w_m2,
             temperature_c: p.temperature_c,
             p_ref_pu: reference_power(&p, diode.max_power_point(), p.p_set_pu),
             last_error: Dq::default(),
-            k_per_v: 1.0 / bases.v,
-            k_per_i: 1.0 / bases.i,
             bases,
             p,
-        };
-        Ok(unit)
+        })
     }
 }
 
@@ -364,48 +274,21 @@ fn dc_voltage_for(diode: &ArrayDiode, p_w: f64) -> Option<f64> {
 pub struct PvUnit {
     p: PvParams,
     bases: Bases,
-    terminal: [NodeId; 3],
-    vsc: Handle<AveragedConverter>,
-    l2: [Handle<SeriesRl>; 3],
-    pll: Pll,
-    /// Terminal phase voltages after the last step [V] (the steady state's before the first).
-    terminal_v: [f64; 3],
+    inverter: LclInverter,
     dc_link: DcLink,
     diode: ArrayDiode,
     /// The array's maximum power point `(V, A)` at the present irradiance and temperature (found
     /// when they change, not every sample).
     mpp: (f64, f64),
-    kp: f64,
-    ki: f64,
-    current_integral: Cplx,
     /// The controller's command: active and reactive (generated) current [pu].
     current_reference: Cplx,
-    /// The filter capacitor branch's impedance [pu].
-    z_c: Cplx,
     irradiance_w_m2: f64,
     temperature_c: f64,
     p_ref_pu: f64,
     last_error: Dq,
-    k_per_v: f64,
-    k_per_i: f64,
 }
 
 impl PvUnit {
-    /// The grid current (towards the terminals) and the terminal voltage in the PLL frame [pu].
-    fn terminal_pll(&self, net: &Network) -> (Cplx, Cplx) {
-        let i = self.l2.map(|h| net.get(h).current());
-        let v = self.terminal_v;
-        let rot = self.pll.rotation.conj();
-        (alpha_beta(i) * rot * self.k_per_i, alpha_beta(v) * rot * self.k_per_v)
-    }
-
-    /// The filter capacitor's voltage and the converter's current in the PLL frame [pu].
-    fn converter_pll(&self, net: &Network) -> (Cplx, Cplx) {
-        let vsc = net.get(self.vsc);
-        let rot = self.pll.rotation.conj();
-        (alpha_beta(vsc.bus_voltages()) * rot * self.k_per_v, alpha_beta(vsc.currents()) * rot * self.k_per_i)
-    }
-
     /// The largest active current the DC guard lets the converter draw at DC voltage `dc_v` [pu].
     fn guarded_current_pu(&self, dc_v: f64) -> f64 {
         let v_mpp = self.mpp.0;
@@ -421,8 +304,8 @@ impl PvUnit {
 
     /// Measurements for telemetry and metrics.
     pub fn measurements(&self, net: &Network) -> PvMeasurements {
-        let (i, v) = self.terminal_pll(net);
-        let (_, i1) = self.converter_pll(net);
+        let (i, v) = self.inverter.terminal(net);
+        let (_, i1) = self.inverter.converter(net);
         let s = v * i.conj();
         let v_dc = self.dc_link.v_v;
         let i_pv = self.diode.current_a(v_dc);
@@ -446,11 +329,6 @@ impl PvUnit {
     pub fn params(&self) -> &PvParams {
         &self.p
     }
-
-    /// The inverter's current-loop gains `[kp, ki]` [pu, pu/s].
-    pub fn current_loop_gains(&self) -> [f64; 2] {
-        [self.kp, self.ki]
-    }
 }
 
 impl Unit for PvUnit {
@@ -464,7 +342,7 @@ impl Unit for PvUnit {
         Dq { d: self.current_reference.re, q: self.current_reference.im }
     }
     fn errors(&mut self, net: &Network, _ix: usize) -> Dq {
-        let (i, v) = self.terminal_pll(net);
+        let (i, v) = self.inverter.terminal(net);
         let s = v * i.conj();
         self.p_ref_pu = reference_power(&self.p, self.mpp, self.p.p_set_pu);
         self.last_error = Dq { d: self.p_ref_pu - s.re, q: self.p.q_ref_pu - s.im };
@@ -475,30 +353,18 @@ impl Unit for PvUnit {
         self.current_reference = limit_magnitude(Cplx::new(c.d, c.q), limit);
     }
     fn before_step(&mut self, net: &mut Network) {
-        let dt = net.dt_s();
-        // The last step's currents and voltages in the frame of that step; the EMF for the next
-        // step in the frame the PLL advances to.
-        let (v_cf, i1) = self.converter_pll(net);
-        self.pll.step(self.terminal_v, dt);
         // The grid current reference in the frame's convention (q of the current is minus the
-        // reactive one), its active part within the DC guard; the converter's current is it plus
-        // the filter capacitor's.
+        // reactive one), its active part within the DC guard.
         let i_d = self.current_reference.re.min(self.guarded_current_pu(self.dc_link.v_v));
-        let i1_ref = Cplx::new(i_d, -self.current_reference.im) + v_cf / self.z_c;
-        let err = i1_ref - i1;
-        self.current_integral += err * (self.ki * dt);
-        let e = v_cf + err * self.kp + self.current_integral + Cplx::new(0.0, self.p.l1_x_pu) * i1;
-        let limit = self.dc_link.v_v * self.p.max_modulation / 2.0 * self.k_per_v;
-        let e = limit_magnitude(e, limit);
-        net.get_mut(self.vsc).set_emf(abc_of(e * self.bases.v * self.pll.rotation));
+        let i2_ref = Cplx::new(i_d, -self.current_reference.im);
+        self.inverter.drive(net, i2_ref, self.dc_link.v_v, 0.0);
     }
     fn after_step(&mut self, net: &mut Network) -> Result<(), PlantError> {
         let dt = net.dt_s();
-        self.terminal_v = self.terminal.map(|n| net.voltage(n));
+        self.inverter.after_step(net);
         let v_dc = self.dc_link.v_v;
         let p_array = v_dc * self.diode.current_a(v_dc);
-        let p_ac = net.get(self.vsc).emf_power_w();
-        self.dc_link.step(p_ac - p_array, dt);
+        self.dc_link.step(self.inverter.dc_power_w(net) - p_array, dt);
         if !self.dc_link.v_v.is_finite() {
             let kind = PlantErrorKind::Diverged { variable: "pv dc link voltage".into(), value: self.dc_link.v_v };
             return Err(PlantError::new(kind).at(net.time_s()));
