@@ -114,6 +114,18 @@ enum Frame {
     Own { angle_rad: f64, rotation: Cplx },
 }
 
+/// Where an inverter joins the network: its name (`pv`, `battery`: its components' prefix), its
+/// terminal bus, and the rotation from its frame to the network's angle.
+#[derive(Debug, Clone, Copy)]
+pub struct InverterSite<'a> {
+    /// The name.
+    pub name: &'a str,
+    /// The terminal bus.
+    pub terminal: [NodeId; 3],
+    /// `e^{j angle}` of the network's angle at the start.
+    pub rotation: Cplx,
+}
+
 /// An LCL inverter in operation.
 pub struct LclInverter {
     lcl: LclParams,
@@ -134,18 +146,15 @@ pub struct LclInverter {
 }
 
 impl LclInverter {
-    /// Add the filter and the converter of inverter `name` (`pv`, `battery`) at `terminal`, in
-    /// steady state `s`; `rotation` turns its frame to the network's angle.
+    /// Add the filter and the converter at `site`, in steady state `s`.
     pub fn add(
         b: &mut NetworkBuilder,
-        name: &str,
-        terminal: [NodeId; 3],
+        site: InverterSite<'_>,
         lcl: LclParams,
-        bases: Bases,
-        frequency_hz: f64,
+        (bases, frequency_hz): (Bases, f64),
         s: &InverterSteady,
-        rotation: Cplx,
     ) -> Result<Self, PlantError> {
+        let InverterSite { name, terminal, rotation } = site;
         let w = bases.w;
         let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
         let filter_bus = b.bus3(&format!("{name}_filter"));

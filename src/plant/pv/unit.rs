@@ -17,7 +17,7 @@ use crate::plant::components::Cplx;
 use crate::plant::converter_control::{limit_magnitude, DcLink};
 use crate::plant::error::{check, PlantError, PlantErrorKind};
 use crate::plant::grid::Connection;
-use crate::plant::inverter::{InverterSteady, LclInverter, LclParams};
+use crate::plant::inverter::{InverterSite, InverterSteady, LclInverter, LclParams};
 use crate::plant::network::{Network, NetworkBuilder, NodeId};
 use crate::plant::unit::{Bases, InputSpec, LoopSpec, Unit};
 
@@ -218,7 +218,8 @@ impl PvStart {
     ) -> Result<PvUnit, PlantError> {
         let Self { p, bases, diode } = self;
         let i = &s.inverter;
-        let inverter = LclInverter::add(b, "pv", terminal, p.filter, bases, p.frequency_hz, i, rotation)?;
+        let site = InverterSite { name: "pv", terminal, rotation };
+        let inverter = LclInverter::add(b, site, p.filter, (bases, p.frequency_hz), i)?;
         Ok(PvUnit {
             inverter,
             dc_link: DcLink::new(p.dc_link_c_f, s.dc_v),
