@@ -238,6 +238,11 @@ fn plant(c: &mut Criterion) {
     let u = pv.steady_command(0);
     pv.set_command(0, u);
     c.bench_function("pv_smib_plant_step_50us", |b| b.iter(|| pv.step().unwrap()));
+    let battery_system = System::load_named("battery_island", Path::new(".")).unwrap();
+    let mut battery = Plant::new(battery_system.units().unwrap(), 50e-6).unwrap();
+    let u = battery.steady_command(0);
+    battery.set_command(0, u);
+    c.bench_function("battery_island_plant_step_50us", |b| b.iter(|| battery.step().unwrap()));
     c.bench_function("pv_array_current_at_a_voltage", |b| {
         let array = pv_system.units().unwrap().pv().unwrap().array.at(800.0, 40.0);
         b.iter(|| black_box(array.current_a(black_box(900.0))))

@@ -1,6 +1,7 @@
 //! The hot paths allocate nothing: a counting global allocator over many evaluations of every
 //! thesis controller (all type-reduction methods and algorithms among them) and many steps of
-//! the plants of units (the DFIG's, the PV's). One test at a time: the counter is global.
+//! the plants of units (the DFIG's, the PV's, the battery's). One test at a time: the counter is
+//! global.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -58,10 +59,12 @@ fn controller_steps_and_fuzzy_evaluation_allocate_nothing() {
 #[test]
 fn plant_steps_with_their_loops_allocate_nothing() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    for system in ["smib", "pv_smib"] {
+    for (system, file) in
+        [("smib", "ch3_rt_it2flc.yaml"), ("pv_smib", "ch5_pv_it2flc.yaml"), ("battery_island", "battery_pi.yaml")]
+    {
         let s = t2grid::sim::System::load_named(system, std::path::Path::new(".")).unwrap();
         let mut plant = t2grid::plant::Plant::new(s.units().unwrap(), s.config.step_s).unwrap();
-        let mut c = controller(if system == "smib" { "ch3_rt_it2flc.yaml" } else { "ch5_pv_it2flc.yaml" }, None);
+        let mut c = controller(file, None);
         c.initialize(plant.steady_command(0));
         let mut step = |plant: &mut t2grid::plant::Plant, k: usize| {
             if k.is_multiple_of(2) {

@@ -1,6 +1,6 @@
 //! A lockstep run over DDS (two ros2-client participants on loopback: the plant here, the
 //! controller node on its own thread) gives the same trace, bit for bit, as the in-process run
-//! of the same scenario: the DFIG's loop and the PV's.
+//! of the same scenario: the DFIG's loop, the PV's and the battery's.
 
 use ros2_client::qos::{Durability, History, QosProfile, WhenFull};
 use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions};
@@ -17,6 +17,7 @@ use t2grid::sim::{self, System};
 const DOMAIN: u16 = 92;
 const BOARD_DOMAIN: u16 = 90;
 const PV_DOMAIN: u16 = 87;
+const BATTERY_DOMAIN: u16 = 86;
 
 const DFIG_FAULT: &str = "name: t\nsystem: smib\nduration_s: 0.3\nevents:\n  - {at_s: 0.1, fault: fault_3ph, on: true}\n  - {at_s: 0.18, fault: fault_3ph, on: false}\n";
 
@@ -44,6 +45,15 @@ fn the_pv_loop_over_dds_equals_the_in_process_run() {
     let system = System::load_named("pv_smib", Path::new(".")).unwrap();
     let text = "name: t\nsystem: pv_smib\nduration_s: 0.3\nevents:\n  - {at_s: 0.1, fault: fault_3ph, on: true}\n  - {at_s: 0.15, fault: fault_3ph, on: false}\n";
     lockstep_equals_in_process(&system, PV_DOMAIN, text, "params/controllers/ch5_pv_it2flc.yaml");
+}
+
+/// The battery's loop `battery/inverter` through islanding: its power loop, then its voltage loop.
+#[test]
+fn the_battery_loop_over_dds_equals_the_in_process_run() {
+    let system = System::load_named("battery_island", Path::new(".")).unwrap();
+    let text =
+        "name: t\nsystem: battery_island\nduration_s: 0.3\nevents:\n  - {at_s: 0.1, breaker: utility, closed: false}\n";
+    lockstep_equals_in_process(&system, BATTERY_DOMAIN, text, "params/controllers/battery_pi.yaml");
 }
 
 /// The thesis's rig in chapters 4 and 5: the plant at 55 us, the board at 50 us on its own

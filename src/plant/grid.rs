@@ -21,7 +21,26 @@ pub enum GridParams {
     Feeder25kV(StiffGrid, FeederParams),
     /// The IEEE 34-bus feeder, its source in place of the stiff grid (`ieee34_dfig`).
     Ieee34(Ieee34Connection),
+    /// A local load at the point of common coupling, and a utility breaker to a stiff grid
+    /// (`battery_island`).
+    Island(StiffGrid, IslandParams),
 }
+
+/// The point of common coupling of an island: its loads, and the breaker to the utility.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IslandParams {
+    /// The local load at 1 pu voltage (constant impedance), behind `load_breaker` [W].
+    pub load_p_w: f64,
+    /// Its reactive power [var].
+    pub load_q_var: f64,
+    /// A second load behind `step_load_breaker`, open at the start (a load step) [W].
+    pub step_load_p_w: f64,
+    /// Its reactive power [var].
+    pub step_load_q_var: f64,
+}
+
+/// The breaker between an island and its utility: the islanding command.
+pub const UTILITY_BREAKER: &str = "utility";
 
 /// A Thevenin equivalent grid.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,7 +122,10 @@ impl GridParams {
     /// Check the grid's own parameters.
     pub fn validate(&self) -> Result<(), PlantError> {
         match self {
-            Self::Stiff(g) | Self::Feeder25kV(g, _) => check(
+            Self::Island(_, i) if i.load_p_w < 0.0 || i.step_load_p_w < 0.0 => {
+                check(false, "grid", "load_p_w", i.load_p_w.min(i.step_load_p_w), "loads >= 0 [W]")
+            }
+            Self::Stiff(g) | Self::Feeder25kV(g, _) | Self::Island(g, _) => check(
                 g.short_circuit_ratio > 1.0,
                 "grid",
                 "short_circuit_ratio",
@@ -160,6 +182,8 @@ pub struct GridSide {
     pub fault_bus: [NodeId; 3],
     /// The breakers of the grid, by name.
     pub breakers: Vec<(String, SwitchId)>,
+    /// The breaker whose opening islands the units ([`UTILITY_BREAKER`]), when the grid has one.
+    pub utility: Option<SwitchId>,
 }
 
 /// Add the unit's transformer from `terminal` and the grid behind it, in the steady state of
@@ -207,19 +231,17 @@ pub fn add_grid(
                     .with_initial(&u0, &i0),
             );
             let breakers = feeder.load_switches().map(|(n, s)| (n.to_string(), s)).collect();
-            return Ok(GridSide { source: feeder.source(), ieee34: Some(feeder), fault_bus, breakers });
+            return Ok(GridSide { source: feeder.source(), ieee34: Some(feeder), fault_bus, breakers, utility: None });
         }
         (GridParams::Stiff(g), _) => (g, None),
         (GridParams::Feeder25kV(g, f), _) => (g, Some(f)),
+        (GridParams::Island(g, island), _) => return add_island(b, g, island, terminal, c, rotation),
         (GridParams::Ieee34(_), None) => {
             let message = "the IEEE feeder's power flow was not solved before its network was built".into();
             return Err(PlantError::new(PlantErrorKind::Feeder(message)));
         }
     };
     let (g, feeder) = stiff;
-    let z_grid = 1.0 / g.short_circuit_ratio;
-    let r_grid = z_grid / (1.0 + g.x_over_r * g.x_over_r).sqrt();
-    let z_grid_pu = Cplx::new(r_grid, r_grid * g.x_over_r);
     let bus_b = b.bus3("transformer_hv");
     series(b, "transformer", terminal, bus_b, z_t, i_gen)?;
     let mut breakers = Vec::new();
@@ -271,6 +293,25 @@ pub fn add_grid(
             (grid_bus, i_hv, v_a - z_hv * i_hv)
         }
     };
+    let source = add_stiff_source(b, g, c, grid_bus, (v_grid, i_out), rotation)?;
+    Ok(GridSide { source, ieee34: None, fault_bus: terminal, breakers, utility: None })
+}
+
+/// A stiff grid behind `z_grid_pu` delivering `i_out` into `grid_bus` at voltage `v_grid`, in the
+/// steady state (the Thevenin EMF found from them).
+fn add_stiff_source(
+    b: &mut NetworkBuilder,
+    g: &StiffGrid,
+    c: &Connection,
+    grid_bus: [NodeId; 3],
+    (v_grid, i_out): (Cplx, Cplx),
+    rotation: Cplx,
+) -> Result<Handle<ThreePhaseSource>, PlantError> {
+    let bases = c.bases;
+    let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
+    let z_grid = 1.0 / g.short_circuit_ratio;
+    let r_grid = z_grid / (1.0 + g.x_over_r * g.x_over_r).sqrt();
+    let z_grid_pu = Cplx::new(r_grid, r_grid * g.x_over_r);
     let emf = v_grid - z_grid_pu * i_out;
     let mut source = ThreePhaseSource::new(
         "grid",
@@ -279,9 +320,62 @@ pub fn add_grid(
         c.frequency_hz,
         emf.arg(),
         r_grid * bases.z,
-        r_grid * g.x_over_r * bases.z / w,
+        r_grid * g.x_over_r * bases.z / bases.w,
     )?;
-    // The source delivers -i_out into the grid bus, across its own impedance.
     source.set_initial(to_abc(-i_out, bases.i), to_abc(-z_grid_pu * i_out, bases.v));
-    Ok(GridSide { source: b.add(source), ieee34: None, fault_bus: terminal, breakers })
+    Ok(b.add(source))
+}
+
+/// The island: the unit's transformer to the point of common coupling, its two loads behind
+/// their breakers (constant impedance), the utility breaker to a stiff grid. Faults at the point
+/// of common coupling.
+fn add_island(
+    b: &mut NetworkBuilder,
+    g: &StiffGrid,
+    island: &IslandParams,
+    terminal: [NodeId; 3],
+    c: &Connection,
+    rotation: Cplx,
+) -> Result<GridSide, PlantError> {
+    let Connection { bases, z_transformer: z_t, i_out: i_gen, v_hv: v_pcc, .. } = *c;
+    let w = bases.w;
+    let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
+    let series = |b: &mut NetworkBuilder, name: &str, from: [NodeId; 3], to: [NodeId; 3], z: Cplx, i: Cplx| {
+        let (i0, u0) = (to_abc(i, bases.i), to_abc(z * i, bases.v));
+        for k in 0..3 {
+            let rl = SeriesRl::new(format!("{name}.{k}"), from[k], to[k], z.re * bases.z, z.im * bases.z / w)?;
+            b.add(rl.with_initial(i0[k], u0[k]));
+        }
+        Ok::<(), PlantError>(())
+    };
+    let pcc = b.bus3("pcc");
+    series(b, "transformer", terminal, pcc, z_t, i_gen)?;
+    let mut breakers = Vec::new();
+    let mut i_loads = Cplx::default();
+    for (name, p_w, q_var, closed) in [
+        ("load", island.load_p_w, island.load_q_var, true),
+        ("step_load", island.step_load_p_w, island.step_load_q_var, false),
+    ] {
+        if p_w <= 0.0 && q_var <= 0.0 {
+            continue;
+        }
+        // Constant impedance drawing S at 1 pu: Z = |V|^2 / S*.
+        let z_load = Cplx::new(1.0, 0.0) / (Cplx::new(p_w, q_var) / bases.s).conj();
+        let i_load = if closed { v_pcc / z_load } else { Cplx::default() };
+        let bus = b.bus3(name);
+        let breaker = format!("{name}_breaker");
+        let sw = b.switch(&breaker, closed);
+        let poles = (0..3).map(|k| (pcc[k], bus[k])).collect();
+        b.add(Breaker::new(&breaker, poles, sw, 1e-6 * bases.z, 1e6 * bases.z)?);
+        series(b, name, bus, [GROUND; 3], z_load, i_load)?;
+        breakers.push((breaker, sw));
+        i_loads += i_load;
+    }
+    let grid_bus = b.bus3("grid");
+    let utility = b.switch(UTILITY_BREAKER, true);
+    let poles = (0..3).map(|k| (pcc[k], grid_bus[k])).collect();
+    b.add(Breaker::new(UTILITY_BREAKER, poles, utility, 1e-6 * bases.z, 1e6 * bases.z)?);
+    breakers.push((UTILITY_BREAKER.to_string(), utility));
+    let source = add_stiff_source(b, g, c, grid_bus, (v_pcc, i_gen - i_loads), rotation)?;
+    Ok(GridSide { source, ieee34: None, fault_bus: pcc, breakers, utility: Some(utility) })
 }

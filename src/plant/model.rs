@@ -2,6 +2,7 @@
 //! (DESIGN.md §5). A step: every unit's controls before the network step, the network, the
 //! feeder's measurements, every unit's controls after it, the faults' clearing.
 
+use super::battery::unit::{BatteryMeasurements, BatteryParams, BatteryStart, BatterySteadyState, BatteryUnit};
 use super::components::{Cplx, Fault, FaultKind, ThreePhaseSource};
 use super::dfig::{DfigMeasurements, DfigParams, DfigStart, DfigSteadyState, DfigUnit};
 use super::error::{PlantError, PlantErrorKind};
@@ -21,6 +22,8 @@ pub enum UnitParams {
     Dfig(Box<DfigParams>),
     /// A PV array and its inverter.
     Pv(Box<PvParams>),
+    /// A battery and its inverter.
+    Battery(Box<BatteryParams>),
 }
 
 /// A unit before its network exists: its steady state for a terminal voltage, then its
@@ -28,12 +31,14 @@ pub enum UnitParams {
 enum UnitStart {
     Dfig(DfigStart),
     Pv(PvStart),
+    Battery(BatteryStart),
 }
 
 /// A unit's steady state, for its components' initial values.
 enum UnitSteady {
     Dfig(DfigSteadyState),
     Pv(PvSteadyState),
+    Battery(BatterySteadyState),
 }
 
 impl UnitStart {
@@ -41,6 +46,7 @@ impl UnitStart {
         Ok(match p {
             UnitParams::Dfig(d) => Self::Dfig(DfigStart::new((**d).clone())?),
             UnitParams::Pv(pv) => Self::Pv(PvStart::new((**pv).clone())?),
+            UnitParams::Battery(b) => Self::Battery(BatteryStart::new((**b).clone())?),
         })
     }
 
@@ -48,6 +54,7 @@ impl UnitStart {
         match self {
             Self::Dfig(d) => d.rating_va(),
             Self::Pv(p) => p.rating_va(),
+            Self::Battery(b) => b.rating_va(),
         }
     }
 
@@ -56,6 +63,7 @@ impl UnitStart {
         match self {
             Self::Dfig(_) => "stator",
             Self::Pv(_) => "pv_terminal",
+            Self::Battery(_) => "battery_terminal",
         }
     }
 
@@ -68,6 +76,10 @@ impl UnitStart {
             Self::Pv(p) => {
                 let (s, c) = p.operating_point(v_mag)?;
                 (UnitSteady::Pv(s), c)
+            }
+            Self::Battery(b) => {
+                let (s, c) = b.operating_point(v_mag)?;
+                (UnitSteady::Battery(s), c)
             }
         })
     }
@@ -83,6 +95,7 @@ impl UnitStart {
         Ok(match (self, steady) {
             (Self::Dfig(d), UnitSteady::Dfig(s)) => Box::new(d.add(b, terminal, s, rotation, dt_s)?),
             (Self::Pv(p), UnitSteady::Pv(s)) => Box::new(p.add(b, terminal, s, rotation)?),
+            (Self::Battery(u), UnitSteady::Battery(s)) => Box::new(u.add(b, terminal, s, rotation)?),
             _ => unreachable!("a unit's steady state is its own kind's"),
         })
     }
@@ -134,6 +147,7 @@ impl PlantSpec {
             .map(|u| match u {
                 UnitParams::Dfig(_) => "dfig",
                 UnitParams::Pv(_) => "pv",
+                UnitParams::Battery(_) => "battery",
             })
             .collect()
     }
@@ -145,6 +159,7 @@ impl PlantSpec {
             .flat_map(|u| match u {
                 UnitParams::Dfig(_) => super::dfig::LOOPS.as_slice(),
                 UnitParams::Pv(_) => super::pv::unit::LOOPS.as_slice(),
+                UnitParams::Battery(_) => super::battery::unit::LOOPS.as_slice(),
             })
             .copied()
             .collect()
@@ -174,6 +189,8 @@ pub struct Plant {
     units: Vec<Box<dyn Unit>>,
     loops: Vec<PlantLoop>,
     switches: Switches,
+    /// The utility breaker, whose opening islands the units.
+    utility: Option<String>,
     source: Handle<ThreePhaseSource>,
     ieee34: Option<FeederNetwork>,
     fault_bus_name: Option<String>,
@@ -197,6 +214,7 @@ impl Plant {
         let frequency_hz = match first {
             UnitParams::Dfig(d) => d.frequency_hz,
             UnitParams::Pv(p) => p.frequency_hz,
+            UnitParams::Battery(b) => b.frequency_hz,
         };
         // On a feeder the unit's terminal voltage is the network's: the magnitude whose
         // injection the feeder's power flow answers with the same voltage at the transformer,
@@ -244,6 +262,7 @@ impl Plant {
             units,
             loops,
             switches,
+            utility: grid.utility.map(|_| super::grid::UTILITY_BREAKER.to_string()),
             source: grid.source,
             ieee34: grid.ieee34,
             fault_bus_name,
@@ -318,7 +337,13 @@ impl Plant {
         closed: bool,
         expected: Option<SwitchKind>,
     ) -> Result<SwitchKind, PlantError> {
-        self.switches.operate(&mut self.net, name, closed, expected)
+        let kind = self.switches.operate(&mut self.net, name, closed, expected)?;
+        if self.utility.as_deref() == Some(name) {
+            for u in &mut self.units {
+                u.grid_connected(closed);
+            }
+        }
+        Ok(kind)
     }
 
     /// What a named switch is, if the plant has it.
@@ -409,6 +434,16 @@ impl Plant {
     /// The PV unit's measurements, when the plant has one.
     pub fn pv_measurements(&self) -> Option<PvMeasurements> {
         self.pv().map(|p| p.measurements(&self.net))
+    }
+
+    /// The battery unit, when the plant has one.
+    pub fn battery(&self) -> Option<&BatteryUnit> {
+        self.units.iter().find_map(|u| u.as_any().downcast_ref::<BatteryUnit>())
+    }
+
+    /// The battery unit's measurements, when the plant has one.
+    pub fn battery_measurements(&self) -> Option<BatteryMeasurements> {
+        self.battery().map(|b| b.measurements(&self.net))
     }
 
     /// The IEEE feeder, when it is the grid (bus phasors, taps).

@@ -52,6 +52,9 @@ pub trait Unit: Send {
     fn before_step(&mut self, net: &mut Network);
     /// After a network step: DC links, protection; an error when the unit diverged.
     fn after_step(&mut self, net: &mut Network) -> Result<(), PlantError>;
+    /// The utility breaker closed (`true`) or opened: the intentional-islanding command. A unit
+    /// that forms an island's grid changes its control on it; others ignore it.
+    fn grid_connected(&mut self, _connected: bool) {}
     /// The inputs it takes.
     fn inputs(&self) -> &'static [InputSpec];
     /// An input's value now.

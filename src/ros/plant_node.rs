@@ -4,7 +4,8 @@
 //! `telemetry_rate_hz`; the rest are fixed for the run and say so when set).
 
 use super::msgs::{
-    type_names, BreakerState, BusVoltages, Clock, DfigState, PvState, SetBreakerRequest, SetBreakerResponse,
+    type_names, BatteryState, BreakerState, BusVoltages, Clock, DfigState, PvState, SetBreakerRequest,
+    SetBreakerResponse,
 };
 use super::params::{declare, Apply};
 use super::record::SharedBag;
@@ -243,6 +244,11 @@ impl TelemetrySink for PlantTopics {
     }
     fn pv_state(&mut self, m: &PvState) {
         if let Some(p) = &self.pv_state {
+            let _ = p.publish(m.clone());
+        }
+    }
+    fn battery_state(&mut self, m: &BatteryState) {
+        if let Some(p) = &self.battery_state {
             let _ = p.publish(m.clone());
         }
     }

@@ -5,8 +5,8 @@
 //! /clock), so both paths give the same bag for the same run.
 
 use super::msgs::{
-    type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Header, PvState, StringMsg, Time,
-    VoltageCommand,
+    type_names, BatteryState, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Header, PvState, StringMsg,
+    Time, VoltageCommand,
 };
 use super::telemetry::Telemetry;
 use super::telemetry::TelemetrySink;
@@ -52,9 +52,10 @@ pub enum RunTopic {
     GridBuses,
     PvState,
     Irradiance,
+    BatteryState,
 }
 
-const RUN_TOPIC_COUNT: usize = 12;
+const RUN_TOPIC_COUNT: usize = 13;
 
 /// The topics of a run of a plant with `units` (`dfig`, `pv`) and its loop `loop_name`, each
 /// with its name and type, in the order a bag lists them: the run's, each unit's state, the
@@ -71,6 +72,7 @@ pub fn run_topics(units: &[&str], loop_name: &str) -> Vec<(RunTopic, String, (&'
         match *unit {
             "dfig" => topics.push(t(RunTopic::DfigState, "/dfig/state", type_names::DFIG_STATE)),
             "pv" => topics.push(t(RunTopic::PvState, "/pv/state", type_names::PV_STATE)),
+            "battery" => topics.push(t(RunTopic::BatteryState, "/battery/state", type_names::BATTERY_STATE)),
             _ => {}
         }
     }
@@ -181,6 +183,9 @@ impl TelemetrySink for RunBag {
     fn pv_state(&mut self, m: &PvState) {
         self.write(RunTopic::PvState, log_time_ns(m.header.stamp), m);
     }
+    fn battery_state(&mut self, m: &BatteryState) {
+        self.write(RunTopic::BatteryState, log_time_ns(m.header.stamp), m);
+    }
     fn breakers(&mut self, m: &BreakerState) {
         self.write(RunTopic::Breakers, log_time_ns(m.header.stamp), m);
     }
@@ -224,6 +229,9 @@ impl TelemetrySink for SharedBag {
     }
     fn pv_state(&mut self, m: &PvState) {
         self.with(|b| b.pv_state(m));
+    }
+    fn battery_state(&mut self, m: &BatteryState) {
+        self.with(|b| b.battery_state(m));
     }
     fn breakers(&mut self, m: &BreakerState) {
         self.with(|b| b.breakers(m));

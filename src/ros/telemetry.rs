@@ -4,7 +4,7 @@
 //! One schedule for both outlets - the plant node's DDS publishers and the in-process bag - so
 //! that a run recorded either way holds the same messages.
 
-use super::msgs::{BreakerState, BusVoltages, Clock, DfigState, Header, PvState, Time};
+use super::msgs::{BatteryState, BreakerState, BusVoltages, Clock, DfigState, Header, PvState, Time};
 use crate::sim::Simulation;
 
 /// Where telemetry goes.
@@ -15,6 +15,8 @@ pub trait TelemetrySink {
     fn dfig_state(&mut self, m: &DfigState);
     /// `/pv/state`.
     fn pv_state(&mut self, m: &PvState);
+    /// `/battery/state`.
+    fn battery_state(&mut self, m: &BatteryState);
     /// `/plant/breakers`.
     fn breakers(&mut self, m: &BreakerState);
     /// `/grid/buses`.
@@ -36,6 +38,10 @@ impl TelemetrySink for Both<'_> {
     fn pv_state(&mut self, m: &PvState) {
         self.0.pv_state(m);
         self.1.pv_state(m);
+    }
+    fn battery_state(&mut self, m: &BatteryState) {
+        self.0.battery_state(m);
+        self.1.battery_state(m);
     }
     fn breakers(&mut self, m: &BreakerState) {
         self.0.breakers(m);
@@ -102,6 +108,9 @@ impl Telemetry {
         if let Some(state) = pv_state(sim) {
             sink.pv_state(&state);
         }
+        if let Some(state) = battery_state(sim) {
+            sink.battery_state(&state);
+        }
     }
 }
 
@@ -148,6 +157,20 @@ pub fn pv_state(sim: &Simulation) -> Option<PvState> {
         temperature_c: m.temperature_c,
         array_v: m.dc_link_v,
         array_a: m.array_current_a,
+        p_pu: m.p_pu,
+        q_pu: m.q_pu,
+        voltage_pu: m.terminal_voltage_pu,
+    })
+}
+
+/// `/battery/state` now, when the plant has a battery.
+pub fn battery_state(sim: &Simulation) -> Option<BatteryState> {
+    let m = sim.plant().battery_measurements()?;
+    Some(BatteryState {
+        header: header(sim.time_s()),
+        state_of_charge: m.soc,
+        dc_v: m.dc_v,
+        dc_a: m.dc_a,
         p_pu: m.p_pu,
         q_pu: m.q_pu,
         voltage_pu: m.terminal_voltage_pu,

@@ -2,7 +2,8 @@
 //! can be chosen apart from the others.
 
 use super::msgs::{
-    type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, PvState, StringMsg, VoltageCommand,
+    type_names, BatteryState, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, PvState, StringMsg,
+    VoltageCommand,
 };
 use ros2_client::dds::rustdds::Topic;
 use ros2_client::dds::{Node, Publisher, Subscription};
@@ -86,6 +87,8 @@ pub struct PlantTopics {
     pub dfig_state: Publisher<DfigState>,
     /// `/pv/state`, when the plant has a PV unit.
     pub pv_state: Option<Publisher<PvState>>,
+    /// `/battery/state`, when the plant has a battery.
+    pub battery_state: Option<Publisher<BatteryState>>,
     /// `/plant/breakers` (transient-local).
     pub breakers: Publisher<BreakerState>,
     /// `/grid/buses` (published when the grid is a feeder; always offered, so that every run
@@ -106,6 +109,10 @@ impl PlantTopics {
         let has_pv = units.contains(&"pv");
         let pv_state =
             has_pv.then(|| publisher(node, "/pv", "state", type_names::PV_STATE, telemetry_qos())).transpose()?;
+        let battery_state = units
+            .contains(&"battery")
+            .then(|| publisher(node, "/battery", "state", type_names::BATTERY_STATE, telemetry_qos()))
+            .transpose()?;
         let irradiance = match has_pv {
             true => {
                 let t = topic(node, "/pv", "irradiance", type_names::FLOAT64, &control_qos())?;
@@ -117,6 +124,7 @@ impl PlantTopics {
             clock: publisher(node, "/", "clock", type_names::CLOCK, control_qos())?,
             dfig_state: publisher(node, "/dfig", "state", type_names::DFIG_STATE, telemetry_qos())?,
             pv_state,
+            battery_state,
             irradiance,
             breakers: publisher(node, "/plant", "breakers", type_names::BREAKER_STATE, latched_qos())?,
             grid_buses: publisher(node, "/grid", "buses", type_names::BUS_VOLTAGES, telemetry_qos())?,

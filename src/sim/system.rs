@@ -1,11 +1,13 @@
 //! System files: the `/plant` node's ROS 2 parameters (`params/systems/NAME.yaml`).
 
 use crate::params::{ParamError, ParamErrorKind, ParamMap, ParamReader, ParamValue};
+use crate::plant::battery::cell::{BatteryPack, ShepherdCell};
+use crate::plant::battery::unit::BatteryParams;
 use crate::plant::components::DfigPu;
 use crate::plant::dfig::DfigParams;
 use crate::plant::feeder::emt::TapSettings;
 use crate::plant::feeder_plant::FeederPlantParams;
-use crate::plant::grid::{FeederParams, GridParams, Ieee34Connection, StiffGrid};
+use crate::plant::grid::{FeederParams, GridParams, Ieee34Connection, IslandParams, StiffGrid};
 use crate::plant::inverter::LclParams;
 use crate::plant::pv::array::{PvArray, PvModule};
 use crate::plant::pv::unit::PvParams;
@@ -203,8 +205,9 @@ impl System {
     /// Validate the `plant` node's parameters.
     pub fn from_params(map: &ParamMap) -> Result<Self, ParamError> {
         let r = ParamReader::new(map);
-        let name =
-            r.choice("system", None, &["smib", "windfarm_25kv", "ieee34", "ieee34_dfig", "pv_smib"])?.to_string();
+        let name = r
+            .choice("system", None, &["smib", "windfarm_25kv", "ieee34", "ieee34_dfig", "pv_smib", "battery_island"])?
+            .to_string();
         let step_s = r.f64_in("step_s", Some(50e-6), 1e-6, 1e-3)?;
         let control_period_s = r.f64_in("control_period_s", Some(100e-6), 1e-6, 0.1)?;
         // A board with its own clock may sample off the plant's steps (src/sim/sampling.rs), up to
@@ -234,6 +237,7 @@ impl System {
         let plant = match name.as_str() {
             "ieee34" => PlantParams::Feeder(feeder_params(&r)?),
             "pv_smib" => PlantParams::Units(Box::new(pv_system(&r)?)),
+            "battery_island" => PlantParams::Units(Box::new(battery_system(&r)?)),
             _ => PlantParams::Units(Box::new(dfig_system(&r, &name)?)),
         };
         let params = r.with_defaults();
@@ -397,6 +401,59 @@ fn pv_params(r: &ParamReader<'_>) -> Result<PvParams, ParamError> {
         irradiance_w_m2: f("pv.irradiance_w_m2", d.irradiance_w_m2, 0.0, 1500.0)?,
         temperature_c: f("pv.temperature_c", d.temperature_c, -40.0, 100.0)?,
     })
+}
+
+/// The plant of system `battery_island`: the battery through its transformer to a point of
+/// common coupling with a load, a load step behind an open breaker, and the utility breaker.
+fn battery_system(r: &ParamReader<'_>) -> Result<PlantSpec, ParamError> {
+    let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(key, Some(default), min, max);
+    let island = IslandParams {
+        load_p_w: f("island.load_p_w", 0.5e6, 0.0, 1e9)?,
+        load_q_var: f("island.load_q_var", 0.2e6, -1e9, 1e9)?,
+        step_load_p_w: f("island.step_load_p_w", 0.2e6, 0.0, 1e9)?,
+        step_load_q_var: f("island.step_load_q_var", 0.1e6, -1e9, 1e9)?,
+    };
+    let grid = GridParams::Island(stiff_grid(r)?, island);
+    let fault_r_ohm = f("fault_r_ohm", 1e-3, 1e-6, 1e6)?;
+    let d = BatteryParams::default();
+    let rating_va = f("battery.rating_va", d.rating_va, 1e3, 1e9)?;
+    let transformer_base = rating_va / f("battery.transformer.rating_va", rating_va, 1e3, 1e9)?;
+    let cell = d.pack.cell;
+    let pack = BatteryPack {
+        cell: ShepherdCell {
+            e0_v: f("battery.cell.e0_v", cell.e0_v, 0.1, 10.0)?,
+            r_ohm: f("battery.cell.r_ohm", cell.r_ohm, 0.0, 10.0)?,
+            k_v_per_ah: f("battery.cell.k_v_per_ah", cell.k_v_per_ah, 0.0, 10.0)?,
+            a_v: f("battery.cell.a_v", cell.a_v, 0.0, 10.0)?,
+            b_per_ah: f("battery.cell.b_per_ah", cell.b_per_ah, 0.0, 1e4)?,
+            q_ah: f("battery.cell.q_ah", cell.q_ah, 1e-3, 1e5)?,
+            nominal_v: f("battery.cell.nominal_v", cell.nominal_v, 0.1, 10.0)?,
+            response_s: f("battery.cell.response_s", cell.response_s, 1e-3, 1e4)?,
+        },
+        series: r.usize_in("battery.series", d.pack.series as usize, 1, 100_000)? as u32,
+        parallel: r.usize_in("battery.parallel", d.pack.parallel as usize, 1, 10_000_000)? as u32,
+        soc_min: f("battery.soc_min", d.pack.soc_min, 0.0, 1.0)?,
+        soc_max: f("battery.soc_max", d.pack.soc_max, 0.0, 1.0)?,
+        max_discharge_c: f("battery.max_discharge_c", d.pack.max_discharge_c, 1e-3, 100.0)?,
+        max_charge_c: f("battery.max_charge_c", d.pack.max_charge_c, 1e-3, 100.0)?,
+    };
+    let battery = BatteryParams {
+        pack,
+        soc: f("battery.soc", d.soc, 0.0, 1.0)?,
+        rating_va,
+        v_rms_ll_v: f("battery.v_rms_ll_v", d.v_rms_ll_v, 1.0, 1e6)?,
+        frequency_hz: f("frequency_hz", d.frequency_hz, 1.0, 1000.0)?,
+        transformer_x_pu: f("battery.transformer.x_pu", d.transformer_x_pu, 1e-4, 1.0)? * transformer_base,
+        transformer_r_pu: f("battery.transformer.r_pu", d.transformer_r_pu, 0.0, 1.0)? * transformer_base,
+        filter: lcl_params(r, "battery")?,
+        current_limit_pu: f("battery.current_limit_pu", d.current_limit_pu, 0.1, 2.0)?,
+        p_ref_pu: f("battery.p_ref_pu", d.p_ref_pu, -1.0, 1.0)?,
+        q_ref_pu: f("battery.q_ref_pu", d.q_ref_pu, -1.0, 1.0)?,
+        droop_f_pu: f("battery.droop.f_pu_per_pu", d.droop_f_pu, 0.0, 0.2)?,
+        droop_v_pu: f("battery.droop.v_pu_per_pu", d.droop_v_pu, 0.0, 0.5)?,
+        power_filter_s: f("battery.droop.power_filter_s", d.power_filter_s, 1e-4, 10.0)?,
+    };
+    Ok(PlantSpec { grid, fault_r_ohm, units: vec![UnitParams::Battery(Box::new(battery))] })
 }
 
 /// An inverter's LCL filter and current loop (`UNIT.filter.*`, `UNIT.max_modulation`,

@@ -1,3 +1,4 @@
-//! The battery unit's models: the pack ([`cell`]).
+//! The battery unit ([`unit`]) and its pack's model ([`cell`]).
 
 pub mod cell;
+pub mod unit;
