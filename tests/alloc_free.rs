@@ -1,20 +1,29 @@
 //! The hot paths allocate nothing: a counting global allocator over many evaluations of every
 //! thesis controller (all type-reduction methods and algorithms among them) and many steps of
-//! the plants of units (the DFIG's, the PV's, the battery's). One test at a time: the counter is
-//! global.
+//! the plants of units (the DFIG's, the PV's, the battery's), each test counting its own
+//! thread's allocations.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use t2grid::control::{Controller, Dq, DqController};
 use t2grid::fuzzy::Algorithm;
 use t2grid::params::{ParamFile, ParamValue};
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    /// This thread's allocations: the test harness's own threads allocate when another test
+    /// ends, and those are not the hot path's.
+    static THIS_THREAD: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Allocations made on this thread so far.
+fn allocations() -> usize {
+    THIS_THREAD.with(|c| c.get())
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        let _ = THIS_THREAD.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -24,7 +33,6 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn controller(file: &str, algorithm: Option<Algorithm>) -> DqController {
     let (_, map) = ParamFile::load(format!("params/controllers/{file}").as_ref()).unwrap().only_node().unwrap();
@@ -37,7 +45,6 @@ fn controller(file: &str, algorithm: Option<Algorithm>) -> DqController {
 
 #[test]
 fn controller_steps_and_fuzzy_evaluation_allocate_nothing() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let mut controllers = vec![controller("ch3_rt_pi.yaml", None)];
     for file in ["ch3_rt_it2flc.yaml", "ch3_matlab_it2flc.yaml", "ch4_it2flc.yaml", "ch3_rt_t1flc.yaml"] {
         for alg in Algorithm::ALL {
@@ -45,20 +52,19 @@ fn controller_steps_and_fuzzy_evaluation_allocate_nothing() {
         }
     }
     for c in &mut controllers {
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         for k in 0..2000 {
             let e = 0.8 * (k as f64 * 0.01).sin();
             let u = c.step(Dq { d: e, q: -0.5 * e }, 100e-6).unwrap();
             std::hint::black_box(u);
         }
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        let after = allocations();
         assert_eq!(after - before, 0, "{:?} allocated {} times in 2000 steps", c.kind(), after - before);
     }
 }
 
 #[test]
 fn plant_steps_with_their_loops_allocate_nothing() {
-    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     for (system, file) in
         [("smib", "ch3_rt_it2flc.yaml"), ("pv_smib", "ch5_pv_it2flc.yaml"), ("battery_island", "battery_pi.yaml")]
     {
@@ -78,11 +84,11 @@ fn plant_steps_with_their_loops_allocate_nothing() {
         for k in 0..100 {
             step(&mut plant, k);
         }
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         for k in 0..4000 {
             step(&mut plant, k);
         }
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        let after = allocations();
         assert_eq!(after - before, 0, "{system}: {} allocations in 4000 steps", after - before);
     }
 }
