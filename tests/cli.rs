@@ -144,7 +144,8 @@ fn unknown_scenarios_and_bad_scenario_files_are_named() {
     let e = stderr(&o);
     assert!(
         e.contains("ch9_nothing")
-            && e.contains("known scenarios: ch3_load_loss, ch3_remote_sag, ch3_slg_fault, ch3_three_phase_fault"),
+            && e.contains("known scenarios: battery_island_islanding")
+            && e.contains("ch3_load_loss, ch3_remote_sag, ch3_slg_fault, ch3_three_phase_fault"),
         "{e}"
     );
     let dir = tempfile::tempdir().unwrap();
