@@ -201,14 +201,8 @@ pub fn add_grid(
     let Connection { bases, z_transformer: z_t, i_out: i_gen, v_hv: v_b, .. } = *c;
     let w = bases.w;
     let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
-    let series = |b: &mut NetworkBuilder, name: &str, from: [NodeId; 3], to: [NodeId; 3], z: Cplx, i: Cplx| {
-        let (i0, u0) = (to_abc(i, bases.i), to_abc(z * i, bases.v));
-        for k in 0..3 {
-            let rl = SeriesRl::new(format!("{name}.{k}"), from[k], to[k], z.re * bases.z, z.im * bases.z / w)?;
-            b.add(rl.with_initial(i0[k], u0[k]));
-        }
-        Ok::<(), PlantError>(())
-    };
+    let series =
+        |b: &mut NetworkBuilder, name: &str, from, to, z, i| add_series(b, (bases, rotation), name, (from, to), z, i);
     let stiff = match (grid, feeder_start) {
         (GridParams::Ieee34(ieee), Some((circuit, pf))) => {
             let feeder = FeederNetwork::add(b, circuit, &pf, dt_s, ieee.feeder.taps)?;
@@ -297,6 +291,25 @@ pub fn add_grid(
     Ok(GridSide { source, ieee34: None, fault_bus: terminal, breakers, utility: None })
 }
 
+/// Three series R-L branches `NAME.0` .. `NAME.2` from `from` to `to` of impedance `z` [pu]
+/// carrying `i` [pu] in the steady state, `rotation` turning the unit's frame to the network's.
+fn add_series(
+    b: &mut NetworkBuilder,
+    (bases, rotation): (Bases, Cplx),
+    name: &str,
+    (from, to): ([NodeId; 3], [NodeId; 3]),
+    z: Cplx,
+    i: Cplx,
+) -> Result<(), PlantError> {
+    let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
+    let (i0, u0) = (to_abc(i, bases.i), to_abc(z * i, bases.v));
+    for k in 0..3 {
+        let rl = SeriesRl::new(format!("{name}.{k}"), from[k], to[k], z.re * bases.z, z.im * bases.z / bases.w)?;
+        b.add(rl.with_initial(i0[k], u0[k]));
+    }
+    Ok(())
+}
+
 /// A stiff grid behind `z_grid_pu` delivering `i_out` into `grid_bus` at voltage `v_grid`, in the
 /// steady state (the Thevenin EMF found from them).
 fn add_stiff_source(
@@ -338,16 +351,8 @@ fn add_island(
     rotation: Cplx,
 ) -> Result<GridSide, PlantError> {
     let Connection { bases, z_transformer: z_t, i_out: i_gen, v_hv: v_pcc, .. } = *c;
-    let w = bases.w;
-    let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
-    let series = |b: &mut NetworkBuilder, name: &str, from: [NodeId; 3], to: [NodeId; 3], z: Cplx, i: Cplx| {
-        let (i0, u0) = (to_abc(i, bases.i), to_abc(z * i, bases.v));
-        for k in 0..3 {
-            let rl = SeriesRl::new(format!("{name}.{k}"), from[k], to[k], z.re * bases.z, z.im * bases.z / w)?;
-            b.add(rl.with_initial(i0[k], u0[k]));
-        }
-        Ok::<(), PlantError>(())
-    };
+    let series =
+        |b: &mut NetworkBuilder, name: &str, from, to, z, i| add_series(b, (bases, rotation), name, (from, to), z, i);
     let pcc = b.bus3("pcc");
     series(b, "transformer", terminal, pcc, z_t, i_gen)?;
     let mut breakers = Vec::new();

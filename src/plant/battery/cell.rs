@@ -76,6 +76,18 @@ pub struct BatteryPack {
 }
 
 impl BatteryPack {
+    /// The chapter-5 pack: 1 MWh of [`ShepherdCell::LIFEPO4_2_3AH`], 240 in series (792 V
+    /// nominal) and 549 strings, SOC 0.1-0.95, 1 C either way.
+    pub const ONE_MWH: Self = Self {
+        cell: ShepherdCell::LIFEPO4_2_3AH,
+        series: 240,
+        parallel: 549,
+        soc_min: 0.1,
+        soc_max: 0.95,
+        max_discharge_c: 1.0,
+        max_charge_c: 1.0,
+    };
+
     /// Check every parameter.
     pub fn validate(&self) -> Result<(), PlantError> {
         let c = |ok, name, v, expected| check(ok, "battery", name, v, expected);
@@ -187,16 +199,7 @@ impl Battery {
 mod tests {
     use super::*;
 
-    /// 1 MWh: 240 cells in series (792 V nominal), 549 strings.
-    const PACK: BatteryPack = BatteryPack {
-        cell: ShepherdCell::LIFEPO4_2_3AH,
-        series: 240,
-        parallel: 549,
-        soc_min: 0.1,
-        soc_max: 0.95,
-        max_discharge_c: 1.0,
-        max_charge_c: 1.0,
-    };
+    const PACK: BatteryPack = BatteryPack::ONE_MWH;
 
     #[test]
     fn the_pack_holds_one_megawatt_hour() {

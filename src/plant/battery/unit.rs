@@ -64,15 +64,7 @@ pub struct BatteryParams {
 impl Default for BatteryParams {
     fn default() -> Self {
         Self {
-            pack: BatteryPack {
-                cell: super::cell::ShepherdCell::LIFEPO4_2_3AH,
-                series: 240,
-                parallel: 549,
-                soc_min: 0.1,
-                soc_max: 0.95,
-                max_discharge_c: 1.0,
-                max_charge_c: 1.0,
-            },
+            pack: BatteryPack::ONE_MWH,
             soc: 0.6,
             rating_va: 1.0e6,
             v_rms_ll_v: 480.0,
