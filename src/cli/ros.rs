@@ -91,6 +91,9 @@ pub struct RecordNodeArgs {
     /// Bag directory (default bags/run-ros-TIME); an existing one is refused.
     #[arg(long)]
     bag: Option<PathBuf>,
+    /// The run's scenario, for its plant's topics (default: a DFIG run's).
+    #[arg(long)]
+    scenario: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -314,7 +317,9 @@ pub fn run_run(mut a: RunArgs) -> Result<()> {
     let units = system.unit_names();
     let shared = bag.as_deref().map(|dir| RunBag::create(dir, &units, spec.name)).transpose()?.map(SharedBag::new);
     let recorder = bag.clone().zip(shared.clone()).map(|(dir, shared)| {
-        std::thread::spawn(move || recorder_node(|ctx| RecorderNode::in_process(ctx, shared), &dir, &stop_r))
+        std::thread::spawn(move || {
+            recorder_node(|ctx| RecorderNode::in_process(ctx, shared, &units, spec.name), &dir, &stop_r)
+        })
     });
     a.plant.wait_for_recorder |= recorder.is_some();
     let stop_s = stop.clone();
@@ -377,7 +382,14 @@ fn run_one_node(c: NodeCommand) -> Result<()> {
         NodeCommand::Record(a) => {
             let dir = a.bag.unwrap_or_else(|| default_bag_dir("run", "ros"));
             eprintln!("/recorder recording into {} on domain {}", dir.display(), t2grid::ros::domain_id_from_env());
-            recorder_node(|ctx| RecorderNode::new(ctx, &dir), &dir, super::stop_flag()?)
+            let (units, control_loop) = match &a.scenario {
+                Some(s) => {
+                    let (_, system) = load(s)?;
+                    (system.unit_names(), system.single_loop()?.name)
+                }
+                None => (vec!["dfig"], "dfig/rsc"),
+            };
+            recorder_node(|ctx| RecorderNode::new(ctx, &dir, &units, control_loop), &dir, super::stop_flag()?)
         }
         NodeCommand::Scenario(a) => {
             let (scenario, path) = Scenario::load(&a.scenario, t2grid::share::root()?)?;

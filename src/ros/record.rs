@@ -22,20 +22,6 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
-/// Every topic of a DFIG run, `(name, (package, type))`, in the order of [`run_topics`].
-pub const TOPICS: [(&str, (&str, &str)); 10] = [
-    ("/scenario/timeline", type_names::STRING),
-    ("/clock", type_names::CLOCK),
-    ("/plant/breakers", type_names::BREAKER_STATE),
-    ("/dfig/state", type_names::DFIG_STATE),
-    ("/dfig/rsc/error", type_names::ERROR_SIGNALS),
-    ("/dfig/rsc/command", type_names::VOLTAGE_COMMAND),
-    ("/dfig/rsc/loop_delay", type_names::FLOAT64),
-    ("/dfig/wind_speed", type_names::FLOAT64),
-    ("/parameter_events", ("rcl_interfaces", "ParameterEvent")),
-    ("/grid/buses", type_names::BUS_VOLTAGES),
-];
-
 /// A topic a run may record.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[allow(missing_docs)]

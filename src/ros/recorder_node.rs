@@ -1,5 +1,6 @@
-//! The `/recorder` node: subscribes to every run topic ([`super::record::TOPICS`]) and writes
-//! what arrives into a [`RunBag`]. It first waits until it has matched the publishers of the
+//! The `/recorder` node: subscribes to every topic of the run's plant
+//! ([`super::record::run_topics`]; a DFIG run's unless told the plant) and writes what arrives
+//! into a [`RunBag`]. It first waits until it has matched the publishers of the
 //! run (plant, controller, scenario), then announces itself on `/recorder/ready`
 //! (transient-local); a plant started with `recorder.wait` holds its first sample until then, so
 //! the bag holds the whole run from the handshake on. In `t2grid run` the plant is in the same
@@ -7,9 +8,10 @@
 //! recorder then takes only the timeline, the wind-speed topic and the parameter events from DDS.
 
 use super::msgs::{
-    type_names, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, StringMsg, VoltageCommand,
+    type_names, BatteryState, BreakerState, BusVoltages, Clock, DfigState, ErrorSignals, Float64, PvState, StringMsg,
+    VoltageCommand,
 };
-use super::record::{first_of_seq, log_time_ns, RunBag, RunTopic, SharedBag, TOPICS};
+use super::record::{first_of_seq, log_time_ns, run_topics, RunBag, RunTopic, SharedBag};
 use super::scenario_node::PLANT_SILENCE;
 use super::topics::{latched_qos, telemetry_qos, topic, wait_for_latched_string};
 use super::{spin, RosError};
@@ -30,7 +32,8 @@ pub const READY: (&str, &str) = ("/recorder", "ready");
 pub struct RecorderNode {
     bag: SharedBag,
     timeline: Subscription<StringMsg>,
-    wind: Subscription<Float64>,
+    /// The units' inputs (`/dfig/wind_speed`, `/pv/irradiance`) the plant has.
+    inputs: Vec<(RunTopic, Subscription<Float64>)>,
     parameter_events: Subscription<ParameterEvent>,
     /// The plant's and controller's topics over DDS; `None` when they are delivered in process.
     run: Option<RunSubscriptions>,
@@ -44,7 +47,9 @@ pub struct RecorderNode {
 struct RunSubscriptions {
     clock: Subscription<Clock>,
     breakers: Subscription<BreakerState>,
-    state: Subscription<DfigState>,
+    dfig_state: Option<Subscription<DfigState>>,
+    pv_state: Option<Subscription<PvState>>,
+    battery_state: Option<Subscription<BatteryState>>,
     error: Subscription<ErrorSignals>,
     command: Subscription<VoltageCommand>,
     loop_delay: Subscription<Float64>,
@@ -52,14 +57,31 @@ struct RunSubscriptions {
     last_seq: [Option<u64>; 2],
 }
 
-fn subscribe<M: DeserializeOwned + 'static>(node: &mut Node, t: RunTopic) -> Result<Subscription<M>, String> {
-    let (name, ty) = TOPICS[t as usize];
-    let (ns, base) = name.rsplit_once('/').map(|(a, b)| (if a.is_empty() { "/" } else { a }, b)).unwrap_or(("/", name));
+/// A run's topics, `(topic, name, type)`.
+type Topics = [(RunTopic, String, (&'static str, &'static str))];
+
+fn subscribe<M: DeserializeOwned + 'static>(
+    node: &mut Node,
+    topics: &Topics,
+    t: RunTopic,
+) -> Result<Option<Subscription<M>>, String> {
+    let Some((_, name, ty)) = topics.iter().find(|(topic, _, _)| *topic == t) else { return Ok(None) };
+    let (ns, base) =
+        name.rsplit_once('/').map(|(a, b)| (if a.is_empty() { "/" } else { a }, b)).unwrap_or(("/", name.as_str()));
     // Deep reader queues: the recorder must not lose a 10 kHz loop while it writes.
     let latched = matches!(t, RunTopic::Timeline | RunTopic::Breakers);
     let qos = if latched { latched_qos() } else { telemetry_qos().history(History::KeepLast { depth: 10_000 }) };
-    let tp = topic(node, ns, base, ty, &qos)?;
-    node.create_subscription(&tp, Some(qos)).map_err(|e| format!("subscribing to {name}: {e:?}"))
+    let tp = topic(node, ns, base, *ty, &qos)?;
+    node.create_subscription(&tp, Some(qos)).map(Some).map_err(|e| format!("subscribing to {name}: {e:?}"))
+}
+
+/// [`subscribe`] to a topic every run has.
+fn subscribe_always<M: DeserializeOwned + 'static>(
+    node: &mut Node,
+    topics: &Topics,
+    t: RunTopic,
+) -> Result<Subscription<M>, String> {
+    subscribe(node, topics, t)?.ok_or_else(|| format!("{t:?} is not a topic of this run"))
 }
 
 fn take<M>(sub: &Subscription<M>, mut f: impl FnMut(M)) -> usize
@@ -75,15 +97,17 @@ where
 }
 
 impl RunSubscriptions {
-    fn new(n: &mut Node) -> Result<Self, String> {
+    fn new(n: &mut Node, topics: &Topics) -> Result<Self, String> {
         Ok(Self {
-            clock: subscribe(n, RunTopic::Clock)?,
-            breakers: subscribe(n, RunTopic::Breakers)?,
-            state: subscribe(n, RunTopic::DfigState)?,
-            error: subscribe(n, RunTopic::Error)?,
-            command: subscribe(n, RunTopic::Command)?,
-            loop_delay: subscribe(n, RunTopic::LoopDelay)?,
-            grid_buses: subscribe(n, RunTopic::GridBuses)?,
+            clock: subscribe_always(n, topics, RunTopic::Clock)?,
+            breakers: subscribe_always(n, topics, RunTopic::Breakers)?,
+            dfig_state: subscribe(n, topics, RunTopic::DfigState)?,
+            pv_state: subscribe(n, topics, RunTopic::PvState)?,
+            battery_state: subscribe(n, topics, RunTopic::BatteryState)?,
+            error: subscribe_always(n, topics, RunTopic::Error)?,
+            command: subscribe_always(n, topics, RunTopic::Command)?,
+            loop_delay: subscribe_always(n, topics, RunTopic::LoopDelay)?,
+            grid_buses: subscribe_always(n, topics, RunTopic::GridBuses)?,
             last_seq: [None; 2],
         })
     }
@@ -92,7 +116,15 @@ impl RunSubscriptions {
     fn poll(&mut self, bag: &mut RunBag) -> usize {
         let mut n = take(&self.clock, |m| bag.write(RunTopic::Clock, log_time_ns(m.clock), &m));
         n += take(&self.breakers, |m| bag.write(RunTopic::Breakers, log_time_ns(m.header.stamp), &m));
-        n += take(&self.state, |m| bag.write(RunTopic::DfigState, log_time_ns(m.header.stamp), &m));
+        if let Some(s) = &self.dfig_state {
+            n += take(s, |m| bag.write(RunTopic::DfigState, log_time_ns(m.header.stamp), &m));
+        }
+        if let Some(s) = &self.pv_state {
+            n += take(s, |m| bag.write(RunTopic::PvState, log_time_ns(m.header.stamp), &m));
+        }
+        if let Some(s) = &self.battery_state {
+            n += take(s, |m| bag.write(RunTopic::BatteryState, log_time_ns(m.header.stamp), &m));
+        }
         let [last_e, last_c] = &mut self.last_seq;
         n += take(&self.error, |m| {
             if first_of_seq(last_e, m.seq) {
@@ -111,31 +143,37 @@ impl RunSubscriptions {
 }
 
 impl RecorderNode {
-    /// `/recorder` on `ctx`, writing every run topic that arrives over DDS into the new bag
-    /// directory `dir`.
-    pub fn new(ctx: &Context, dir: &Path) -> Result<Self, RosError> {
-        let bag = RunBag::create(dir, &["dfig"], "dfig/rsc")
+    /// `/recorder` on `ctx`, writing every topic of a run of `units` and loop `loop_name` that
+    /// arrives over DDS into the new bag directory `dir`.
+    pub fn new(ctx: &Context, dir: &Path, units: &[&str], loop_name: &str) -> Result<Self, RosError> {
+        let bag = RunBag::create(dir, units, loop_name)
             .map_err(|e| RosError { domain_id: ctx.domain_id(), message: e.to_string() })?;
-        Self::build(ctx, SharedBag::new(bag), false)
+        Self::build(ctx, SharedBag::new(bag), false, &run_topics(units, loop_name))
     }
 
-    /// `/recorder` on `ctx` for a plant in this process, which writes its own and the
-    /// controller's messages into `bag` itself: over DDS it records the timeline, the wind-speed
-    /// topic and the parameter events.
-    pub fn in_process(ctx: &Context, bag: SharedBag) -> Result<Self, RosError> {
-        Self::build(ctx, bag, true)
+    /// `/recorder` on `ctx` for a plant of `units` and loop `loop_name` in this process, which
+    /// writes its own and the controller's messages into `bag` itself: over DDS it records the
+    /// timeline, the units' input topics and the parameter events.
+    pub fn in_process(ctx: &Context, bag: SharedBag, units: &[&str], loop_name: &str) -> Result<Self, RosError> {
+        Self::build(ctx, bag, true, &run_topics(units, loop_name))
     }
 
-    fn build(ctx: &Context, bag: SharedBag, plant_in_process: bool) -> Result<Self, RosError> {
+    fn build(ctx: &Context, bag: SharedBag, plant_in_process: bool, topics: &Topics) -> Result<Self, RosError> {
         let err = |message: String| RosError { domain_id: ctx.domain_id(), message };
         let name = super::naming::node_name("recorder").map_err(err)?;
         let mut node = ctx.new_node(name, Default::default()).map_err(|e| err(format!("creating /recorder: {e:?}")))?;
         let n = &mut node;
+        let mut inputs = Vec::new();
+        for t in [RunTopic::WindSpeed, RunTopic::Irradiance] {
+            if let Some(s) = subscribe(n, topics, t).map_err(err)? {
+                inputs.push((t, s));
+            }
+        }
         let mut r = Self {
-            timeline: subscribe(n, RunTopic::Timeline).map_err(err)?,
-            wind: subscribe(n, RunTopic::WindSpeed).map_err(err)?,
-            parameter_events: subscribe(n, RunTopic::ParameterEvents).map_err(err)?,
-            run: if plant_in_process { None } else { Some(RunSubscriptions::new(n).map_err(err)?) },
+            timeline: subscribe_always(n, topics, RunTopic::Timeline).map_err(err)?,
+            inputs,
+            parameter_events: subscribe_always(n, topics, RunTopic::ParameterEvents).map_err(err)?,
+            run: if plant_in_process { None } else { Some(RunSubscriptions::new(n, topics).map_err(err)?) },
             ready: {
                 let t = topic(n, READY.0, READY.1, type_names::STRING, &latched_qos()).map_err(err)?;
                 n.create_publisher(&t, None).map_err(|e| err(format!("/recorder/ready: {e:?}")))?
@@ -154,14 +192,19 @@ impl RecorderNode {
         let start = Instant::now();
         loop {
             let node = &self.node;
-            let mut counts = vec![("/scenario/timeline", self.timeline.get_publisher_count(node))];
+            let mut counts = vec![("the timeline", self.timeline.get_publisher_count(node))];
             if let Some(run) = &self.run {
                 counts.extend([
                     ("/clock", run.clock.get_publisher_count(node)),
-                    ("/dfig/state", run.state.get_publisher_count(node)),
-                    ("/dfig/rsc/error", run.error.get_publisher_count(node)),
-                    ("/dfig/rsc/command", run.command.get_publisher_count(node)),
+                    ("the loop's errors", run.error.get_publisher_count(node)),
+                    ("the loop's commands", run.command.get_publisher_count(node)),
                 ]);
+                let states = [
+                    run.dfig_state.as_ref().map(|s| ("/dfig/state", s.get_publisher_count(node))),
+                    run.pv_state.as_ref().map(|s| ("/pv/state", s.get_publisher_count(node))),
+                    run.battery_state.as_ref().map(|s| ("/battery/state", s.get_publisher_count(node))),
+                ];
+                counts.extend(states.into_iter().flatten());
             }
             if counts.iter().all(|(_, n)| *n > 0) {
                 break;
@@ -185,8 +228,8 @@ impl RecorderNode {
 
     /// Take and write everything that has arrived; the number of messages.
     pub fn poll(&mut self) -> usize {
-        let (timeline, wind, events, run, end_s) =
-            (&self.timeline, &self.wind, &self.parameter_events, &mut self.run, &mut self.end_s);
+        let (timeline, inputs, events, run, end_s) =
+            (&self.timeline, &self.inputs, &self.parameter_events, &mut self.run, &mut self.end_s);
         self.bag
             .with(|bag| {
                 let mut n = take(timeline, |m| {
@@ -195,7 +238,9 @@ impl RecorderNode {
                     bag.write(RunTopic::Timeline, 0, &m)
                 });
                 n += run.as_mut().map_or(0, |r| r.poll(bag));
-                n += take(wind, |m| bag.write_now(RunTopic::WindSpeed, &m));
+                for (t, s) in inputs {
+                    n += take(s, |m| bag.write_now(*t, &m));
+                }
                 n + take(events, |m| bag.write_now(RunTopic::ParameterEvents, &m))
             })
             .unwrap_or(0)

@@ -285,3 +285,24 @@ def test_a_damaged_chunk_is_refused_like_the_mcap_reader_and_recover_keeps_the_r
     assert f"rebuilt with {kept} messages" in out, out
     original = mcap_of(bag).with_name(mcap_of(bag).name + ".orig")
     assert original.read_bytes() == bytes(data), "the original is kept"
+
+
+def test_the_recorder_node_records_a_pv_run_on_its_own_topics(t2grid, tmp_path):
+    """A PV run (`pv_smib`) over DDS in three processes: `t2grid node record --scenario` takes the
+    plant's own topics (/pv/state, /pv/inverter/*, /pv/irradiance) and its bag equals `t2grid
+    sim`'s message for message."""
+    scenario = "pv_smib_three_phase_fault"
+    sim_bag = tmp_path / "sim"
+    t2grid_run("sim", scenario, "--controller", "it2", "--bag", sim_bag, "--out", tmp_path / "sim-out")
+    bag = tmp_path / "dds"
+    recorder = t2grid("node", "record", "--scenario", scenario, "--bag", bag, log=tmp_path / "record.log")
+    run = t2grid("run", scenario, "--controller", "it2", "--no-bag", "--wait-for-recorder",
+                 "--out", tmp_path / "out", log=tmp_path / "run.log")
+    assert run.wait(timeout=120) == 0, (tmp_path / "run.log").read_text()
+    assert recorder.wait(timeout=60) == 0, (tmp_path / "record.log").read_text()
+    ours, theirs = raw_messages(bag), raw_messages(sim_bag)
+    assert {t for t, _, _ in ours} >= {"/pv/state", "/pv/inverter/error", "/pv/inverter/command"}
+    assert len(ours) == len(theirs) and ours == theirs, "the /recorder's DDS bag of a PV run differs from sim's"
+    with AnyReader([bag], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        topics = {c.topic for c in reader.connections}
+        assert "/dfig/state" not in topics and "/pv/irradiance" in topics, topics
