@@ -24,6 +24,15 @@ pub enum Kind {
 }
 
 impl Kind {
+    /// The kind of a name `pi`, `t1`, `it2` (the names a scenario's `ControllerFiles::kinds` gives).
+    pub(super) fn from_name(name: &str) -> Self {
+        match name {
+            "pi" => Self::Pi,
+            "t1" => Self::T1,
+            _ => Self::It2,
+        }
+    }
+
     pub(super) fn name(self) -> &'static str {
         match self {
             Self::Pi => "pi",
@@ -69,8 +78,12 @@ impl ControllerChoice {
     /// carry another controller's label).
     pub(super) fn resolve(&self, scenario: &Scenario) -> Result<(Kind, PathBuf)> {
         let Some(file) = &self.controller_file else {
-            let kind = self.controller.unwrap_or(Kind::It2);
-            return Ok((kind, controller_file(scenario, kind)));
+            // Without --controller: the type-2 controller, or the scenario's only kind.
+            let kinds = scenario.controllers.kinds();
+            let default =
+                if kinds.contains(&"it2") || kinds.is_empty() { Kind::It2 } else { Kind::from_name(kinds[0]) };
+            let kind = self.controller.unwrap_or(default);
+            return Ok((kind, controller_file(scenario, kind)?));
         };
         let (_, map) = ParamFile::load(file)?.only_node()?;
         let of_file = match map.get("controller_type") {
@@ -105,8 +118,17 @@ pub struct CompareArgs {
     jobs: super::JobsArg,
 }
 
-fn controller_file(scenario: &Scenario, kind: Kind) -> PathBuf {
-    scenario.controllers.file(kind.name()).unwrap_or_default()
+/// The scenario's file of controller `kind`; an error naming the kinds it has when it has none.
+fn controller_file(scenario: &Scenario, kind: Kind) -> Result<PathBuf> {
+    scenario.controllers.file(kind.name()).with_context(|| {
+        format!(
+            "--controller {}: scenario {} has no {} controller file (it names: {}); give --controller-file FILE",
+            kind.name(),
+            scenario.name,
+            kind.name(),
+            scenario.controllers.kinds().join(", ")
+        )
+    })
 }
 
 /// Where a run's bag goes, and whether there is one.
@@ -440,18 +462,52 @@ struct Comparison {
     runs: Vec<(Kind, PathBuf, Option<PathBuf>)>,
 }
 
+/// The panels of a PV's or battery's comparison: every one of its trace columns that a
+/// comparison plots, by name, as the runs have it.
+fn unit_panels<'a>(runs: &'a [(Kind, PathBuf, Option<PathBuf>)], traces: &'a [Trace]) -> Vec<Panel<'a>> {
+    const COLUMNS: [(&str, &str, &str); 7] = [
+        ("terminal_voltage_pu", "terminal voltage", "pu"),
+        ("p_pu", "active power to the grid", "pu"),
+        ("q_pu", "reactive power to the grid", "pu"),
+        ("dc_link_v", "DC link voltage", "V"),
+        ("frequency_hz", "frequency", "Hz"),
+        ("soc", "state of charge", "-"),
+        ("current_d_pu", "active current", "pu"),
+    ];
+    COLUMNS
+        .iter()
+        .filter(|(c, _, _)| traces.iter().all(|t| t.column_index(c).is_some()))
+        .map(|&(c, title, y_label)| {
+            let series = runs
+                .iter()
+                .zip(traces)
+                .map(|((k, _, _), t)| {
+                    let pts = t.column("t_s").into_iter().flatten().zip(t.column(c).into_iter().flatten()).collect();
+                    (k.name(), pts)
+                })
+                .collect();
+            Panel { title, y_label, series }
+        })
+        .collect()
+}
+
 impl Comparison {
     /// Read the scenario and its system, choose the bags' directories: nothing runs yet.
     fn plan(scenario_name: &str, out: PathBuf, bags_on: bool) -> Result<Self> {
         let (scenario, system) = load(scenario_name)?;
         let text = scenario_text(scenario_name)?;
         super::make_out_dir(&out)?;
-        let runs = [Kind::Pi, Kind::T1, Kind::It2]
-            .map(|kind| {
+        // The kinds the scenario has a file of: PI against type-2, and type-1 where it has one.
+        let runs = scenario
+            .controllers
+            .kinds()
+            .into_iter()
+            .map(|name| {
+                let kind = Kind::from_name(name);
                 let bag = bags_on.then(|| default_bag_dir(&scenario.name, kind.name()));
-                (kind, controller_file(&scenario, kind), bag)
+                Ok((kind, controller_file(&scenario, kind)?, bag))
             })
-            .into();
+            .collect::<Result<_>>()?;
         Ok(Self { scenario, system, text, out, runs })
     }
 }
@@ -512,7 +568,7 @@ impl Comparison {
         for ((kind, _, _), trace) in self.runs.iter().zip(traces) {
             write_trace(trace, &out.join(format!("trace_{}.csv", kind.name())))?;
             let dfig = trace.dfig_rows().unwrap_or_default();
-            rows.push((*kind, RunMetrics::of_rows(&dfig, on, off), dfig));
+            rows.push((*kind, RunMetrics::of(trace, on, off), dfig));
         }
         let bags: Vec<&PathBuf> = self.runs.iter().filter_map(|r| r.2.as_ref()).collect();
         if rows.is_empty() {
@@ -615,7 +671,9 @@ impl Comparison {
             })
             .unwrap_or_default();
         curves.sort();
-        if on < off || scenario.name.contains("fault") || scenario.name.contains("sag") {
+        // The grid codes judge a DFIG's stator voltage.
+        let dfig_runs = rows.iter().all(|(_, _, tr)| !tr.is_empty());
+        if dfig_runs && (on < off || scenario.name.contains("fault") || scenario.name.contains("sag")) {
             for path in &curves {
                 let curve = t2grid::metrics::RideThroughCurve::load(path).map_err(anyhow::Error::msg)?;
                 let verdicts: Vec<String> = rows
@@ -639,13 +697,17 @@ impl Comparison {
         let series = |f: fn(&t2grid::sim::TraceRow) -> f64| -> Vec<(&str, Vec<(f64, f64)>)> {
             rows.iter().map(|(k, _, tr)| (k.name(), tr.iter().map(|r| (r.t_s, f(r))).collect())).collect()
         };
-        let mut panels = vec![
-            Panel { title: "stator voltage", y_label: "pu", series: series(|r| r.stator_voltage_pu) },
-            Panel { title: "active power to the grid", y_label: "pu", series: series(|r| r.total_p_pu) },
-            Panel { title: "stator reactive power", y_label: "pu", series: series(|r| r.stator_q_pu) },
-            Panel { title: "DC link voltage", y_label: "pu", series: series(|r| r.dc_link_pu) },
-            Panel { title: "rotor current", y_label: "pu", series: series(|r| r.rotor_current_pu) },
-        ];
+        let mut panels = if dfig_runs {
+            vec![
+                Panel { title: "stator voltage", y_label: "pu", series: series(|r| r.stator_voltage_pu) },
+                Panel { title: "active power to the grid", y_label: "pu", series: series(|r| r.total_p_pu) },
+                Panel { title: "stator reactive power", y_label: "pu", series: series(|r| r.stator_q_pu) },
+                Panel { title: "DC link voltage", y_label: "pu", series: series(|r| r.dc_link_pu) },
+                Panel { title: "rotor current", y_label: "pu", series: series(|r| r.rotor_current_pu) },
+            ]
+        } else {
+            unit_panels(&self.runs, traces)
+        };
         // On a feeder (chapter 4): the substation and fault buses and the grid's power.
         if rows.iter().all(|(_, m, _)| m.feeder.is_some()) {
             panels.extend([

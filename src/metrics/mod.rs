@@ -16,9 +16,10 @@ use serde::Serialize;
 /// The metrics of one run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RunMetrics {
-    /// Mean stator voltage during the fault [pu] (`None` without a fault window).
+    /// Mean stator voltage during the fault (a PV's or battery's terminal voltage) [pu] (`None`
+    /// without a fault window).
     pub voltage_during_fault_pu: Option<f64>,
-    /// DC link peak [pu].
+    /// DC link peak [pu of its rated voltage; a PV's or battery's: of its starting voltage].
     pub dc_link_peak_pu: f64,
     /// Stator current settling time after clearing [s].
     pub stator_current_settling_s: Option<f64>,
@@ -28,7 +29,7 @@ pub struct RunMetrics {
     pub rotor_current_peak_pu: f64,
     /// Active power settling time after clearing [s].
     pub power_settling_s: Option<f64>,
-    /// Integral square error of the rotor-current errors [pu^2 s].
+    /// Integral square error of the loop's errors (the DFIG's rotor currents) [pu^2 s].
     pub ise: f64,
     /// The feeder around the DFIG, when there is one.
     pub feeder: Option<FeederMetrics>,
@@ -55,26 +56,66 @@ pub struct FeederMetrics {
 
 /// Settling time of `value(row)` after `t_clear_s` (see the module docs).
 pub fn settling_time(rows: &[TraceRow], t_clear_s: f64, value: impl Fn(&TraceRow) -> f64) -> Option<f64> {
-    let n = rows.len();
+    let t: Vec<f64> = rows.iter().map(|r| r.t_s).collect();
+    let v: Vec<f64> = rows.iter().map(value).collect();
+    settling_time_of(&t, &v, t_clear_s)
+}
+
+/// Settling time of the series `v` at times `t` after `t_clear_s`: the last time it is outside
+/// +-5 % (at least +-0.02) of its mean over the last 10 % of the run; `None` when that is in
+/// the last 10 % (it has not settled).
+pub fn settling_time_of(t: &[f64], v: &[f64], t_clear_s: f64) -> Option<f64> {
+    let n = t.len().min(v.len());
     if n < 10 {
         return None;
     }
-    let tail = &rows[n - n / 10..];
-    let final_value = tail.iter().map(&value).sum::<f64>() / tail.len() as f64;
+    let tail = &v[n - n / 10..n];
+    let final_value = tail.iter().sum::<f64>() / tail.len() as f64;
     let band = (0.05 * final_value.abs()).max(0.02);
-    let outside = rows.iter().filter(|r| r.t_s >= t_clear_s).rev().find(|r| (value(r) - final_value).abs() > band);
+    let outside = (0..n).rev().take_while(|&k| t[k] >= t_clear_s).find(|&k| (v[k] - final_value).abs() > band);
     match outside {
         None => Some(0.0),
-        Some(r) if r.t_s >= rows[n - n / 10].t_s => None,
-        Some(r) => Some(r.t_s - t_clear_s),
+        Some(k) if t[k] >= t[n - n / 10] => None,
+        Some(k) => Some(t[k] - t_clear_s),
     }
 }
 
 impl RunMetrics {
-    /// Metrics of a DFIG run's `trace` for a disturbance from `on_s` to `off_s` (equal for a
-    /// step); of no rows when the plant has no DFIG.
+    /// Metrics of a run's `trace` for a disturbance from `on_s` to `off_s` (equal for a step):
+    /// a DFIG run's from its rows; another unit's (PV, battery) from its terminal voltage, its
+    /// power, its DC side and its loop's errors, the rotor's fields empty.
     pub fn of(trace: &Trace, on_s: f64, off_s: f64) -> Self {
-        Self::of_rows(&trace.dfig_rows().unwrap_or_default(), on_s, off_s)
+        match trace.dfig_rows() {
+            Some(rows) => Self::of_rows(&rows, on_s, off_s),
+            None => Self::of_unit(trace, on_s, off_s),
+        }
+    }
+
+    /// Metrics of a PV or battery run: the voltage during the fault and the power's settling at
+    /// its terminals, the DC link's peak over its starting value, the ISE of its loop's errors.
+    fn of_unit(trace: &Trace, on_s: f64, off_s: f64) -> Self {
+        let col = |name: &str| trace.column(name).map(|c| c.collect::<Vec<f64>>()).unwrap_or_default();
+        let t = col("t_s");
+        let (v, p, e_d, e_q) = (col("terminal_voltage_pu"), col("p_pu"), col("error_d_pu"), col("error_q_pu"));
+        let dc = [col("dc_link_v"), col("dc_v")].into_iter().find(|c| !c.is_empty()).unwrap_or_default();
+        let dt = if t.len() > 1 { t[1] - t[0] } else { 0.0 };
+        let during: Vec<f64> =
+            t.iter().zip(&v).filter(|(t, _)| **t >= on_s + 0.01 && **t <= off_s).map(|(_, v)| *v).collect();
+        let after = |series: &[f64]| -> Vec<f64> {
+            t.iter().zip(series).filter(|(t, _)| **t >= on_s).map(|(_, x)| *x).collect()
+        };
+        let dc_start = dc.first().copied().unwrap_or(f64::NAN);
+        let ise = after(&e_d).iter().zip(after(&e_q)).map(|(d, q)| (d * d + q * q) * dt).sum();
+        Self {
+            voltage_during_fault_pu: (!during.is_empty()).then(|| during.iter().sum::<f64>() / during.len() as f64),
+            dc_link_peak_pu: after(&dc).iter().fold(f64::NAN, |m, x| m.max(*x)) / dc_start,
+            stator_current_settling_s: None,
+            rotor_current_settling_s: None,
+            rotor_current_peak_pu: f64::NAN,
+            power_settling_s: settling_time_of(&t, &p, off_s),
+            ise,
+            feeder: None,
+        }
     }
 
     /// Metrics of a DFIG run's rows.

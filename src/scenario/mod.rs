@@ -155,8 +155,9 @@ pub struct ControllerFiles {
 }
 
 impl ControllerFiles {
-    /// The file of controller kind `pi`, `t1` or `it2`: the scenario's, or the chapter-3
-    /// real-time one; `None` for another kind.
+    /// The file of controller kind `pi`, `t1` or `it2`: the scenario's; for a scenario that names
+    /// none (chapter 3), the chapter-3 real-time one. `None` for a kind a scenario that names its
+    /// controllers leaves out (a PV scenario has no type-1 file), or for another kind.
     pub fn file(&self, kind: &str) -> Option<PathBuf> {
         let (chosen, stem) = match kind {
             "pi" => (&self.pi, "ch3_rt_pi"),
@@ -164,8 +165,18 @@ impl ControllerFiles {
             "it2" => (&self.it2, "ch3_rt_it2flc"),
             _ => return None,
         };
-        let file = chosen.clone().unwrap_or_else(|| PathBuf::from(format!("params/controllers/{stem}.yaml")));
+        let names_none = self.pi.is_none() && self.t1.is_none() && self.it2.is_none();
+        let file = match chosen {
+            Some(f) => f.clone(),
+            None if names_none => PathBuf::from(format!("params/controllers/{stem}.yaml")),
+            None => return None,
+        };
         Some(crate::share::resolve(&file))
+    }
+
+    /// The kinds this scenario has a file of, in the order pi, t1, it2.
+    pub fn kinds(&self) -> Vec<&'static str> {
+        ["pi", "t1", "it2"].into_iter().filter(|k| self.file(k).is_some()).collect()
     }
 }
 

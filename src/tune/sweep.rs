@@ -144,7 +144,9 @@ impl Sweep {
         let window_s = super::ise_window(c.window_s, &scenario).map_err(err)?;
         let default_file = |kind: &str| scenario.controllers.file(kind);
         let chosen: Vec<(String, PathBuf)> = match c.controllers {
-            None => ["pi", "t1", "it2"].iter().map(|k| (k.to_string(), default_file(k).unwrap_or_default())).collect(),
+            None => {
+                scenario.controllers.kinds().iter().filter_map(|k| Some((k.to_string(), default_file(k)?))).collect()
+            }
             Some(ControllerList::Kinds(k)) => k
                 .iter()
                 .map(|k| {
