@@ -30,7 +30,8 @@ enum Command {
     Flc(flc::FlcCommand),
     /// Run one scenario in process with one controller: trace CSV, metrics JSON.
     Sim(sim::SimArgs),
-    /// Run one scenario with PI, type-1 and type-2: the thesis's comparison table and plots.
+    /// Run one scenario with PI, type-1 and type-2 (those it has files of): the thesis's
+    /// comparison table and plots.
     Compare(sim::CompareArgs),
     /// Reproduce a chapter: every scenario x every controller, one report directory.
     Reproduce(sim::ReproduceArgs),
