@@ -247,6 +247,11 @@ fn fmt(v: Option<f64>) -> String {
     v.map_or("-".into(), |x| format!("{x:.3}"))
 }
 
+/// A value that a run may not have (a PV's rotor current) as [`fmt`] writes an absent one.
+fn fmt_value(x: f64) -> String {
+    fmt(Some(x).filter(|x| x.is_finite()))
+}
+
 pub fn run_sim(a: SimArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
     if let sim::PlantParams::Feeder(_) = system.plant {
@@ -379,10 +384,10 @@ pub(super) fn report(scenario: &Scenario, controller: &str, trace: &Trace, wall:
         speed(scenario.duration_s / wall)
     );
     println!(
-        "  voltage during fault {} pu, DC link peak {:.3} pu, rotor current peak {:.3} pu",
+        "  voltage during fault {} pu, DC link peak {} pu, rotor current peak {} pu",
         fmt(m.voltage_during_fault_pu),
-        m.dc_link_peak_pu,
-        m.rotor_current_peak_pu
+        fmt_value(m.dc_link_peak_pu),
+        fmt_value(m.rotor_current_peak_pu)
     );
     println!(
         "  settling after clearing: stator current {} s, rotor current {} s, power {} s; ISE {:.4}",
@@ -605,13 +610,13 @@ impl Comparison {
             let t = thesis_values(&scenario.name, kind.name());
             let th = |i: usize| fmt(t[i]);
             table.push_str(&format!(
-                "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13.3}{:>17}{:>10.4}\n",
+                "{:<6}{:>18}{:>18}{:>20}{:>20}{:>13}{:>17}{:>10.4}\n",
                 kind.name(),
                 format!("{}|{}", fmt(m.voltage_during_fault_pu), th(0)),
-                format!("{:.3}|{}", m.dc_link_peak_pu, th(1)),
+                format!("{}|{}", fmt_value(m.dc_link_peak_pu), th(1)),
                 format!("{}|{}", fmt(m.stator_current_settling_s), th(2)),
                 format!("{}|{}", fmt(m.rotor_current_settling_s), th(3)),
-                m.rotor_current_peak_pu,
+                fmt_value(m.rotor_current_peak_pu),
                 format!("{}|{}", fmt(m.power_settling_s), th(4)),
                 m.ise
             ));
