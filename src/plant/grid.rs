@@ -75,12 +75,19 @@ pub struct FeederParams {
     pub hv_transformer_r_pu: f64,
 }
 
-/// Where a unit joins the IEEE 34-bus feeder.
+/// The IEEE 34-bus feeder and where its units join it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ieee34Connection {
     /// The feeder (its data, taps, fault bus and resistance).
     pub feeder: FeederPlantParams,
-    /// The bus the transformer's high side joins (`848`).
+    /// Each unit's bus, in the order of the plant's units.
+    pub sites: Vec<FeederSite>,
+}
+
+/// Where a unit's transformer joins a feeder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeederSite {
+    /// The bus its high side joins (`848`).
     pub bus: String,
     /// High-side rated voltage of the unit's transformer [V rms line to line] (24.9 kV): both
     /// windings grounded wye, so the feeder sees no phase shift.
@@ -137,38 +144,109 @@ impl GridParams {
     }
 }
 
-/// The IEEE feeder's circuit and power flow with the unit's injection at its bus, when the
-/// grid is that feeder: the unit's terminal voltage magnitude is iterated until the power flow
-/// gives the voltage the unit's steady state assumed behind its transformer. Returns that
-/// state, the rotation from the unit's PLL frame to the feeder's angle, the circuit and the
-/// power flow.
+/// The IEEE feeder's circuit and power flow with every unit's injection at its bus, when the
+/// grid is that feeder: each unit's terminal voltage magnitude is iterated until the power flow
+/// gives the voltage its steady state assumed behind its transformer (`op(u, v)`: unit `u`'s
+/// steady state at terminal voltage `v`). Returns the states, each unit's rotation from its PLL
+/// frame to the feeder's angle, the circuit and the power flow.
 pub fn feeder_operating_point<T>(
     c: &Ieee34Connection,
     frequency_hz: f64,
-    rating_va: f64,
-    op: impl Fn(f64) -> Result<(T, Connection), PlantError>,
-) -> Result<(T, Cplx, FeederCircuit, powerflow::PowerFlow), PlantError> {
+    ratings_va: &[f64],
+    op: impl Fn(usize, f64) -> Result<(T, Connection), PlantError>,
+) -> Result<(Vec<T>, Vec<Cplx>, FeederCircuit, powerflow::PowerFlow), PlantError> {
     let mut circuit = load_circuit(&c.feeder.script, frequency_hz)?;
-    let nodes: Vec<usize> = (1..=3).map(|ph| circuit.node(&c.bus, ph)).collect::<Option<_>>().ok_or_else(|| {
-        PlantError::new(PlantErrorKind::UnknownName { what: "three-phase feeder bus", name: c.bus.clone() })
-    })?;
-    let base = circuit.v_base_ln_v[nodes[0]];
-    let mut v_mag = 1.0;
-    for _ in 0..50 {
-        let (state, o) = op(v_mag)?;
-        // Power delivered into the feeder bus, per phase [VA].
-        let s_phase = o.v_hv * o.i_out.conj() * (rating_va / 3.0);
-        let injections: Vec<Injection> = nodes.iter().map(|&node| Injection { node, s_va: s_phase }).collect();
-        let pf = starting_point(&mut circuit, &injections, &c.feeder.taps)?;
-        let v_bus_pu = pf.v[nodes[0]].norm() / base;
-        if (v_bus_pu - o.v_hv.norm()).abs() < 1e-9 {
-            let rotation = Cplx::from_polar(1.0, pf.v[nodes[0]].arg() - o.v_hv.arg());
-            return Ok((state, rotation, circuit, pf));
-        }
-        v_mag *= v_bus_pu / o.v_hv.norm();
+    let mut sites = Vec::with_capacity(c.sites.len());
+    for site in &c.sites {
+        let nodes: Vec<usize> =
+            (1..=3).map(|ph| circuit.node(&site.bus, ph)).collect::<Option<_>>().ok_or_else(|| {
+                PlantError::new(PlantErrorKind::UnknownName { what: "three-phase feeder bus", name: site.bus.clone() })
+            })?;
+        sites.push(nodes);
     }
-    let message = format!("no steady state for the unit at bus {}: its voltage did not settle", c.bus);
+    let mut v_mag = vec![1.0; sites.len()];
+    for _ in 0..50 {
+        let mut states = Vec::with_capacity(sites.len());
+        let mut injections: Vec<Injection> = Vec::new();
+        for (u, nodes) in sites.iter().enumerate() {
+            let (state, o) = op(u, v_mag[u])?;
+            // Power delivered into the feeder bus, per phase [VA].
+            let s_phase = o.v_hv * o.i_out.conj() * (ratings_va[u] / 3.0);
+            injections.extend(nodes.iter().map(|&node| Injection { node, s_va: s_phase }));
+            states.push((state, o));
+        }
+        let pf = starting_point(&mut circuit, &injections, &c.feeder.taps)?;
+        let v_bus_pu: Vec<f64> =
+            sites.iter().map(|nodes| pf.v[nodes[0]].norm() / circuit.v_base_ln_v[nodes[0]]).collect();
+        let settled = states.iter().zip(&v_bus_pu).all(|((_, o), v)| (v - o.v_hv.norm()).abs() < 1e-9);
+        if settled {
+            let rotations = sites
+                .iter()
+                .zip(&states)
+                .map(|(nodes, (_, o))| Cplx::from_polar(1.0, pf.v[nodes[0]].arg() - o.v_hv.arg()))
+                .collect();
+            return Ok((states.into_iter().map(|(s, _)| s).collect(), rotations, circuit, pf));
+        }
+        for ((v, (_, o)), v_bus) in v_mag.iter_mut().zip(&states).zip(&v_bus_pu) {
+            *v *= v_bus / o.v_hv.norm();
+        }
+    }
+    let buses: Vec<&str> = c.sites.iter().map(|s| s.bus.as_str()).collect();
+    let message =
+        format!("no joint steady state for the units at buses {}: their voltages did not settle", buses.join(", "));
     Err(PlantError::new(PlantErrorKind::Feeder(message)))
+}
+
+/// A unit at its place in the network: its terminal bus, its steady state as the grid sees it,
+/// and the rotation from its frame to the network's angle.
+#[derive(Debug, Clone, Copy)]
+pub struct UnitAt {
+    /// The terminal bus.
+    pub terminal: [NodeId; 3],
+    /// Its steady state at the connection.
+    pub connection: Connection,
+    /// `e^{j angle}` from its frame to the network's.
+    pub rotation: Cplx,
+}
+
+/// The IEEE feeder in its power flow's steady state, each unit's transformer from its terminals
+/// to its site's bus (grounded wye both sides: an ideal ratio and the leakage referred to the
+/// unit's side, `u = v_hv / n - v_terminal`, its current into the terminals `-i_out`).
+fn add_ieee34(
+    b: &mut NetworkBuilder,
+    ieee: &Ieee34Connection,
+    units: &[UnitAt],
+    circuit: FeederCircuit,
+    pf: &powerflow::PowerFlow,
+    dt_s: f64,
+) -> Result<GridSide, PlantError> {
+    let feeder = FeederNetwork::add(b, circuit, pf, dt_s, ieee.feeder.taps)?;
+    let unknown =
+        |what: &'static str, name: &str| PlantError::new(PlantErrorKind::UnknownName { what, name: name.into() });
+    let fault_bus =
+        feeder.bus3(&ieee.feeder.fault_bus).ok_or_else(|| unknown("three-phase feeder bus", &ieee.feeder.fault_bus))?;
+    if units.len() != ieee.sites.len() {
+        let message = format!("{} units and {} feeder sites", units.len(), ieee.sites.len());
+        return Err(PlantError::new(PlantErrorKind::Structure(message)));
+    }
+    for (unit, site) in units.iter().zip(&ieee.sites) {
+        let UnitAt { terminal, connection: c, rotation } = *unit;
+        let Connection { bases, z_transformer: z_t, i_out: i_gen, .. } = c;
+        let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
+        let hv = feeder.bus3(&site.bus).ok_or_else(|| unknown("three-phase feeder bus", &site.bus))?;
+        let n = site.hv_v_rms_ll_v / c.v_rms_ll_v;
+        let ports = (0..3).map(|k| vec![(hv[k], 1.0 / n), (terminal[k], -1.0)]).collect();
+        let diag = |x: f64| [x, 0.0, 0.0, 0.0, x, 0.0, 0.0, 0.0, x];
+        let (u0, i0) = (to_abc(-z_t * i_gen, bases.v), to_abc(-i_gen, bases.i));
+        let name = if units.len() == 1 { "transformer".to_string() } else { format!("transformer_{}", site.bus) };
+        b.add(
+            CoupledRl::new(name, ports, &diag(z_t.re * bases.z), &diag(z_t.im * bases.z / bases.w))?
+                .damped()
+                .with_initial(&u0, &i0),
+        );
+    }
+    let breakers = feeder.load_switches().map(|(n, s)| (n.to_string(), s)).collect();
+    Ok(GridSide { source: feeder.source(), ieee34: Some(feeder), fault_bus, breakers, utility: None })
 }
 
 /// The grid as built: its source, the IEEE feeder when it is the grid, where the faults go,
@@ -192,45 +270,27 @@ pub struct GridSide {
 pub fn add_grid(
     b: &mut NetworkBuilder,
     grid: &GridParams,
-    terminal: [NodeId; 3],
-    c: &Connection,
-    rotation: Cplx,
+    units: &[UnitAt],
     feeder_start: Option<(FeederCircuit, powerflow::PowerFlow)>,
     dt_s: f64,
 ) -> Result<GridSide, PlantError> {
+    if let (GridParams::Ieee34(ieee), Some((circuit, pf))) = (grid, feeder_start) {
+        return add_ieee34(b, ieee, units, circuit, &pf, dt_s);
+    }
+    let [UnitAt { terminal, connection: ref c, rotation }] = *units else {
+        let message = format!("{} units on a grid that takes one (only the IEEE feeder takes several)", units.len());
+        return Err(PlantError::new(PlantErrorKind::Structure(message)));
+    };
     let Connection { bases, z_transformer: z_t, i_out: i_gen, v_hv: v_b, .. } = *c;
     let w = bases.w;
     let to_abc = |x: Cplx, base: f64| dq_to_abc(x * rotation * base, 0.0);
     let series =
         |b: &mut NetworkBuilder, name: &str, from, to, z, i| add_series(b, (bases, rotation), name, (from, to), z, i);
-    let stiff = match (grid, feeder_start) {
-        (GridParams::Ieee34(ieee), Some((circuit, pf))) => {
-            let feeder = FeederNetwork::add(b, circuit, &pf, dt_s, ieee.feeder.taps)?;
-            let unknown = |what: &'static str, name: &str| {
-                PlantError::new(PlantErrorKind::UnknownName { what, name: name.into() })
-            };
-            let hv = feeder.bus3(&ieee.bus).ok_or_else(|| unknown("three-phase feeder bus", &ieee.bus))?;
-            let fault_bus = feeder
-                .bus3(&ieee.feeder.fault_bus)
-                .ok_or_else(|| unknown("three-phase feeder bus", &ieee.feeder.fault_bus))?;
-            // Ideal ratio and leakage referred to the unit's side: u = v_hv / n - v_terminal,
-            // its current into the terminals (-i_gen).
-            let n = ieee.hv_v_rms_ll_v / c.v_rms_ll_v;
-            let ports = (0..3).map(|k| vec![(hv[k], 1.0 / n), (terminal[k], -1.0)]).collect();
-            let diag = |x: f64| [x, 0.0, 0.0, 0.0, x, 0.0, 0.0, 0.0, x];
-            let (u0, i0) = (to_abc(-z_t * i_gen, bases.v), to_abc(-i_gen, bases.i));
-            b.add(
-                CoupledRl::new("transformer", ports, &diag(z_t.re * bases.z), &diag(z_t.im * bases.z / w))?
-                    .damped()
-                    .with_initial(&u0, &i0),
-            );
-            let breakers = feeder.load_switches().map(|(n, s)| (n.to_string(), s)).collect();
-            return Ok(GridSide { source: feeder.source(), ieee34: Some(feeder), fault_bus, breakers, utility: None });
-        }
-        (GridParams::Stiff(g), _) => (g, None),
-        (GridParams::Feeder25kV(g, f), _) => (g, Some(f)),
-        (GridParams::Island(g, island), _) => return add_island(b, g, island, terminal, c, rotation),
-        (GridParams::Ieee34(_), None) => {
+    let stiff = match grid {
+        GridParams::Stiff(g) => (g, None),
+        GridParams::Feeder25kV(g, f) => (g, Some(f)),
+        GridParams::Island(g, island) => return add_island(b, g, island, terminal, c, rotation),
+        GridParams::Ieee34(_) => {
             let message = "the IEEE feeder's power flow was not solved before its network was built".into();
             return Err(PlantError::new(PlantErrorKind::Feeder(message)));
         }

@@ -8,7 +8,7 @@ use super::dfig::{DfigMeasurements, DfigParams, DfigStart, DfigSteadyState, Dfig
 use super::error::{PlantError, PlantErrorKind};
 use super::feeder::emt::FeederNetwork;
 use super::feeder::BusPhasor;
-use super::grid::{add_grid, feeder_operating_point, Connection, FeederMeasurements, GridParams};
+use super::grid::{add_grid, feeder_operating_point, Connection, FeederMeasurements, GridParams, UnitAt};
 use super::network::{Handle, Network, NetworkBuilder};
 use super::pv::unit::{PvMeasurements, PvParams, PvStart, PvSteadyState, PvUnit};
 use super::switches::{SwitchKind, Switches};
@@ -206,31 +206,55 @@ impl Plant {
             .units
             .first()
             .ok_or_else(|| PlantError::new(PlantErrorKind::Structure("a plant needs at least one unit".into())))?;
-        if spec.units.len() > 1 {
-            let message = "a plant of several units on one grid is not built yet: one unit per plant".into();
-            return Err(PlantError::new(PlantErrorKind::Structure(message)));
-        }
-        let start = UnitStart::new(first)?;
-        let frequency_hz = match first {
+        let frequency = |u: &UnitParams| match u {
             UnitParams::Dfig(d) => d.frequency_hz,
             UnitParams::Pv(p) => p.frequency_hz,
             UnitParams::Battery(b) => b.frequency_hz,
         };
-        // On a feeder the unit's terminal voltage is the network's: the magnitude whose
-        // injection the feeder's power flow answers with the same voltage at the transformer,
-        // and the angle of that voltage (the whole unit is started rotated by it).
-        let ((steady, connection), rotation, feeder_start) = match &spec.grid {
+        let frequency_hz = frequency(first);
+        if spec.units.iter().any(|u| frequency(u) != frequency_hz) {
+            let message = "the plant's units run at different frequencies".into();
+            return Err(PlantError::new(PlantErrorKind::Structure(message)));
+        }
+        let starts: Vec<UnitStart> = spec.units.iter().map(UnitStart::new).collect::<Result<_, _>>()?;
+        let mut names: Vec<&str> = starts.iter().map(UnitStart::terminal).collect();
+        names.sort_unstable();
+        if names.windows(2).any(|w| w[0] == w[1]) {
+            let message = "two units of one kind in a plant: each kind once".into();
+            return Err(PlantError::new(PlantErrorKind::Structure(message)));
+        }
+        // On a feeder each unit's terminal voltage is the network's: the magnitudes whose
+        // injections the feeder's power flow answers with the same voltages at the transformers,
+        // and the angles of those voltages (each unit is started rotated by its own).
+        let (steady, feeder_start): (Vec<(UnitSteady, Connection, Cplx)>, _) = match &spec.grid {
             GridParams::Ieee34(c) => {
-                let op = |v: f64| start.operating_point(v).map(|(s, conn)| ((s, conn), conn));
-                let (state, rotation, circuit, pf) = feeder_operating_point(c, frequency_hz, start.rating_va(), op)?;
-                (state, rotation, Some((circuit, pf)))
+                let ratings: Vec<f64> = starts.iter().map(UnitStart::rating_va).collect();
+                let op = |u: usize, v: f64| starts[u].operating_point(v).map(|(s, conn)| ((s, conn), conn));
+                let (states, rotations, circuit, pf) = feeder_operating_point(c, frequency_hz, &ratings, op)?;
+                let steady = states.into_iter().zip(rotations).map(|((s, conn), r)| (s, conn, r)).collect();
+                (steady, Some((circuit, pf)))
             }
-            _ => (start.operating_point(1.0)?, Cplx::new(1.0, 0.0), None),
+            _ => {
+                let steady = starts
+                    .iter()
+                    .map(|u| u.operating_point(1.0).map(|(s, conn)| (s, conn, Cplx::new(1.0, 0.0))))
+                    .collect::<Result<_, _>>()?;
+                (steady, None)
+            }
         };
         let mut b = NetworkBuilder::new();
         b.damp_inductors(INDUCTOR_DAMPING);
-        let terminal = b.bus3(start.terminal());
-        let grid = add_grid(&mut b, &spec.grid, terminal, &connection, rotation, feeder_start, dt_s)?;
+        let terminals: Vec<[super::network::NodeId; 3]> = starts.iter().map(|u| b.bus3(u.terminal())).collect();
+        let at: Vec<UnitAt> = terminals
+            .iter()
+            .zip(&steady)
+            .map(|(&terminal, (_, connection, rotation))| UnitAt {
+                terminal,
+                connection: *connection,
+                rotation: *rotation,
+            })
+            .collect();
+        let grid = add_grid(&mut b, &spec.grid, &at, feeder_start, dt_s)?;
         // The faults: at the unit's terminals, or at the feeder's fault bus.
         let (fault_r, fault_bus_name) = match &spec.grid {
             GridParams::Ieee34(c) => (c.feeder.fault_r_ohm, Some(c.feeder.fault_bus.clone())),
@@ -247,9 +271,11 @@ impl Plant {
         for (name, s) in grid.breakers {
             switches.add_breaker(name, s);
         }
-        let unit = start.add(&mut b, terminal, steady, rotation, dt_s)?;
+        let mut units: Vec<Box<dyn Unit>> = Vec::with_capacity(starts.len());
+        for ((start, terminal), (state, _, rotation)) in starts.into_iter().zip(terminals).zip(steady) {
+            units.push(start.add(&mut b, terminal, state, rotation, dt_s)?);
+        }
         let net = b.build(dt_s)?;
-        let units: Vec<Box<dyn Unit>> = vec![unit];
         let loops = units
             .iter()
             .enumerate()

@@ -7,7 +7,7 @@ use crate::plant::components::DfigPu;
 use crate::plant::dfig::DfigParams;
 use crate::plant::feeder::emt::TapSettings;
 use crate::plant::feeder_plant::FeederPlantParams;
-use crate::plant::grid::{FeederParams, GridParams, Ieee34Connection, IslandParams, StiffGrid};
+use crate::plant::grid::{FeederParams, FeederSite, GridParams, Ieee34Connection, IslandParams, StiffGrid};
 use crate::plant::inverter::LclParams;
 use crate::plant::pv::array::{PvArray, PvModule};
 use crate::plant::pv::unit::PvParams;
@@ -301,8 +301,7 @@ fn dfig_system(r: &ParamReader<'_>, name: &str) -> Result<PlantSpec, ParamError>
         r.defaulted("dfig_bus", ParamValue::String(bus.clone()));
         Some(Ieee34Connection {
             feeder: feeder_params(r)?,
-            bus,
-            hv_v_rms_ll_v: f("transformer.hv_v_rms_ll_v", 24.9e3, 1.0, 1e6)?,
+            sites: vec![FeederSite { bus, hv_v_rms_ll_v: f("transformer.hv_v_rms_ll_v", 24.9e3, 1.0, 1e6)? }],
         })
     } else {
         None
