@@ -572,8 +572,11 @@ impl Comparison {
         let mut rows = Vec::new();
         for ((kind, _, _), trace) in self.runs.iter().zip(traces) {
             write_trace(trace, &out.join(format!("trace_{}.csv", kind.name())))?;
-            let dfig = trace.dfig_rows().unwrap_or_default();
-            rows.push((*kind, RunMetrics::of(trace, on, off), dfig));
+            let (metrics, dfig) = match trace.dfig_rows() {
+                Some(rows) => (RunMetrics::of_rows(&rows, on, off), rows),
+                None => (RunMetrics::of(trace, on, off), Vec::new()),
+            };
+            rows.push((*kind, metrics, dfig));
         }
         let bags: Vec<&PathBuf> = self.runs.iter().filter_map(|r| r.2.as_ref()).collect();
         if rows.is_empty() {

@@ -189,8 +189,9 @@ pub struct Plant {
     units: Vec<Box<dyn Unit>>,
     loops: Vec<PlantLoop>,
     switches: Switches,
-    /// The utility breaker, whose opening islands the units.
-    utility: Option<String>,
+    /// The grid has the utility breaker ([`super::grid::UTILITY_BREAKER`]), whose opening islands
+    /// the units.
+    has_utility: bool,
     source: Handle<ThreePhaseSource>,
     ieee34: Option<FeederNetwork>,
     fault_bus_name: Option<String>,
@@ -288,7 +289,7 @@ impl Plant {
             units,
             loops,
             switches,
-            utility: grid.utility.map(|_| super::grid::UTILITY_BREAKER.to_string()),
+            has_utility: grid.utility.is_some(),
             source: grid.source,
             ieee34: grid.ieee34,
             fault_bus_name,
@@ -364,7 +365,7 @@ impl Plant {
         expected: Option<SwitchKind>,
     ) -> Result<SwitchKind, PlantError> {
         let kind = self.switches.operate(&mut self.net, name, closed, expected)?;
-        if self.utility.as_deref() == Some(name) {
+        if self.has_utility && name == super::grid::UTILITY_BREAKER {
             for u in &mut self.units {
                 u.grid_connected(closed);
             }
@@ -391,9 +392,9 @@ impl Plant {
         )
     }
 
-    /// Set input `name` (`dfig.wind_m_s`, `grid.voltage_pu`): an error naming the plant's
-    /// inputs when it has no such input, or the range when `value` is outside it.
-    pub fn set_input(&mut self, name: &str, value: f64) -> Result<(), PlantError> {
+    /// Check that the plant has input `name` and that `value` is in its range: an error naming
+    /// the plant's inputs, or the range.
+    pub fn check_input(&self, name: &str, value: f64) -> Result<(), PlantError> {
         let spec = self.inputs().find(|(n, _)| n == name).map(|(_, s)| s).ok_or_else(|| {
             let known: Vec<String> = self.inputs().map(|(n, _)| n).collect();
             PlantError::new(PlantErrorKind::UnknownInput { name: name.into(), known: known.join(", ") })
@@ -407,6 +408,12 @@ impl Plant {
                 expected: format!("{} in [{lo}, {hi}]", spec.what),
             }));
         }
+        Ok(())
+    }
+
+    /// Set input `name` (`dfig.wind_m_s`, `grid.voltage_pu`), checked as [`Plant::check_input`].
+    pub fn set_input(&mut self, name: &str, value: f64) -> Result<(), PlantError> {
+        self.check_input(name, value)?;
         match name.split_once('.') {
             Some(("grid", _)) => self.net.get_mut(self.source).set_scale(value),
             Some((unit, input)) => {

@@ -41,7 +41,8 @@ pub enum RunTopic {
     BatteryState,
 }
 
-const RUN_TOPIC_COUNT: usize = 13;
+/// How many run topics there are (the last one's place, plus one).
+const RUN_TOPIC_COUNT: usize = RunTopic::BatteryState as usize + 1;
 
 /// The topics of a run of a plant with `units` (`dfig`, `pv`) and its loop `loop_name`, each
 /// with its name and type, in the order a bag lists them: the run's, each unit's state, the

@@ -252,19 +252,7 @@ fn check_events(plant: &Plant, scenario: &Scenario) -> Result<(), SimError> {
                 }
             }
             Target::Input { name, value } => {
-                let Some((_, spec)) = plant.inputs().find(|(n, _)| n == name) else {
-                    let known = plant.inputs().map(|(n, _)| n).collect::<Vec<_>>().join(", ");
-                    return Err(bad(PlantErrorKind::UnknownInput { name: name.into(), known }));
-                };
-                let (lo, hi) = spec.range;
-                if !(value >= lo && value <= hi) {
-                    return Err(bad(PlantErrorKind::InvalidParameter {
-                        component: "scenario".into(),
-                        parameter: name.into(),
-                        value,
-                        expected: format!("{} in [{lo}, {hi}]", spec.what),
-                    }));
-                }
+                plant.check_input(name, value).map_err(|source| SimError::BadScenario { time_s: e.at_s, source })?;
             }
         }
     }

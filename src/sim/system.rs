@@ -309,10 +309,7 @@ fn dfig_system(r: &ParamReader<'_>, name: &str) -> Result<PlantSpec, ParamError>
     // The transformer's leakage is given on its own rating; the plant works on the machine's.
     let rating_va = f("rating_va", d.rating_va, 1e3, 1e9)?;
     let transformer_base = rating_va / f("transformer.rating_va", rating_va, 1e3, 1e9)?;
-    let stiff = StiffGrid {
-        short_circuit_ratio: f("grid.short_circuit_ratio", 20.0, 1.01, 1e6)?,
-        x_over_r: f("grid.x_over_r", 10.0, 0.1, 1e3)?,
-    };
+    let stiff = stiff_grid(r)?;
     let grid = match (feeder, ieee34) {
         (_, Some(c)) => GridParams::Ieee34(c),
         (Some(f), None) => GridParams::Feeder25kV(stiff, f),
