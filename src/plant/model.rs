@@ -132,14 +132,6 @@ impl PlantSpec {
         })
     }
 
-    /// The DFIG's parameters, to change them (sweeps perturb them).
-    pub fn dfig_mut(&mut self) -> Option<&mut DfigParams> {
-        self.units.iter_mut().find_map(|u| match u {
-            UnitParams::Dfig(d) => Some(d.as_mut()),
-            _ => None,
-        })
-    }
-
     /// The names of its units (`dfig`, `pv`), in order.
     pub fn unit_names(&self) -> Vec<&'static str> {
         self.units
@@ -424,12 +416,6 @@ impl Plant {
             None => {}
         }
         Ok(())
-    }
-
-    /// An input's value now.
-    pub fn input(&self, name: &str) -> Option<f64> {
-        let (unit, input) = name.split_once('.')?;
-        self.units.iter().find(|u| u.name() == unit)?.input(input)
     }
 
     /// The units' trace columns in order: `(unit name, column, flag)`.

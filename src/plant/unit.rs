@@ -57,8 +57,6 @@ pub trait Unit: Send {
     fn grid_connected(&mut self, _connected: bool) {}
     /// The inputs it takes.
     fn inputs(&self) -> &'static [InputSpec];
-    /// An input's value now.
-    fn input(&self, name: &str) -> Option<f64>;
     /// Set an input (in its range: [`Unit::inputs`]; the plant checks before it calls).
     fn set_input(&mut self, name: &str, value: f64);
     /// Its columns in a run's trace: `(name with its unit or pu, a 0/1 flag)`.

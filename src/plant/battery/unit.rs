@@ -329,13 +329,6 @@ impl Unit for BatteryUnit {
     fn inputs(&self) -> &'static [InputSpec] {
         &INPUTS
     }
-    fn input(&self, name: &str) -> Option<f64> {
-        match name {
-            "p_ref_pu" => Some(self.p.p_ref_pu),
-            "q_ref_pu" => Some(self.p.q_ref_pu),
-            _ => None,
-        }
-    }
     fn set_input(&mut self, name: &str, value: f64) {
         match name {
             "p_ref_pu" => self.p.p_ref_pu = value,

@@ -254,7 +254,6 @@ pub struct DfigUnit {
     machine: MachineParams,
     dfig: Handle<Dfig>,
     gsc: Handle<AveragedConverter>,
-    stator_bus: [NodeId; 3],
     crowbar: SwitchId,
     crowbar_since_s: Option<f64>,
     chopper: Chopper,
@@ -383,7 +382,6 @@ impl DfigStart {
             machine,
             dfig,
             gsc,
-            stator_bus,
             crowbar,
             crowbar_since_s: None,
             chopper: Chopper { on_pu: p.chopper_on_pu, off_pu: p.chopper_off_pu, r_ohm: p.chopper_r_ohm, on: false },
@@ -420,11 +418,6 @@ impl DfigStart {
 }
 
 impl DfigUnit {
-    /// Per-unit bases.
-    pub fn bases(&self) -> Bases {
-        self.bases
-    }
-
     /// Wind speed [m/s].
     pub fn wind_m_s(&self) -> f64 {
         self.wind_m_s
@@ -578,11 +571,6 @@ impl DfigUnit {
             chopper_on: self.chopper.on,
         }
     }
-
-    /// The stator bus nodes.
-    pub fn stator_bus(&self) -> [NodeId; 3] {
-        self.stator_bus
-    }
 }
 
 impl Unit for DfigUnit {
@@ -609,13 +597,6 @@ impl Unit for DfigUnit {
     }
     fn inputs(&self) -> &'static [InputSpec] {
         &INPUTS
-    }
-    fn input(&self, name: &str) -> Option<f64> {
-        match name {
-            "wind_m_s" => Some(self.wind_m_s),
-            "q_ref_pu" => Some(self.q_ref_pu),
-            _ => None,
-        }
     }
     fn set_input(&mut self, name: &str, value: f64) {
         match name {

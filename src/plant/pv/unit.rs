@@ -375,15 +375,6 @@ impl Unit for PvUnit {
     fn inputs(&self) -> &'static [InputSpec] {
         &INPUTS
     }
-    fn input(&self, name: &str) -> Option<f64> {
-        match name {
-            "irradiance_w_m2" => Some(self.irradiance_w_m2),
-            "temperature_c" => Some(self.temperature_c),
-            "p_set_pu" => Some(self.p.p_set_pu),
-            "q_ref_pu" => Some(self.p.q_ref_pu),
-            _ => None,
-        }
-    }
     fn set_input(&mut self, name: &str, value: f64) {
         match name {
             "irradiance_w_m2" => {
