@@ -39,8 +39,9 @@ fn main() {
 
             let bag_dir = dir.path().join(format!("{name}-{round}"));
             let start = Instant::now();
-            let mut bag = RunBag::create(&bag_dir, &["dfig"], "dfig/rsc").unwrap();
-            run_in_process(&system, &scenario, &text, &mut controller(), SameThread, &mut bag, &stop, |_| {}).unwrap();
+            let mut bag = RunBag::create(&bag_dir, &["dfig"], &["dfig/rsc"]).unwrap();
+            run_in_process(&system, &scenario, &text, &mut [&mut controller()], SameThread, &mut bag, &stop, |_| {})
+                .unwrap();
             let metadata = bag.finish().unwrap();
             bagged = bagged.min(start.elapsed().as_secs_f64());
             messages = metadata.topics.iter().map(|t| t.count).sum::<u64>();

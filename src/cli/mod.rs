@@ -2,6 +2,7 @@
 //! docs, in its own module.
 
 mod bag;
+mod controllers;
 mod flc;
 mod pv;
 mod ros;

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use t2grid::control::DqController;
-use t2grid::params::{ParamFile, ParamValue};
+use t2grid::params::ParamValue;
 use t2grid::plant::unit::LoopSpec;
 use t2grid::ros::controller_node::ControllerNode;
 use t2grid::ros::lockstep::LockstepLink;
@@ -21,7 +21,7 @@ use t2grid::ros::recorder_node::{wait_for_recorder, RecorderNode};
 use t2grid::ros::scenario_node::{receive_timeline, ScenarioNode};
 use t2grid::ros::topics::ControlLoop;
 use t2grid::scenario::Scenario;
-use t2grid::sim::{Simulation, System};
+use t2grid::sim::{ControlLink, Simulation, System};
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -125,12 +125,6 @@ pub struct PlantNodeArgs {
     plant: PlantFlags,
 }
 
-fn load_controller(scenario: &Scenario, choice: &ControllerChoice) -> Result<(DqController, PathBuf, &'static str)> {
-    let (kind, file) = choice.resolve(scenario)?;
-    let (_, map) = ParamFile::load(&file)?.only_node()?;
-    Ok((DqController::from_params(map)?, file, kind.name()))
-}
-
 /// Serve `controller` on loop `spec` as its node (`/dfig_rsc_controller`, `/pv_controller`)
 /// until `stop`.
 fn controller_node(spec: LoopSpec, controller: DqController, control_period_s: f64, stop: &AtomicBool) -> Result<()> {
@@ -138,10 +132,47 @@ fn controller_node(spec: LoopSpec, controller: DqController, control_period_s: f
     node.serve(control_period_s, stop).map_err(|e| anyhow!("/{}: {e}", spec.node))
 }
 
-/// Run the plant as `/plant` against whichever controller node answers on the domain; write the
-/// trace, events and metrics (also when the run failed or was stopped) and print the summary.
-/// `bag`: the run's bag when the recorder is in this process (the plant writes its messages
-/// into it directly).
+/// The names of a system's loops.
+fn loop_names(system: &System) -> Vec<&'static str> {
+    system.loops().iter().map(|l| l.name).collect()
+}
+
+/// A realtime run's loop delays and missed deadlines, over every loop and per loop: what its
+/// metrics.json records.
+fn realtime_record(specs: &[LoopSpec], links: &[LockstepLink], max_share: f64) -> serde_json::Value {
+    let (missed, samples) = links.iter().fold((0, 0), |(m, n), l| (m + l.stats().missed, n + l.stats().samples));
+    let worst = |q: f64| links.iter().map(|l| l.stats().quantile_s(q)).fold(f64::NAN, f64::max);
+    let share = missed as f64 / samples.max(1) as f64;
+    let per_loop: serde_json::Map<String, serde_json::Value> = specs
+        .iter()
+        .zip(links)
+        .map(|(spec, l)| {
+            let s = l.stats();
+            let v = serde_json::json!({
+                "loop_delay_p50_s": s.quantile_s(0.5),
+                "loop_delay_p99_s": s.quantile_s(0.99),
+                "samples": s.samples,
+                "missed_deadlines": s.missed,
+            });
+            (spec.name.to_string(), v)
+        })
+        .collect();
+    serde_json::json!({
+        "loop_delay_p50_s": worst(0.5),
+        "loop_delay_p99_s": worst(0.99),
+        "samples": samples,
+        "missed_deadlines": missed,
+        "missed_share": share,
+        "max_missed_share": max_share,
+        "reliable": share <= max_share,
+        "loops": per_loop,
+    })
+}
+
+/// Run the plant as `/plant` against whichever controller nodes answer its loops on the domain;
+/// write the trace, events and metrics (also when the run failed or was stopped) and print the
+/// summary. `bag`: the run's bag when the recorder is in this process (the plant writes its
+/// messages into it directly).
 fn plant_node(
     scenario: Option<&str>,
     flags: &PlantFlags,
@@ -170,24 +201,32 @@ fn plant_node(
     let (scenario, out) = (&scenario, out(&scenario));
     super::make_out_dir(&out)?;
     let system = &flags.system(system)?;
+    system.units()?;
     let mut node = PlantNode::new(&ctx, system)?;
-    let control_loop = ControlLoop::new(system.single_loop()?.name);
-    let (errors, commands) = control_loop.plant_end(node.node_mut()).map_err(|e| anyhow!(e))?;
-    let mut link = LockstepLink::new(errors, commands)
-        .named(control_loop.namespace())
-        .with_fallback(Duration::from_secs_f64(system.node.timeout_s), system.node.fallback);
+    let specs = system.loops();
+    let mut links = Vec::with_capacity(specs.len());
+    for (ix, spec) in specs.iter().enumerate() {
+        let control_loop = ControlLoop::new(spec.name);
+        let (errors, commands) = control_loop.plant_end(node.node_mut()).map_err(|e| anyhow!(e))?;
+        let mut link = LockstepLink::new(errors, commands)
+            .named(control_loop.namespace())
+            .with_fallback(Duration::from_secs_f64(system.node.timeout_s), system.node.fallback);
+        if let Some(bag) = &bag {
+            link = link.recording(bag.clone(), ix);
+        }
+        if flags.realtime.is_some() {
+            link = link.realtime(control_loop.loop_delay_publisher(node.node_mut()).map_err(|e| anyhow!(e))?);
+        }
+        links.push(link);
+    }
     if let Some(bag) = bag {
-        node = node.recording(bag.clone());
-        link = link.recording(bag);
+        node = node.recording(bag);
     }
     let pacing = match flags.realtime {
         Some(factor) if !(factor.is_finite() && factor > 0.0) => {
             anyhow::bail!("--realtime {factor}: expected a positive factor (1 = real time)")
         }
-        Some(factor) => {
-            link = link.realtime(control_loop.loop_delay_publisher(node.node_mut()).map_err(|e| anyhow!(e))?);
-            Pacing::WallClock { factor }
-        }
+        Some(factor) => Pacing::WallClock { factor },
         None => Pacing::Free,
     };
     if flags.wait_for_recorder {
@@ -196,9 +235,13 @@ fn plant_node(
     }
     let stop = super::stop_flag()?;
     let started = std::time::Instant::now();
-    let mut sim = Simulation::new(system, scenario, &mut [&mut link])
-        .with_context(|| format!("starting {} over ROS 2 (is a controller node running?)", scenario.name))?;
-    let end = node.run(&mut sim, &mut link, pacing, stop);
+    let mut dyn_links: Vec<&mut dyn ControlLink> = links.iter_mut().map(|l| l as &mut dyn ControlLink).collect();
+    let mut sim = Simulation::new(system, scenario, &mut dyn_links).with_context(|| {
+        let nodes: Vec<String> = specs.iter().map(|s| format!("/{}", s.node)).collect();
+        format!("starting {} over ROS 2 (is a controller node running: {}?)", scenario.name, nodes.join(", "))
+    })?;
+    let end = node.run(&mut sim, &mut dyn_links, pacing, stop);
+    drop(dyn_links);
     let wall = started.elapsed().as_secs_f64();
     let mode = match pacing {
         Pacing::Free => "lockstep".to_string(),
@@ -210,44 +253,34 @@ fn plant_node(
         Ok(RunEnd::Completed) => {}
     }
     // A realtime run that missed too many deadlines says so in its record.
-    let realtime = matches!(pacing, Pacing::WallClock { .. }).then(|| {
-        let s = link.stats();
-        let share = s.missed as f64 / s.samples.max(1) as f64;
-        let max = system.node.max_missed_share;
-        serde_json::json!({
-            "loop_delay_p50_s": s.quantile_s(0.5),
-            "loop_delay_p99_s": s.quantile_s(0.99),
-            "samples": s.samples,
-            "missed_deadlines": s.missed,
-            "missed_share": share,
-            "max_missed_share": max,
-            "reliable": share <= max,
-        })
-    });
+    let max_share = system.node.max_missed_share;
+    let realtime = matches!(pacing, Pacing::WallClock { .. }).then(|| realtime_record(&specs, &links, max_share));
     let unreliable = realtime.as_ref().is_some_and(|r| r["reliable"] == false);
-    if unreliable {
-        let s = link.stats();
+    if let Some(r) = realtime.as_ref().filter(|_| unreliable) {
         sim.record_event(format!(
-            "realtime: {} of {} control deadlines missed, more than realtime.max_missed_share {}: the metrics are unreliable",
-            s.missed, s.samples, system.node.max_missed_share
+            "realtime: {} of {} control deadlines missed, more than realtime.max_missed_share {max_share}: the metrics are unreliable",
+            r["missed_deadlines"], r["samples"]
         ));
     }
     let trace = sim.into_trace();
     report(scenario, &format!("{label} over ROS 2 {mode}"), &trace, wall, &out)?;
     if let Some(r) = realtime {
-        let s = link.stats();
-        println!(
-            "  loop delay p50 {:.1} us, p99 {:.1} us over {} samples; {} missed deadlines (command held)",
-            s.quantile_s(0.5) * 1e6,
-            s.quantile_s(0.99) * 1e6,
-            s.samples,
-            s.missed
-        );
+        for (spec, link) in specs.iter().zip(&links) {
+            let s = link.stats();
+            let which = if specs.len() > 1 { format!(" {}", spec.name) } else { String::new() };
+            println!(
+                "  loop{which} delay p50 {:.1} us, p99 {:.1} us over {} samples; {} missed deadlines (command held)",
+                s.quantile_s(0.5) * 1e6,
+                s.quantile_s(0.99) * 1e6,
+                s.samples,
+                s.missed
+            );
+        }
         if unreliable {
             println!(
                 "  UNRELIABLE: {:.1} % of the deadlines were missed (realtime.max_missed_share {:.1} %): the loop was not real time, and these metrics are not those of a real-time loop; use a lower control rate (a longer control_period_s), fewer busy programs, or lockstep",
                 100.0 * r["missed_share"].as_f64().unwrap_or(f64::NAN),
-                100.0 * system.node.max_missed_share
+                100.0 * max_share
             );
         }
         let path = out.join("metrics.json");
@@ -300,31 +333,41 @@ fn recorder_node(
 }
 
 /// Every node of a run in this process, each its own participant: `/scenario` hands the plant
-/// its scenario over DDS, `/plant` runs it, `/dfig_rsc_controller` closes the loop, `/recorder`
-/// writes the bag. The plant's and controller's messages reach the bag in process (the plant
-/// writes what it publishes and receives), not as a second DDS delivery.
+/// its scenario over DDS, `/plant` runs it, a controller node per loop (`/dfig_rsc_controller`,
+/// `/pv_controller`, `/battery_controller`) closes it, `/recorder` writes the bag. The plant's
+/// and controllers' messages reach the bag in process (the plant writes what it publishes and
+/// receives), not as a second DDS delivery.
 pub fn run_run(mut a: RunArgs) -> Result<()> {
     let (scenario, system) = load(&a.scenario)?;
     let (_, path) = Scenario::load(&a.scenario, t2grid::share::root()?)?;
-    let (controller, file, label) = load_controller(&scenario, &a.choice)?;
-    let stop = Arc::new(AtomicBool::new(false));
     let system = a.plant.system(system)?;
-    let (dt, spec) = (system.config.control_period_s, system.single_loop()?);
-    let stop_c = stop.clone();
-    let controller = std::thread::spawn(move || controller_node(spec, controller, dt, &stop_c));
+    let controllers = a.choice.resolve(&scenario, &system)?;
+    let loaded = controllers.load()?;
+    let label = controllers.kind.name();
+    let stop = Arc::new(AtomicBool::new(false));
+    let dt = system.config.control_period_s;
+    let serving: Vec<_> = controllers
+        .loops
+        .iter()
+        .zip(loaded)
+        .map(|(&(spec, _), controller)| {
+            let stop_c = stop.clone();
+            std::thread::spawn(move || controller_node(spec, controller, dt, &stop_c))
+        })
+        .collect();
     let bag = a.bag.dir(&scenario.name, &format!("{label}-ros"));
     let stop_r = stop.clone();
-    let units = system.unit_names();
-    let shared = bag.as_deref().map(|dir| RunBag::create(dir, &units, spec.name)).transpose()?.map(SharedBag::new);
+    let (units, loops) = (system.unit_names(), loop_names(&system));
+    let shared = bag.as_deref().map(|dir| RunBag::create(dir, &units, &loops)).transpose()?.map(SharedBag::new);
     let recorder = bag.clone().zip(shared.clone()).map(|(dir, shared)| {
         std::thread::spawn(move || {
-            recorder_node(|ctx| RecorderNode::in_process(ctx, shared, &units, spec.name), &dir, &stop_r)
+            recorder_node(|ctx| RecorderNode::in_process(ctx, shared, &units, &loops), &dir, &stop_r)
         })
     });
     a.plant.wait_for_recorder |= recorder.is_some();
     let stop_s = stop.clone();
     let conductor = std::thread::spawn(move || scenario_node(scenario, &path, &stop_s));
-    let result = plant_node(None, &a.plant, &file.display().to_string(), |s| out_dir(&a.plant, s, label), shared);
+    let result = plant_node(None, &a.plant, &controllers.label(), |s| out_dir(&a.plant, s, label), shared);
     // The plant has published its last message: the recorder drains what is in flight and closes.
     stop.store(true, Ordering::Relaxed);
     if let Some(r) = recorder {
@@ -338,7 +381,9 @@ pub fn run_run(mut a: RunArgs) -> Result<()> {
         }
     }
     stop.store(true, Ordering::Relaxed);
-    controller.join().map_err(|_| anyhow!("the controller node panicked"))??;
+    for node in serving {
+        node.join().map_err(|_| anyhow!("a controller node panicked"))??;
+    }
     conductor.join().map_err(|_| anyhow!("the scenario node panicked"))??;
     result
 }
@@ -363,7 +408,9 @@ fn run_one_node(c: NodeCommand) -> Result<()> {
                     anyhow!("--loop {name}: system `{}` has the loops {}", system.name, known.join(", "))
                 })?,
             };
-            let (controller, file, _) = load_controller(&scenario, &a.choice)?;
+            let controllers = a.choice.resolve(&scenario, &system)?;
+            let file = controllers.file(spec.name).cloned().unwrap_or_default();
+            let controller = super::controllers::load_controller(&file)?;
             eprintln!(
                 "/{} serving {} on /{} (domain {})",
                 spec.node,
@@ -382,14 +429,14 @@ fn run_one_node(c: NodeCommand) -> Result<()> {
         NodeCommand::Record(a) => {
             let dir = a.bag.unwrap_or_else(|| default_bag_dir("run", "ros"));
             eprintln!("/recorder recording into {} on domain {}", dir.display(), t2grid::ros::domain_id_from_env());
-            let (units, control_loop) = match &a.scenario {
+            let (units, loops) = match &a.scenario {
                 Some(s) => {
                     let (_, system) = load(s)?;
-                    (system.unit_names(), system.single_loop()?.name)
+                    (system.unit_names(), loop_names(&system))
                 }
-                None => (vec!["dfig"], "dfig/rsc"),
+                None => (vec!["dfig"], vec!["dfig/rsc"]),
             };
-            recorder_node(|ctx| RecorderNode::new(ctx, &dir, &units, control_loop), &dir, super::stop_flag()?)
+            recorder_node(|ctx| RecorderNode::new(ctx, &dir, &units, &loops), &dir, super::stop_flag()?)
         }
         NodeCommand::Scenario(a) => {
             let (scenario, path) = Scenario::load(&a.scenario, t2grid::share::root()?)?;

@@ -1,46 +1,17 @@
 //! `t2grid sim` and `t2grid compare`: run chapter-3 scenarios in process.
 
+pub(super) use super::controllers::ControllerChoice;
+use super::controllers::{Kind, RunControllers};
 use anyhow::{bail, Context, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use t2grid::control::DqController;
+use t2grid::control::Controller;
 use t2grid::metrics::{thesis_feeder_values, thesis_values, RunMetrics};
-use t2grid::params::ParamFile;
 use t2grid::plot::{time_series, Panel};
 use t2grid::ros::record::{run_in_process, FeederRecorder, RunBag};
 use t2grid::scenario::Scenario;
 use t2grid::sim::{self, ControllerPlacement, Jobs, System, Trace};
-
-/// Which controller closes the rotor-side current loops.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Kind {
-    /// PI (THESIS.md Table 3.3).
-    Pi,
-    /// Type-1 FLC.
-    T1,
-    /// Interval type-2 FLC.
-    It2,
-}
-
-impl Kind {
-    /// The kind of a name `pi`, `t1`, `it2` (the names a scenario's `ControllerFiles::kinds` gives).
-    pub(super) fn from_name(name: &str) -> Self {
-        match name {
-            "pi" => Self::Pi,
-            "t1" => Self::T1,
-            _ => Self::It2,
-        }
-    }
-
-    pub(super) fn name(self) -> &'static str {
-        match self {
-            Self::Pi => "pi",
-            Self::T1 => "t1",
-            Self::It2 => "it2",
-        }
-    }
-}
 
 #[derive(Debug, Args)]
 pub struct SimArgs {
@@ -59,51 +30,6 @@ pub struct SimArgs {
     pub(super) buses_csv: Option<PathBuf>,
 }
 
-/// Which controller closes the loop: a kind (its file from the scenario or the chapter-3
-/// defaults), or a file of one's own.
-#[derive(Debug, Args)]
-pub struct ControllerChoice {
-    /// Controller of the rotor-side current loops (default it2, or the kind of
-    /// --controller-file).
-    #[arg(long, value_enum)]
-    pub(super) controller: Option<Kind>,
-    /// A controller parameter file instead of the scenario's default for the kind.
-    #[arg(long)]
-    pub(super) controller_file: Option<PathBuf>,
-}
-
-impl ControllerChoice {
-    /// The kind and parameter file this choice names for `scenario`: a file's kind is its
-    /// `controller_type`, and a `--controller` that says otherwise is refused (a run must not
-    /// carry another controller's label).
-    pub(super) fn resolve(&self, scenario: &Scenario) -> Result<(Kind, PathBuf)> {
-        let Some(file) = &self.controller_file else {
-            // Without --controller: the type-2 controller, or the scenario's only kind.
-            let kinds = scenario.controllers.kinds();
-            let default =
-                if kinds.contains(&"it2") || kinds.is_empty() { Kind::It2 } else { Kind::from_name(kinds[0]) };
-            let kind = self.controller.unwrap_or(default);
-            return Ok((kind, controller_file(scenario, kind)?));
-        };
-        let (_, map) = ParamFile::load(file)?.only_node()?;
-        let of_file = match map.get("controller_type") {
-            Some(t2grid::params::ParamValue::String(t)) if t == "pi" => Kind::Pi,
-            Some(t2grid::params::ParamValue::String(t)) if t == "t1flc" => Kind::T1,
-            _ => Kind::It2,
-        };
-        if let Some(kind) = self.controller.filter(|k| *k != of_file) {
-            bail!(
-                "--controller {}, but {} is a controller of kind {} (its controller_type); drop --controller or give --controller {}",
-                kind.name(),
-                file.display(),
-                of_file.name(),
-                of_file.name()
-            );
-        }
-        Ok((of_file, file.clone()))
-    }
-}
-
 #[derive(Debug, Args)]
 pub struct CompareArgs {
     /// Scenario name (params/scenarios/NAME.yaml) or path.
@@ -116,19 +42,6 @@ pub struct CompareArgs {
     no_bag: bool,
     #[command(flatten)]
     jobs: super::JobsArg,
-}
-
-/// The scenario's file of controller `kind`; an error naming the kinds it has when it has none.
-fn controller_file(scenario: &Scenario, kind: Kind) -> Result<PathBuf> {
-    scenario.controllers.file(kind.name()).with_context(|| {
-        format!(
-            "--controller {}: scenario {} has no {} controller file (it names: {}); give --controller-file FILE",
-            kind.name(),
-            scenario.name,
-            kind.name(),
-            scenario.controllers.kinds().join(", ")
-        )
-    })
 }
 
 /// Where a run's bag goes, and whether there is one.
@@ -199,33 +112,37 @@ fn progress_bar(total_s: f64, message: String) -> ProgressBar {
     bar
 }
 
-/// Run one scenario with one controller, writing its bag into `bag`, the controller where
-/// `placement` puts it; `progress(t)` every simulated 0.1 s.
+/// Run one scenario with its controllers, writing its bag into `bag`, the controller of a
+/// one-loop plant where `placement` puts it; `progress(t)` every simulated 0.1 s.
 fn run_one(
     system: &System,
     scenario: &Scenario,
     text: &str,
-    file: &Path,
+    controllers: &RunControllers,
     bag: Option<&Path>,
     placement: ControllerPlacement,
     progress: impl FnMut(f64),
 ) -> Result<Trace> {
-    let (_, map) = ParamFile::load(file)?.only_node()?;
-    let mut controller = DqController::from_params(map)?;
-    let context = || format!("running {} with {}", scenario.name, file.display());
+    let mut loaded = controllers.load()?;
+    let mut each: Vec<&mut dyn Controller> = loaded.iter_mut().map(|c| c as &mut dyn Controller).collect();
+    let context = || format!("running {} with {}", scenario.name, controllers.label());
     let trace = match bag {
         Some(dir) => {
             // Bad input leaves no bag behind.
             sim::check_scenario(system, scenario).with_context(context)?;
-            let mut run_bag = RunBag::create(dir, &system.unit_names(), system.single_loop()?.name)?;
+            let loops: Vec<&str> = controllers.loops.iter().map(|(l, _)| l.name).collect();
+            let mut run_bag = RunBag::create(dir, &system.unit_names(), &loops)?;
             let stop = super::stop_flag()?;
-            let trace =
-                run_in_process(system, scenario, text, &mut controller, placement, &mut run_bag, stop, progress);
+            let trace = run_in_process(system, scenario, text, &mut each, placement, &mut run_bag, stop, progress);
             // The bag is closed whatever happened: what was recorded is kept.
             run_bag.finish().with_context(|| format!("closing the bag {}", dir.display()))?;
             trace.with_context(context)?
         }
-        None => sim::run_placed(system, scenario, &mut controller, placement, progress).with_context(context)?,
+        None => match (&mut each[..], placement) {
+            ([one], placement) => sim::run_placed(system, scenario, &mut **one, placement, progress),
+            (all, _) => sim::run_loops(system, scenario, all, progress),
+        }
+        .with_context(context)?,
     };
     Ok(trace)
 }
@@ -260,21 +177,22 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     if a.buses_csv.is_some() {
         bail!("--buses-csv: system `{}` has no feeder buses (ieee34 has)", system.name);
     }
-    let (kind, file) = a.choice.resolve(&scenario)?;
+    let controllers = a.choice.resolve(&scenario, &system)?;
+    let kind = controllers.kind;
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}", scenario.name, kind.name())));
     super::make_out_dir(&out)?;
     let started = std::time::Instant::now();
     let bag = a.bag.dir(&scenario.name, kind.name());
-    let bar = progress_bar(scenario.duration_s, format!("{} / {}", scenario.name, file.display()));
+    let bar = progress_bar(scenario.duration_s, format!("{} / {}", scenario.name, controllers.label()));
     let progress = |t: f64| bar.set_position((t * 10.0) as u64);
     let text = scenario_text(&a.scenario)?;
     let placement = ControllerPlacement::for_run(1);
-    let trace = run_one(&system, &scenario, &text, &file, bag.as_deref(), placement, progress)?;
+    let trace = run_one(&system, &scenario, &text, &controllers, bag.as_deref(), placement, progress)?;
     bar.finish_and_clear();
     if let Some(dir) = &bag {
         println!("bag: {}", dir.display());
     }
-    report(&scenario, &file.display().to_string(), &trace, started.elapsed().as_secs_f64(), &out)?;
+    report(&scenario, &controllers.label(), &trace, started.elapsed().as_secs_f64(), &out)?;
     bail_if_interrupted()
 }
 
@@ -295,7 +213,7 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
     let bag_dir = a.bag.dir(&scenario.name, "feeder");
     let trace = match &bag_dir {
         Some(dir) => {
-            let mut bag = RunBag::create(dir, &["dfig"], "dfig/rsc")?;
+            let mut bag = RunBag::create(dir, &["dfig"], &["dfig/rsc"])?;
             bag.timeline(&scenario_text(&a.scenario)?);
             let f = system.params.get("frequency_hz").and_then(|v| v.as_f64()).unwrap_or(60.0);
             let result = {
@@ -463,13 +381,13 @@ struct Comparison {
     system: System,
     text: String,
     out: PathBuf,
-    /// The controllers, each with its parameter file and bag (if any).
-    runs: Vec<(Kind, PathBuf, Option<PathBuf>)>,
+    /// The runs, each with its controllers and bag (if any).
+    runs: Vec<(RunControllers, Option<PathBuf>)>,
 }
 
 /// The panels of a PV's or battery's comparison: every one of its trace columns that a
 /// comparison plots, by name, as the runs have it.
-fn unit_panels<'a>(runs: &'a [(Kind, PathBuf, Option<PathBuf>)], traces: &'a [Trace]) -> Vec<Panel<'a>> {
+fn unit_panels<'a>(runs: &'a [(RunControllers, Option<PathBuf>)], traces: &'a [Trace]) -> Vec<Panel<'a>> {
     const COLUMNS: [(&str, &str, &str); 7] = [
         ("terminal_voltage_pu", "terminal voltage", "pu"),
         ("p_pu", "active power to the grid", "pu"),
@@ -486,9 +404,9 @@ fn unit_panels<'a>(runs: &'a [(Kind, PathBuf, Option<PathBuf>)], traces: &'a [Tr
             let series = runs
                 .iter()
                 .zip(traces)
-                .map(|((k, _, _), t)| {
+                .map(|((run, _), t)| {
                     let pts = t.column("t_s").into_iter().flatten().zip(t.column(c).into_iter().flatten()).collect();
-                    (k.name(), pts)
+                    (run.kind.name(), pts)
                 })
                 .collect();
             Panel { title, y_label, series }
@@ -510,7 +428,7 @@ impl Comparison {
             .map(|name| {
                 let kind = Kind::from_name(name);
                 let bag = bags_on.then(|| default_bag_dir(&scenario.name, kind.name()));
-                Ok((kind, controller_file(&scenario, kind)?, bag))
+                Ok((RunControllers::of_kind(&scenario, &system, kind)?, bag))
             })
             .collect::<Result<_>>()?;
         Ok(Self { scenario, system, text, out, runs })
@@ -538,7 +456,7 @@ fn compare_all(comparisons: &[Comparison], jobs: &Jobs) -> Result<Vec<Written>> 
     let placement = jobs.placement(runs.len());
     let traces = jobs.map(&runs, |&(c, r)| {
         let cmp = &comparisons[c];
-        let (_, file, bag) = &cmp.runs[r];
+        let (controllers, bag) = &cmp.runs[r];
         let mut shown = 0;
         let step = |t: f64| {
             let at = (t * 10.0) as u64;
@@ -547,7 +465,7 @@ fn compare_all(comparisons: &[Comparison], jobs: &Jobs) -> Result<Vec<Written>> 
                 shown = at;
             }
         };
-        let trace = run_one(&cmp.system, &cmp.scenario, &cmp.text, file, bag.as_deref(), placement, step);
+        let trace = run_one(&cmp.system, &cmp.scenario, &cmp.text, controllers, bag.as_deref(), placement, step);
         bar.inc(((cmp.scenario.duration_s * 10.0).round() as u64).saturating_sub(shown));
         trace
     });
@@ -570,7 +488,8 @@ impl Comparison {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
         let mut rows = Vec::new();
-        for ((kind, _, _), trace) in self.runs.iter().zip(traces) {
+        for ((controllers, _), trace) in self.runs.iter().zip(traces) {
+            let kind = &controllers.kind;
             write_trace(trace, &out.join(format!("trace_{}.csv", kind.name())))?;
             let (metrics, dfig) = match trace.dfig_rows() {
                 Some(rows) => (RunMetrics::of_rows(&rows, on, off), rows),
@@ -578,7 +497,7 @@ impl Comparison {
             };
             rows.push((*kind, metrics, dfig));
         }
-        let bags: Vec<&PathBuf> = self.runs.iter().filter_map(|r| r.2.as_ref()).collect();
+        let bags: Vec<&PathBuf> = self.runs.iter().filter_map(|r| r.1.as_ref()).collect();
         if rows.is_empty() {
             bail!("no controller ran");
         }

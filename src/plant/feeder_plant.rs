@@ -41,7 +41,7 @@ impl FeederPlant {
         let mut circuit = load_circuit(&p.script, p.frequency_hz)?;
         let power_flow = starting_point(&mut circuit, &[], &p.taps)?;
         let mut b = NetworkBuilder::new();
-        let feeder = FeederNetwork::add(&mut b, circuit, &power_flow, dt_s, p.taps)?;
+        let feeder = FeederNetwork::add(&mut b, circuit, &power_flow, dt_s, p.taps, None)?;
         let bus = feeder.bus3(&p.fault_bus).ok_or_else(|| {
             PlantError::new(PlantErrorKind::UnknownName { what: "three-phase bus", name: p.fault_bus.clone() })
         })?;

@@ -82,6 +82,9 @@ pub struct Ieee34Connection {
     pub feeder: FeederPlantParams,
     /// Each unit's bus, in the order of the plant's units.
     pub sites: Vec<FeederSite>,
+    /// A utility breaker ([`UTILITY_BREAKER`]) between the utility's source and the substation
+    /// (the microgrid's point of common coupling).
+    pub utility_breaker: bool,
 }
 
 /// Where a unit's transformer joins a feeder.
@@ -220,7 +223,8 @@ fn add_ieee34(
     pf: &powerflow::PowerFlow,
     dt_s: f64,
 ) -> Result<GridSide, PlantError> {
-    let feeder = FeederNetwork::add(b, circuit, pf, dt_s, ieee.feeder.taps)?;
+    let utility = ieee.utility_breaker.then_some(UTILITY_BREAKER);
+    let feeder = FeederNetwork::add(b, circuit, pf, dt_s, ieee.feeder.taps, utility)?;
     let unknown =
         |what: &'static str, name: &str| PlantError::new(PlantErrorKind::UnknownName { what, name: name.into() });
     let fault_bus =
@@ -245,8 +249,10 @@ fn add_ieee34(
                 .with_initial(&u0, &i0),
         );
     }
-    let breakers = feeder.load_switches().map(|(n, s)| (n.to_string(), s)).collect();
-    Ok(GridSide { source: feeder.source(), ieee34: Some(feeder), fault_bus, breakers, utility: None })
+    let mut breakers: Vec<(String, SwitchId)> = feeder.load_switches().map(|(n, s)| (n.to_string(), s)).collect();
+    let utility = feeder.utility();
+    breakers.extend(utility.map(|sw| (UTILITY_BREAKER.to_string(), sw)));
+    Ok(GridSide { source: feeder.source(), ieee34: Some(feeder), fault_bus, breakers, utility })
 }
 
 /// The grid as built: its source, the IEEE feeder when it is the grid, where the faults go,

@@ -72,6 +72,8 @@ pub struct LockstepLink {
     /// The run's bag when the recorder is in this process: each sample as published, each
     /// command as received (once per seq), each loop delay.
     bag: Option<SharedBag>,
+    /// The loop's place among the plant's loops (its topics in the bag).
+    loop_ix: usize,
     last_recorded_command: Option<u64>,
     /// The loop's topic namespace (`/dfig/rsc`).
     loop_namespace: String,
@@ -100,6 +102,7 @@ impl LockstepLink {
             stats: LoopStats::default(),
             loop_delay: None,
             bag: None,
+            loop_ix: 0,
             last_recorded_command: None,
             loop_namespace: "LOOP".into(),
         }
@@ -111,22 +114,24 @@ impl LockstepLink {
         self
     }
 
-    /// Write the loop's messages into `bag` as a recorder of them would (intra-process).
-    pub fn recording(mut self, bag: SharedBag) -> Self {
+    /// Write the messages of the plant's loop `loop_ix` into `bag` as a recorder of them would
+    /// (intra-process).
+    pub fn recording(mut self, bag: SharedBag, loop_ix: usize) -> Self {
         self.bag = Some(bag);
+        self.loop_ix = loop_ix;
         self
     }
 
     fn record_sample(&self, msg: &ErrorSignals) {
         if let Some(bag) = &self.bag {
-            bag.with(|b| b.write(RunTopic::Error, log_time_ns(msg.header.stamp), msg));
+            bag.with(|b| b.write(RunTopic::Error(self.loop_ix), log_time_ns(msg.header.stamp), msg));
         }
     }
 
     fn record_command(&mut self, c: &VoltageCommand) {
         if let Some(bag) = &self.bag {
             if first_of_seq(&mut self.last_recorded_command, c.seq) {
-                bag.with(|b| b.write(RunTopic::Command, log_time_ns(c.header.stamp), c));
+                bag.with(|b| b.write(RunTopic::Command(self.loop_ix), log_time_ns(c.header.stamp), c));
             }
         }
     }
@@ -199,7 +204,7 @@ impl LockstepLink {
                     let _ = p.publish(Float64 { data: delay });
                 }
                 if let Some(bag) = &self.bag {
-                    bag.with(|b| b.write_now(RunTopic::LoopDelay, &Float64 { data: delay }));
+                    bag.with(|b| b.write_now(RunTopic::LoopDelay(self.loop_ix), &Float64 { data: delay }));
                 }
             }
             self.record_command(&c);

@@ -199,12 +199,13 @@ impl PlantNode {
         }
     }
 
-    /// Step `sim` to its end (or until `stop`), with the controller behind `link`, publishing
-    /// /clock and telemetry at the telemetry rate and the breakers on every change.
+    /// Step `sim` to its end (or until `stop`), with each loop's controller behind its link
+    /// (`links` in the order of the plant's loops), publishing /clock and telemetry at the
+    /// telemetry rate and the breakers on every change.
     pub fn run(
         &mut self,
         sim: &mut Simulation,
-        link: &mut dyn ControlLink,
+        links: &mut [&mut dyn ControlLink],
         pacing: Pacing,
         stop: &AtomicBool,
     ) -> Result<RunEnd, SimError> {
@@ -216,15 +217,17 @@ impl PlantNode {
             if self.telemetry.due(sim) {
                 self.poll_inputs(sim);
                 self.emit(|t, sink| t.emit(sim, sink));
-                if let Some(warning) = self.deadlines.look(&*link) {
+                if let Some(warning) = self.deadlines.look(links) {
                     self.log(LogLevel::Warn, &warning);
                     eprintln!("t2grid: warning: {warning}");
                 }
             }
             if let (Pacing::WallClock { factor }, true) = (pacing, sim.at_control_sample()) {
-                wait_until(started + Duration::from_secs_f64(sim.time_s() / factor), || link.idle());
+                wait_until(started + Duration::from_secs_f64(sim.time_s() / factor), || {
+                    links.iter_mut().for_each(|l| l.idle())
+                });
             }
-            sim.step(&mut [&mut *link])?;
+            sim.step(links)?;
         }
         self.emit(|t, sink| t.emit_state(sim, sink));
         Ok(RunEnd::Completed)
@@ -297,13 +300,15 @@ impl DeadlineWatch {
         Self { max_share, last: (0, 0), next_look: now + Duration::from_secs(1), quiet_until: now }
     }
 
-    fn look(&mut self, link: &dyn ControlLink) -> Option<String> {
+    /// Over every loop's link.
+    fn look(&mut self, links: &[&mut dyn ControlLink]) -> Option<String> {
         let now = Instant::now();
         if now < self.next_look {
             return None;
         }
         self.next_look = now + Duration::from_secs(1);
-        let (missed, samples) = link.deadlines()?;
+        let (missed, samples) =
+            links.iter().filter_map(|l| l.deadlines()).reduce(|(m, s), (dm, ds)| (m + dm, s + ds))?;
         let (dm, ds) = (missed - self.last.0, samples - self.last.1);
         self.last = (missed, samples);
         let share = dm as f64 / ds.max(1) as f64;

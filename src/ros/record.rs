@@ -18,37 +18,62 @@ use crate::sim::{
     with_controller_thread, ControlLink, ControllerPlacement, InProcess, SimError, Simulation, System, Trace,
 };
 use serde::Serialize;
+use std::cell::RefCell;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
-/// A topic a run may record.
+/// A topic a run may record; a loop's topics carry the loop's place among the plant's loops.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[allow(missing_docs)]
 pub enum RunTopic {
-    Timeline = 0,
+    Timeline,
     Clock,
     Breakers,
     DfigState,
-    Error,
-    Command,
-    LoopDelay,
+    PvState,
+    BatteryState,
     WindSpeed,
+    Irradiance,
     ParameterEvents,
     GridBuses,
-    PvState,
-    Irradiance,
-    BatteryState,
+    Error(usize),
+    Command(usize),
+    LoopDelay(usize),
 }
 
-/// How many run topics there are (the last one's place, plus one).
-const RUN_TOPIC_COUNT: usize = RunTopic::BatteryState as usize + 1;
+/// The most control loops a run records: one per loop name of DESIGN.md §3.
+pub const MAX_LOOPS: usize = 4;
 
-/// The topics of a run of a plant with `units` (`dfig`, `pv`) and its loop `loop_name`, each
-/// with its name and type, in the order a bag lists them: the run's, each unit's state, the
-/// loop's, each unit's inputs, the parameter events and the feeder's buses. Every run of the
-/// same system lists the same topics, with or without messages.
-pub fn run_topics(units: &[&str], loop_name: &str) -> Vec<(RunTopic, String, (&'static str, &'static str))> {
+/// How many topics a run may have: the ten of the plant, three per loop.
+const RUN_TOPIC_COUNT: usize = 10 + 3 * MAX_LOOPS;
+
+impl RunTopic {
+    /// The topic's place in a bag's table of channels.
+    fn slot(self) -> usize {
+        match self {
+            Self::Timeline => 0,
+            Self::Clock => 1,
+            Self::Breakers => 2,
+            Self::DfigState => 3,
+            Self::PvState => 4,
+            Self::BatteryState => 5,
+            Self::WindSpeed => 6,
+            Self::Irradiance => 7,
+            Self::ParameterEvents => 8,
+            Self::GridBuses => 9,
+            Self::Error(l) => 10 + 3 * l,
+            Self::Command(l) => 11 + 3 * l,
+            Self::LoopDelay(l) => 12 + 3 * l,
+        }
+    }
+}
+
+/// The topics of a run of a plant with `units` (`dfig`, `pv`) and its loops `loops` (at most
+/// [`MAX_LOOPS`]), each with its name and type, in the order a bag lists them: the run's, each
+/// unit's state, each loop's, each unit's inputs, the parameter events and the feeder's buses.
+/// Every run of the same system lists the same topics, with or without messages.
+pub fn run_topics(units: &[&str], loops: &[&str]) -> Vec<(RunTopic, String, (&'static str, &'static str))> {
     let t = |topic, name: &str, ty| (topic, name.to_string(), ty);
     let mut topics = vec![
         t(RunTopic::Timeline, "/scenario/timeline", type_names::STRING),
@@ -63,11 +88,13 @@ pub fn run_topics(units: &[&str], loop_name: &str) -> Vec<(RunTopic, String, (&'
             _ => {}
         }
     }
-    topics.extend([
-        t(RunTopic::Error, &format!("/{loop_name}/error"), type_names::ERROR_SIGNALS),
-        t(RunTopic::Command, &format!("/{loop_name}/command"), type_names::VOLTAGE_COMMAND),
-        t(RunTopic::LoopDelay, &format!("/{loop_name}/loop_delay"), type_names::FLOAT64),
-    ]);
+    for (l, name) in loops.iter().enumerate().take(MAX_LOOPS) {
+        topics.extend([
+            t(RunTopic::Error(l), &format!("/{name}/error"), type_names::ERROR_SIGNALS),
+            t(RunTopic::Command(l), &format!("/{name}/command"), type_names::VOLTAGE_COMMAND),
+            t(RunTopic::LoopDelay(l), &format!("/{name}/loop_delay"), type_names::FLOAT64),
+        ]);
+    }
     for unit in units {
         match *unit {
             "dfig" => topics.push(t(RunTopic::WindSpeed, "/dfig/wind_speed", type_names::FLOAT64)),
@@ -107,14 +134,13 @@ pub struct RunBag {
 }
 
 impl RunBag {
-    /// Create the bag directory `dir` with every topic of a run of `units` and loop
-    /// `loop_name` ([`run_topics`]).
-    pub fn create(dir: &Path, units: &[&str], loop_name: &str) -> Result<Self, BagError> {
+    /// Create the bag directory `dir` with every topic of a run of `units` and loops `loops`
+    /// ([`run_topics`]).
+    pub fn create(dir: &Path, units: &[&str], loops: &[&str]) -> Result<Self, BagError> {
         let mut writer = BagWriter::create(dir)?;
         let mut ids = [None; RUN_TOPIC_COUNT];
-        for (topic, name, (pkg, ty)) in run_topics(units, loop_name) {
-            ids[topic as usize] =
-                Some(writer.add_topic(&super::naming::get().full(&name), &format!("{pkg}/msg/{ty}"))?);
+        for (topic, name, (pkg, ty)) in run_topics(units, loops) {
+            ids[topic.slot()] = Some(writer.add_topic(&super::naming::get().full(&name), &format!("{pkg}/msg/{ty}"))?);
         }
         Ok(Self { writer: BackgroundWriter::new(writer)?, ids, last_clock_ns: 0, error: None })
     }
@@ -129,7 +155,7 @@ impl RunBag {
         if topic == RunTopic::Clock {
             self.last_clock_ns = log_time_ns;
         }
-        let Some(id) = self.ids[topic as usize] else { return };
+        let Some(id) = self.ids[topic.slot()] else { return };
         if let Err(e) = self.writer.write(id, log_time_ns, msg) {
             self.error.get_or_insert(e);
         }
@@ -228,31 +254,34 @@ impl TelemetrySink for SharedBag {
     }
 }
 
-/// A link that records the control loop - each sample and its answer, as the plant and the
-/// controller publish them over DDS - into a [`RunBag`].
-pub struct RecordingLink<'a> {
+/// A link that records one control loop - each sample and its answer, as the plant and the
+/// controller publish them over DDS - into a [`RunBag`] that the run's other links share.
+pub struct RecordingLink<'a, 'b> {
     inner: &'a mut dyn ControlLink,
-    bag: &'a mut RunBag,
+    bag: &'a RefCell<&'b mut RunBag>,
+    /// The loop's place among the plant's loops.
+    loop_ix: usize,
     /// The sample sent whose answer is awaited: seq, time [s], errors.
     in_flight: Option<(u64, f64, Dq)>,
 }
 
-impl<'a> RecordingLink<'a> {
-    /// Record `inner`'s loop into `bag`.
-    pub fn new(inner: &'a mut dyn ControlLink, bag: &'a mut RunBag) -> Self {
-        Self { inner, bag, in_flight: None }
+impl<'a, 'b> RecordingLink<'a, 'b> {
+    /// Record `inner`, the link of the plant's loop `loop_ix`, into `bag`.
+    pub fn new(inner: &'a mut dyn ControlLink, bag: &'a RefCell<&'b mut RunBag>, loop_ix: usize) -> Self {
+        Self { inner, bag, loop_ix, in_flight: None }
     }
 
     fn record(&mut self, seq: u64, t_s: f64, error: Dq, command: Dq) {
         let header = Header { stamp: Time::from_secs(t_s), frame_id: String::new() };
         let t = log_time_ns(header.stamp);
         let e = ErrorSignals { header: header.clone(), seq, d: error.d, q: error.q };
-        self.bag.write(RunTopic::Error, t, &e);
-        self.bag.write(RunTopic::Command, t, &VoltageCommand { header, seq, d: command.d, q: command.q });
+        let mut bag = self.bag.borrow_mut();
+        bag.write(RunTopic::Error(self.loop_ix), t, &e);
+        bag.write(RunTopic::Command(self.loop_ix), t, &VoltageCommand { header, seq, d: command.d, q: command.q });
     }
 }
 
-impl ControlLink for RecordingLink<'_> {
+impl ControlLink for RecordingLink<'_, '_> {
     fn initialize(&mut self, steady_command: Dq) -> Result<(), SimError> {
         self.inner.initialize(steady_command)?;
         self.record(0, 0.0, steady_command, steady_command);
@@ -292,28 +321,35 @@ impl ControlLink for RecordingLink<'_> {
     }
 }
 
-/// Run `scenario` in process with `controller` (on this thread or its own), writing every run
-/// topic into `bag` as the DDS nodes would publish them (`scenario_text`: the scenario file,
-/// for /scenario/timeline). `progress(t)` is called every simulated 0.1 s; `stop` ends the run
-/// early (the trace says when).
+/// Run `scenario` in process with one controller per loop (in the order of the plant's loops),
+/// writing every run topic into `bag` as the DDS nodes would publish them (`scenario_text`: the
+/// scenario file, for /scenario/timeline). The controller of a plant with one loop computes
+/// where `placement` says; several loops compute on this thread. `progress(t)` is called every
+/// simulated 0.1 s; `stop` ends the run early (the trace says when).
 #[allow(clippy::too_many_arguments)]
 pub fn run_in_process(
     system: &System,
     scenario: &Scenario,
     scenario_text: &str,
-    controller: &mut dyn Controller,
+    controllers: &mut [&mut dyn Controller],
     placement: ControllerPlacement,
     bag: &mut RunBag,
     stop: &AtomicBool,
     progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
     bag.timeline(scenario_text);
-    let run =
-        |inner: &mut dyn ControlLink| record_run(system, scenario, RecordingLink::new(inner, bag), stop, progress);
-    match placement {
-        ControllerPlacement::SameThread => run(&mut InProcess(controller)),
-        ControllerPlacement::OwnThread | ControllerPlacement::Adaptive => {
-            with_controller_thread(controller, placement == ControllerPlacement::Adaptive, |link| run(link))
+    let bag = RefCell::new(bag);
+    match (controllers, placement) {
+        ([one], ControllerPlacement::OwnThread | ControllerPlacement::Adaptive) => {
+            with_controller_thread(&mut **one, placement == ControllerPlacement::Adaptive, |link| {
+                record_run(system, scenario, &mut [RecordingLink::new(link, &bag, 0)], &bag, stop, progress)
+            })
+        }
+        (controllers, _) => {
+            let mut in_process: Vec<InProcess<'_>> = controllers.iter_mut().map(|c| InProcess(&mut **c)).collect();
+            let mut links: Vec<RecordingLink<'_, '_>> =
+                in_process.iter_mut().enumerate().map(|(l, link)| RecordingLink::new(link, &bag, l)).collect();
+            record_run(system, scenario, &mut links, &bag, stop, progress)
         }
     }
 }
@@ -321,11 +357,13 @@ pub fn run_in_process(
 fn record_run(
     system: &System,
     scenario: &Scenario,
-    mut link: RecordingLink<'_>,
+    links: &mut [RecordingLink<'_, '_>],
+    bag: &RefCell<&mut RunBag>,
     stop: &AtomicBool,
     mut progress: impl FnMut(f64),
 ) -> Result<Trace, SimError> {
-    let mut sim = Simulation::new(system, scenario, &mut [&mut link])?;
+    let mut links: Vec<&mut dyn ControlLink> = links.iter_mut().map(|l| l as &mut dyn ControlLink).collect();
+    let mut sim = Simulation::new(system, scenario, &mut links)?;
     let mut telemetry = Telemetry::new(system.node.telemetry_rate_hz);
     let progress_every = (0.1 / system.config.step_s).round().max(1.0) as u64;
     while !sim.done() {
@@ -333,15 +371,15 @@ fn record_run(
             progress(sim.time_s());
         }
         if telemetry.due(&sim) {
-            telemetry.emit(&sim, &mut *link.bag);
+            telemetry.emit(&sim, &mut **bag.borrow_mut());
         }
         if stop.load(Ordering::Relaxed) {
             sim.record_event(format!("run stopped by a signal at {:.6} s", sim.time_s()));
             break;
         }
-        sim.step(&mut [&mut link])?;
+        sim.step(&mut links)?;
     }
-    telemetry.emit_state(&sim, &mut *link.bag);
+    telemetry.emit_state(&sim, &mut **bag.borrow_mut());
     Ok(sim.into_trace())
 }
 

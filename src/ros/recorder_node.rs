@@ -50,10 +50,18 @@ struct RunSubscriptions {
     dfig_state: Option<Subscription<DfigState>>,
     pv_state: Option<Subscription<PvState>>,
     battery_state: Option<Subscription<BatteryState>>,
+    loops: Vec<LoopSubscriptions>,
+    grid_buses: Subscription<BusVoltages>,
+}
+
+/// What the plant and a controller publish on one loop.
+struct LoopSubscriptions {
+    /// The loop's place among the plant's loops.
+    ix: usize,
     error: Subscription<ErrorSignals>,
     command: Subscription<VoltageCommand>,
     loop_delay: Subscription<Float64>,
-    grid_buses: Subscription<BusVoltages>,
+    /// The last error and command seq written.
     last_seq: [Option<u64>; 2],
 }
 
@@ -104,11 +112,23 @@ impl RunSubscriptions {
             dfig_state: subscribe(n, topics, RunTopic::DfigState)?,
             pv_state: subscribe(n, topics, RunTopic::PvState)?,
             battery_state: subscribe(n, topics, RunTopic::BatteryState)?,
-            error: subscribe_always(n, topics, RunTopic::Error)?,
-            command: subscribe_always(n, topics, RunTopic::Command)?,
-            loop_delay: subscribe_always(n, topics, RunTopic::LoopDelay)?,
+            loops: topics
+                .iter()
+                .filter_map(|(t, _, _)| match t {
+                    RunTopic::Error(ix) => Some(*ix),
+                    _ => None,
+                })
+                .map(|ix| {
+                    Ok(LoopSubscriptions {
+                        ix,
+                        error: subscribe_always(n, topics, RunTopic::Error(ix))?,
+                        command: subscribe_always(n, topics, RunTopic::Command(ix))?,
+                        loop_delay: subscribe_always(n, topics, RunTopic::LoopDelay(ix))?,
+                        last_seq: [None; 2],
+                    })
+                })
+                .collect::<Result<_, String>>()?,
             grid_buses: subscribe_always(n, topics, RunTopic::GridBuses)?,
-            last_seq: [None; 2],
         })
     }
 
@@ -125,37 +145,39 @@ impl RunSubscriptions {
         if let Some(s) = &self.battery_state {
             n += take(s, |m| bag.write(RunTopic::BatteryState, log_time_ns(m.header.stamp), &m));
         }
-        let [last_e, last_c] = &mut self.last_seq;
-        n += take(&self.error, |m| {
-            if first_of_seq(last_e, m.seq) {
-                bag.write(RunTopic::Error, log_time_ns(m.header.stamp), &m);
-            }
-        });
-        n += take(&self.command, |m| {
-            if first_of_seq(last_c, m.seq) {
-                bag.write(RunTopic::Command, log_time_ns(m.header.stamp), &m);
-            }
-        });
-        n += take(&self.loop_delay, |m| bag.write_now(RunTopic::LoopDelay, &m));
+        for l in &mut self.loops {
+            let [last_e, last_c] = &mut l.last_seq;
+            n += take(&l.error, |m| {
+                if first_of_seq(last_e, m.seq) {
+                    bag.write(RunTopic::Error(l.ix), log_time_ns(m.header.stamp), &m);
+                }
+            });
+            n += take(&l.command, |m| {
+                if first_of_seq(last_c, m.seq) {
+                    bag.write(RunTopic::Command(l.ix), log_time_ns(m.header.stamp), &m);
+                }
+            });
+            n += take(&l.loop_delay, |m| bag.write_now(RunTopic::LoopDelay(l.ix), &m));
+        }
         n += take(&self.grid_buses, |m| bag.write(RunTopic::GridBuses, log_time_ns(m.header.stamp), &m));
         n
     }
 }
 
 impl RecorderNode {
-    /// `/recorder` on `ctx`, writing every topic of a run of `units` and loop `loop_name` that
+    /// `/recorder` on `ctx`, writing every topic of a run of `units` and loops `loops` that
     /// arrives over DDS into the new bag directory `dir`.
-    pub fn new(ctx: &Context, dir: &Path, units: &[&str], loop_name: &str) -> Result<Self, RosError> {
-        let bag = RunBag::create(dir, units, loop_name)
+    pub fn new(ctx: &Context, dir: &Path, units: &[&str], loops: &[&str]) -> Result<Self, RosError> {
+        let bag = RunBag::create(dir, units, loops)
             .map_err(|e| RosError { domain_id: ctx.domain_id(), message: e.to_string() })?;
-        Self::build(ctx, SharedBag::new(bag), false, &run_topics(units, loop_name))
+        Self::build(ctx, SharedBag::new(bag), false, &run_topics(units, loops))
     }
 
-    /// `/recorder` on `ctx` for a plant of `units` and loop `loop_name` in this process, which
-    /// writes its own and the controller's messages into `bag` itself: over DDS it records the
+    /// `/recorder` on `ctx` for a plant of `units` and loops `loops` in this process, which
+    /// writes its own and the controllers' messages into `bag` itself: over DDS it records the
     /// timeline, the units' input topics and the parameter events.
-    pub fn in_process(ctx: &Context, bag: SharedBag, units: &[&str], loop_name: &str) -> Result<Self, RosError> {
-        Self::build(ctx, bag, true, &run_topics(units, loop_name))
+    pub fn in_process(ctx: &Context, bag: SharedBag, units: &[&str], loops: &[&str]) -> Result<Self, RosError> {
+        Self::build(ctx, bag, true, &run_topics(units, loops))
     }
 
     fn build(ctx: &Context, bag: SharedBag, plant_in_process: bool, topics: &Topics) -> Result<Self, RosError> {
@@ -194,11 +216,11 @@ impl RecorderNode {
             let node = &self.node;
             let mut counts = vec![("the timeline", self.timeline.get_publisher_count(node))];
             if let Some(run) = &self.run {
-                counts.extend([
-                    ("/clock", run.clock.get_publisher_count(node)),
-                    ("the loop's errors", run.error.get_publisher_count(node)),
-                    ("the loop's commands", run.command.get_publisher_count(node)),
-                ]);
+                counts.push(("/clock", run.clock.get_publisher_count(node)));
+                for l in &run.loops {
+                    counts.push(("a loop's errors", l.error.get_publisher_count(node)));
+                    counts.push(("a loop's commands", l.command.get_publisher_count(node)));
+                }
                 let states = [
                     run.dfig_state.as_ref().map(|s| ("/dfig/state", s.get_publisher_count(node))),
                     run.pv_state.as_ref().map(|s| ("/pv/state", s.get_publisher_count(node))),

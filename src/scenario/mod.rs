@@ -142,23 +142,35 @@ pub struct Event {
     pub action: Action,
 }
 
+/// A kind's controller files: one file (a system with one loop), or one per loop by the loop's
+/// name (`dfig/rsc: FILE`, `pv/inverter: FILE`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum KindFiles {
+    /// The file of the system's one loop.
+    One(PathBuf),
+    /// A file per loop name.
+    PerLoop(std::collections::BTreeMap<String, PathBuf>),
+}
+
 /// Controller files per kind, when a scenario uses others than the chapter-3 real-time ones.
 #[derive(Debug, Clone, PartialEq, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerFiles {
-    /// PI controller file.
-    pub pi: Option<PathBuf>,
-    /// Type-1 FLC file.
-    pub t1: Option<PathBuf>,
-    /// Interval type-2 FLC file.
-    pub it2: Option<PathBuf>,
+    /// PI controller files.
+    pub pi: Option<KindFiles>,
+    /// Type-1 FLC files.
+    pub t1: Option<KindFiles>,
+    /// Interval type-2 FLC files.
+    pub it2: Option<KindFiles>,
 }
 
 impl ControllerFiles {
-    /// The file of controller kind `pi`, `t1` or `it2`: the scenario's; for a scenario that names
-    /// none (chapter 3), the chapter-3 real-time one. `None` for a kind a scenario that names its
-    /// controllers leaves out (a PV scenario has no type-1 file), or for another kind.
-    pub fn file(&self, kind: &str) -> Option<PathBuf> {
+    /// The file of controller kind `pi`, `t1` or `it2` for loop `loop_name`: the scenario's (its
+    /// one file serves any loop); for a scenario that names none (chapter 3), the chapter-3
+    /// real-time one. `None` for a kind or loop a scenario that names its controllers leaves out
+    /// (a PV scenario has no type-1 file), or for another kind.
+    pub fn loop_file(&self, kind: &str, loop_name: &str) -> Option<PathBuf> {
         let (chosen, stem) = match kind {
             "pi" => (&self.pi, "ch3_rt_pi"),
             "t1" => (&self.t1, "ch3_rt_t1flc"),
@@ -167,16 +179,28 @@ impl ControllerFiles {
         };
         let names_none = self.pi.is_none() && self.t1.is_none() && self.it2.is_none();
         let file = match chosen {
-            Some(f) => f.clone(),
+            Some(KindFiles::One(f)) => f.clone(),
+            Some(KindFiles::PerLoop(files)) => files.get(loop_name)?.clone(),
             None if names_none => PathBuf::from(format!("params/controllers/{stem}.yaml")),
             None => return None,
         };
         Some(crate::share::resolve(&file))
     }
 
-    /// The kinds this scenario has a file of, in the order pi, t1, it2.
+    /// The file of kind `kind` of a system with one loop: [`ControllerFiles::loop_file`] where
+    /// the scenario names one file for the kind (or none at all).
+    pub fn file(&self, kind: &str) -> Option<PathBuf> {
+        self.loop_file(kind, "")
+    }
+
+    /// The kinds this scenario has files of, in the order pi, t1, it2.
     pub fn kinds(&self) -> Vec<&'static str> {
-        ["pi", "t1", "it2"].into_iter().filter(|k| self.file(k).is_some()).collect()
+        let names_none = self.pi.is_none() && self.t1.is_none() && self.it2.is_none();
+        [("pi", &self.pi), ("t1", &self.t1), ("it2", &self.it2)]
+            .into_iter()
+            .filter(|(_, files)| names_none || files.is_some())
+            .map(|(k, _)| k)
+            .collect()
     }
 }
 

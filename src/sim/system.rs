@@ -206,7 +206,11 @@ impl System {
     pub fn from_params(map: &ParamMap) -> Result<Self, ParamError> {
         let r = ParamReader::new(map);
         let name = r
-            .choice("system", None, &["smib", "windfarm_25kv", "ieee34", "ieee34_dfig", "pv_smib", "battery_island"])?
+            .choice(
+                "system",
+                None,
+                &["smib", "windfarm_25kv", "ieee34", "ieee34_dfig", "pv_smib", "battery_island", "ieee34_microgrid"],
+            )?
             .to_string();
         let step_s = r.f64_in("step_s", Some(50e-6), 1e-6, 1e-3)?;
         let control_period_s = r.f64_in("control_period_s", Some(100e-6), 1e-6, 0.1)?;
@@ -238,6 +242,7 @@ impl System {
             "ieee34" => PlantParams::Feeder(feeder_params(&r)?),
             "pv_smib" => PlantParams::Units(Box::new(pv_system(&r)?)),
             "battery_island" => PlantParams::Units(Box::new(battery_system(&r)?)),
+            "ieee34_microgrid" => PlantParams::Units(Box::new(microgrid_system(&r)?)),
             _ => PlantParams::Units(Box::new(dfig_system(&r, &name)?)),
         };
         let params = r.with_defaults();
@@ -254,30 +259,7 @@ impl System {
 
 /// The plant of a DFIG system `name`: the DFIG and its grid.
 fn dfig_system(r: &ParamReader<'_>, name: &str) -> Result<PlantSpec, ParamError> {
-    let d = DfigParams::default();
     let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(key, Some(default), min, max);
-    let m = d.machine_pu;
-    let machine_pu = DfigPu {
-        rs: f("machine.rs_pu", m.rs, 0.0, 1.0)?,
-        lls: f("machine.lls_pu", m.lls, 1e-4, 10.0)?,
-        lm: f("machine.lm_pu", m.lm, 1e-3, 100.0)?,
-        rr: f("machine.rr_pu", m.rr, 1e-6, 1.0)?,
-        llr: f("machine.llr_pu", m.llr, 1e-4, 10.0)?,
-        pole_pairs: f("machine.pole_pairs", m.pole_pairs, 1.0, 50.0)?,
-    };
-    let dt = d.drive_train;
-    let drive_train = crate::plant::drive_train::DriveTrainParams {
-        h_turbine_s: f("drive_train.h_turbine_s", dt.h_turbine_s, 1e-3, 100.0)?,
-        h_generator_s: f("drive_train.h_generator_s", dt.h_generator_s, 1e-3, 100.0)?,
-        stiffness_pu_per_rad: f("drive_train.stiffness_pu_per_rad", dt.stiffness_pu_per_rad, 1e-3, 1e3)?,
-        damping_pu: f("drive_train.damping_pu", dt.damping_pu, 0.0, 100.0)?,
-        base_rad_s: dt.base_rad_s,
-    };
-    let pair = |key: &str, default: [f64; 2]| -> Result<[f64; 2], ParamError> {
-        let v = r.opt_f64_array(key, Some(2))?.unwrap_or(default.to_vec());
-        r.ensure(v.iter().all(|x| *x >= 0.0), key, format!("{v:?}"), "two gains >= 0 [kp, ki]")?;
-        Ok([v[0], v[1]])
-    };
     let feeder = if name == "windfarm_25kv" {
         Some(FeederParams {
             v_rms_ll_v: f("feeder.v_rms_ll_v", 25e3, 1e3, 1e6)?,
@@ -297,18 +279,14 @@ fn dfig_system(r: &ParamReader<'_>, name: &str) -> Result<PlantSpec, ParamError>
         r.ensure(fd.load_p_w > 0.0, "feeder.load_p_w", fd.load_p_w, "a positive load [W]")?;
     }
     let ieee34 = if name == "ieee34_dfig" {
-        let bus = r.opt_string("dfig_bus")?.unwrap_or("848").to_ascii_lowercase();
-        r.defaulted("dfig_bus", ParamValue::String(bus.clone()));
         Some(Ieee34Connection {
             feeder: feeder_params(r)?,
-            sites: vec![FeederSite { bus, hv_v_rms_ll_v: f("transformer.hv_v_rms_ll_v", 24.9e3, 1.0, 1e6)? }],
+            sites: vec![feeder_site(r, "dfig_bus", "transformer.hv_v_rms_ll_v", "848", 24.9e3)?],
+            utility_breaker: false,
         })
     } else {
         None
     };
-    // The transformer's leakage is given on its own rating; the plant works on the machine's.
-    let rating_va = f("rating_va", d.rating_va, 1e3, 1e9)?;
-    let transformer_base = rating_va / f("transformer.rating_va", rating_va, 1e3, 1e9)?;
     let stiff = stiff_grid(r)?;
     let grid = match (feeder, ieee34) {
         (_, Some(c)) => GridParams::Ieee34(c),
@@ -316,11 +294,60 @@ fn dfig_system(r: &ParamReader<'_>, name: &str) -> Result<PlantSpec, ParamError>
         (None, None) => GridParams::Stiff(stiff),
     };
     let fault_r_ohm = f("fault_r_ohm", 1e-3, 1e-6, 1e6)?;
+    Ok(PlantSpec { grid, fault_r_ohm, units: vec![UnitParams::Dfig(Box::new(dfig_params(r, "")?))] })
+}
+
+/// Where a unit joins the IEEE feeder: its bus (parameter `bus_key`) and its transformer's
+/// high-side voltage (`hv_key`).
+fn feeder_site(
+    r: &ParamReader<'_>,
+    bus_key: &str,
+    hv_key: &str,
+    bus: &str,
+    hv_v_rms_ll_v: f64,
+) -> Result<FeederSite, ParamError> {
+    let bus = r.opt_string(bus_key)?.unwrap_or(bus).to_ascii_lowercase();
+    r.defaulted(bus_key, ParamValue::String(bus.clone()));
+    Ok(FeederSite { bus, hv_v_rms_ll_v: r.f64_in(hv_key, Some(hv_v_rms_ll_v), 1.0, 1e6)? })
+}
+
+/// The DFIG's parameters, each key under `prefix` (`""` in the DFIG's own systems, `dfig.` in
+/// the microgrid's).
+fn dfig_params(r: &ParamReader<'_>, prefix: &str) -> Result<DfigParams, ParamError> {
+    let d = DfigParams::default();
+    let key = |k: &str| format!("{prefix}{k}");
+    let f = |k: &str, default: f64, min: f64, max: f64| r.f64_in(&key(k), Some(default), min, max);
+    let m = d.machine_pu;
+    let machine_pu = DfigPu {
+        rs: f("machine.rs_pu", m.rs, 0.0, 1.0)?,
+        lls: f("machine.lls_pu", m.lls, 1e-4, 10.0)?,
+        lm: f("machine.lm_pu", m.lm, 1e-3, 100.0)?,
+        rr: f("machine.rr_pu", m.rr, 1e-6, 1.0)?,
+        llr: f("machine.llr_pu", m.llr, 1e-4, 10.0)?,
+        pole_pairs: f("machine.pole_pairs", m.pole_pairs, 1.0, 50.0)?,
+    };
+    let dt = d.drive_train;
+    let drive_train = crate::plant::drive_train::DriveTrainParams {
+        h_turbine_s: f("drive_train.h_turbine_s", dt.h_turbine_s, 1e-3, 100.0)?,
+        h_generator_s: f("drive_train.h_generator_s", dt.h_generator_s, 1e-3, 100.0)?,
+        stiffness_pu_per_rad: f("drive_train.stiffness_pu_per_rad", dt.stiffness_pu_per_rad, 1e-3, 1e3)?,
+        damping_pu: f("drive_train.damping_pu", dt.damping_pu, 0.0, 100.0)?,
+        base_rad_s: dt.base_rad_s,
+    };
+    let pair = |k: &str, default: [f64; 2]| -> Result<[f64; 2], ParamError> {
+        let k = key(k);
+        let v = r.opt_f64_array(&k, Some(2))?.unwrap_or(default.to_vec());
+        r.ensure(v.iter().all(|x| *x >= 0.0), &k, format!("{v:?}"), "two gains >= 0 [kp, ki]")?;
+        Ok([v[0], v[1]])
+    };
+    // The transformer's leakage is given on its own rating; the plant works on the machine's.
+    let rating_va = f("rating_va", d.rating_va, 1e3, 1e9)?;
+    let transformer_base = rating_va / f("transformer.rating_va", rating_va, 1e3, 1e9)?;
     let plant = DfigParams {
         power_at_base_wind_pu: f("turbine.power_at_base_wind_pu", d.power_at_base_wind_pu, 0.05, 2.0)?,
         rating_va,
         v_rms_ll_v: f("v_rms_ll_v", d.v_rms_ll_v, 1.0, 1e6)?,
-        frequency_hz: f("frequency_hz", d.frequency_hz, 1.0, 1000.0)?,
+        frequency_hz: r.f64_in("frequency_hz", Some(d.frequency_hz), 1.0, 1000.0)?,
         machine_pu,
         transformer_x_pu: f("transformer.x_pu", d.transformer_x_pu, 1e-4, 1.0)? * transformer_base,
         transformer_r_pu: f("transformer.r_pu", d.transformer_r_pu, 0.0, 1.0)? * transformer_base,
@@ -347,9 +374,27 @@ fn dfig_system(r: &ParamReader<'_>, name: &str) -> Result<PlantSpec, ParamError>
         wind_m_s: f("wind_m_s", d.wind_m_s, 3.0, 30.0)?,
     };
     if plant.chopper_off_pu >= plant.chopper_on_pu {
-        return Err(r.error("chopper.off_pu", ParamErrorKind::Invalid("must be below chopper.on_pu".into())));
+        return Err(r.error(&key("chopper.off_pu"), ParamErrorKind::Invalid("must be below chopper.on_pu".into())));
     }
-    Ok(PlantSpec { grid, fault_r_ohm, units: vec![UnitParams::Dfig(Box::new(plant))] })
+    Ok(plant)
+}
+
+/// The plant of system `ieee34_microgrid` (THESIS.md chapter 5): the IEEE feeder of `ieee34`
+/// with the DFIG, the PV and the battery, each at its bus through its transformer, and the
+/// utility breaker between the utility and the substation.
+fn microgrid_system(r: &ParamReader<'_>) -> Result<PlantSpec, ParamError> {
+    let sites = vec![
+        feeder_site(r, "dfig.bus", "dfig.transformer.hv_v_rms_ll_v", "848", 24.9e3)?,
+        feeder_site(r, "pv.bus", "pv.transformer.hv_v_rms_ll_v", "832", 24.9e3)?,
+        feeder_site(r, "battery.bus", "battery.transformer.hv_v_rms_ll_v", "890", 4.16e3)?,
+    ];
+    let grid = GridParams::Ieee34(Ieee34Connection { feeder: feeder_params(r)?, sites, utility_breaker: true });
+    let units = vec![
+        UnitParams::Dfig(Box::new(dfig_params(r, "dfig.")?)),
+        UnitParams::Pv(Box::new(pv_params(r)?)),
+        UnitParams::Battery(Box::new(battery_params(r)?)),
+    ];
+    Ok(PlantSpec { grid, fault_r_ohm: r.f64_in("fault_r_ohm", Some(1e-3), 1e-6, 1e6)?, units })
 }
 
 /// A stiff grid's parameters (`grid.*`).
@@ -411,6 +456,12 @@ fn battery_system(r: &ParamReader<'_>) -> Result<PlantSpec, ParamError> {
     };
     let grid = GridParams::Island(stiff_grid(r)?, island);
     let fault_r_ohm = f("fault_r_ohm", 1e-3, 1e-6, 1e6)?;
+    Ok(PlantSpec { grid, fault_r_ohm, units: vec![UnitParams::Battery(Box::new(battery_params(r)?))] })
+}
+
+/// The battery unit's parameters (`battery.*`); its state of charge at start inside its limits.
+fn battery_params(r: &ParamReader<'_>) -> Result<BatteryParams, ParamError> {
+    let f = |key: &str, default: f64, min: f64, max: f64| r.f64_in(key, Some(default), min, max);
     let d = BatteryParams::default();
     let rating_va = f("battery.rating_va", d.rating_va, 1e3, 1e9)?;
     let transformer_base = rating_va / f("battery.transformer.rating_va", rating_va, 1e3, 1e9)?;
@@ -449,7 +500,15 @@ fn battery_system(r: &ParamReader<'_>) -> Result<PlantSpec, ParamError> {
         droop_v_pu: f("battery.droop.v_pu_per_pu", d.droop_v_pu, 0.0, 0.5)?,
         power_filter_s: f("battery.droop.power_filter_s", d.power_filter_s, 1e-4, 10.0)?,
     };
-    Ok(PlantSpec { grid, fault_r_ohm, units: vec![UnitParams::Battery(Box::new(battery))] })
+    let (lo, hi) = (battery.pack.soc_min, battery.pack.soc_max);
+    r.ensure(lo < hi, "battery.soc_max", hi, &format!("above battery.soc_min ({lo})"))?;
+    r.ensure(
+        (lo..=hi).contains(&battery.soc),
+        "battery.soc",
+        battery.soc,
+        &format!("a state of charge inside its limits battery.soc_min..battery.soc_max ({lo}..{hi})"),
+    )?;
+    Ok(battery)
 }
 
 /// An inverter's LCL filter and current loop (`UNIT.filter.*`, `UNIT.max_modulation`,

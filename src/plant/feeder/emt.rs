@@ -8,7 +8,7 @@
 
 use super::circuit::{bus_phasors, BusPhasor, FeederCircuit, PortTerms, RegulatorControl};
 use super::powerflow::{invert, PowerFlow};
-use crate::plant::components::{Bank, CoupledRl, CoupledShunt, FeederLoad, ThreePhaseSource};
+use crate::plant::components::{Bank, Breaker, CoupledRl, CoupledShunt, FeederLoad, ThreePhaseSource};
 use crate::plant::error::{PlantError, PlantErrorKind};
 use crate::plant::network::{Handle, Network, NetworkBuilder, NodeId, SwitchId, GROUND};
 use crate::plant::phasor::CycleWindow;
@@ -86,6 +86,8 @@ pub struct FeederNetwork {
     circuit: FeederCircuit,
     nodes: Vec<NodeId>,
     source: Handle<ThreePhaseSource>,
+    /// The utility breaker between the source and the substation, when the feeder has one.
+    utility: Option<SwitchId>,
     /// Every branch, element `k` of the bank being `circuit.branches[k]`.
     branches: Handle<CoupledRl>,
     /// One switch per load of the data (all its phases), named `load.NAME`.
@@ -107,20 +109,35 @@ fn at_zero(x: Cplx) -> f64 {
 }
 
 impl FeederNetwork {
-    /// Add the feeder's nodes and elements to `b`, each started in the steady state `pf`.
+    /// Add the feeder's nodes and elements to `b`, each started in the steady state `pf`; with
+    /// `utility`, a breaker of that name (closed) between the utility's source and the
+    /// substation, whose opening islands the feeder.
     pub fn add(
         b: &mut NetworkBuilder,
         circuit: FeederCircuit,
         pf: &PowerFlow,
         dt_s: f64,
         settings: TapSettings,
+        utility: Option<&str>,
     ) -> Result<Self, PlantError> {
         let w = TAU * circuit.frequency_hz;
         let nodes: Vec<NodeId> = circuit.nodes.iter().map(|n| b.node(format!("{}.{}", n.bus, n.phase))).collect();
         let v = &pf.v;
         let map = |port: &PortTerms| -> Vec<(NodeId, f64)> { port.iter().map(|&(i, c)| (nodes[i], c)).collect() };
         let src = &circuit.source;
-        let src_nodes = src.nodes.map(|i| nodes[i]);
+        let substation = src.nodes.map(|i| nodes[i]);
+        let z_src = Cplx::new(src.r_ohm, TAU * circuit.frequency_hz * src.l_h);
+        let (src_nodes, utility) = match utility {
+            Some(name) => {
+                let behind = b.bus3(&format!("{name}_source"));
+                let sw = b.switch(name, true);
+                let poles = (0..3).map(|k| (behind[k], substation[k])).collect();
+                // Closed, a ten-thousandth of the source's impedance; open, 1e8 times it.
+                b.add(Breaker::new(name, poles, sw, 1e-4 * z_src.norm(), 1e8 * z_src.norm())?);
+                (behind, Some(sw))
+            }
+            None => (substation, None),
+        };
         let mut source = ThreePhaseSource::new(
             "source",
             src_nodes,
@@ -130,7 +147,6 @@ impl FeederNetwork {
             src.r_ohm,
             src.l_h,
         )?;
-        let z_src = Cplx::new(src.r_ohm, w * src.l_h);
         let mut i0 = [0.0; 3];
         let mut u0 = [0.0; 3];
         for p in 0..3 {
@@ -228,6 +244,7 @@ impl FeederNetwork {
             circuit,
             nodes,
             source,
+            utility,
             branches,
             load_switches,
             regulators,
@@ -361,6 +378,11 @@ impl FeederNetwork {
     /// Every tap change so far.
     pub fn tap_changes(&self) -> &[TapChange] {
         &self.tap_changes
+    }
+
+    /// The utility breaker, when the feeder has one.
+    pub fn utility(&self) -> Option<SwitchId> {
+        self.utility
     }
 
     /// The feeder's source (to scale its EMF: a remote sag).
