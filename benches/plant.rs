@@ -146,6 +146,7 @@ fn feeder_real_time_factor() {
         script: "data/ieee34/opendss_34bus/Run_IEEE34Mod2.dss".into(),
         frequency_hz: 60.0,
         taps: TapSettings::default(),
+        load_scale: 1.0,
         fault_bus: "890".into(),
         fault_r_ohm: 1e-3,
     };

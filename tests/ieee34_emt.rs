@@ -9,6 +9,7 @@ use t2grid::plant::feeder_plant::{FeederPlant, FeederPlantParams};
 
 fn params(hold: bool) -> FeederPlantParams {
     FeederPlantParams {
+        load_scale: 1.0,
         script: PathBuf::from("data/ieee34/opendss_34bus/Run_IEEE34Mod2.dss"),
         frequency_hz: 60.0,
         taps: TapSettings { hold, ..TapSettings::default() },

@@ -18,6 +18,8 @@ pub struct FeederPlantParams {
     pub frequency_hz: f64,
     /// Regulator tap control.
     pub taps: TapSettings,
+    /// Every load's power over the published one (1: the feeder as published).
+    pub load_scale: f64,
     /// Bus of the faults (`890`).
     pub fault_bus: String,
     /// Fault resistance [ohm].
@@ -39,6 +41,7 @@ impl FeederPlant {
     /// steady state.
     pub fn new(p: &FeederPlantParams, dt_s: f64) -> Result<Self, PlantError> {
         let mut circuit = load_circuit(&p.script, p.frequency_hz)?;
+        circuit.scale_loads(p.load_scale);
         let power_flow = starting_point(&mut circuit, &[], &p.taps)?;
         let mut b = NetworkBuilder::new();
         let feeder = FeederNetwork::add(&mut b, circuit, &power_flow, dt_s, p.taps, None)?;

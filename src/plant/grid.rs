@@ -108,7 +108,13 @@ pub struct FeederMeasurements {
     pub substation_q_mvar: f64,
     /// Mean phase voltage of the fault bus (890) [pu].
     pub fault_bus_v_pu: f64,
+    /// Mean phase voltage of each unit's bus, in the order of the units, when the feeder has
+    /// several (the microgrid: 848, 832, 890) [pu].
+    pub site_v_pu: [f64; MAX_SITES],
 }
+
+/// The most units a feeder takes: one of each kind.
+pub const MAX_SITES: usize = 3;
 
 /// A unit's steady state as its connection sees it, in the unit's per unit and its PLL frame
 /// (terminal voltage on the d axis).
@@ -159,6 +165,7 @@ pub fn feeder_operating_point<T>(
     op: impl Fn(usize, f64) -> Result<(T, Connection), PlantError>,
 ) -> Result<(Vec<T>, Vec<Cplx>, FeederCircuit, powerflow::PowerFlow), PlantError> {
     let mut circuit = load_circuit(&c.feeder.script, frequency_hz)?;
+    circuit.scale_loads(c.feeder.load_scale);
     let mut sites = Vec::with_capacity(c.sites.len());
     for site in &c.sites {
         let nodes: Vec<usize> =

@@ -33,6 +33,8 @@ pub struct LclParams {
     pub max_modulation: f64,
     /// Current loop bandwidth [Hz] (200).
     pub current_loop_hz: f64,
+    /// PLL bandwidth [Hz] (20; a weak grid wants less).
+    pub pll_hz: f64,
 }
 
 impl Default for LclParams {
@@ -46,6 +48,7 @@ impl Default for LclParams {
             cf_damping_r_pu: 0.25,
             max_modulation: 1.15,
             current_loop_hz: 200.0,
+            pll_hz: crate::plant::pll::Pll::BANDWIDTH_HZ,
         }
     }
 }
@@ -57,7 +60,8 @@ impl LclParams {
         c(self.l1_x_pu > 0.0, "filter.l1_x_pu", self.l1_x_pu, "a positive reactance [pu]")?;
         c(self.l2_x_pu > 0.0, "filter.l2_x_pu", self.l2_x_pu, "a positive reactance [pu]")?;
         c(self.cf_b_pu > 0.0, "filter.cf_b_pu", self.cf_b_pu, "a positive susceptance [pu]")?;
-        c(self.current_loop_hz > 0.0, "current_loop_hz", self.current_loop_hz, "a positive bandwidth [Hz]")
+        c(self.current_loop_hz > 0.0, "current_loop_hz", self.current_loop_hz, "a positive bandwidth [Hz]")?;
+        c(self.pll_hz > 0.0, "pll_hz", self.pll_hz, "a positive bandwidth [Hz]")
     }
 
     /// The filter's resonance at grid frequency `f_hz` [Hz]:
@@ -184,7 +188,7 @@ impl LclInverter {
             terminal,
             vsc,
             l2: grid_side.map(|h| h.expect("three phases added")),
-            pll: Pll::new(frequency_hz, rotation.arg()),
+            pll: Pll::with_bandwidth(frequency_hz, rotation.arg(), lcl.pll_hz),
             frame: Frame::Pll,
             terminal_v: to_abc(s.v_t, bases.v),
             kp: w_c * lcl.l1_x_pu / w,

@@ -187,6 +187,8 @@ pub struct Plant {
     source: Handle<ThreePhaseSource>,
     ieee34: Option<FeederNetwork>,
     fault_bus_name: Option<String>,
+    /// The units' buses on a feeder of several units, whose voltages the trace records.
+    site_buses: Vec<String>,
     feeder_measurements: Option<FeederMeasurements>,
     frequency_hz: f64,
 }
@@ -253,6 +255,10 @@ impl Plant {
             GridParams::Ieee34(c) => (c.feeder.fault_r_ohm, Some(c.feeder.fault_bus.clone())),
             _ => (spec.fault_r_ohm, None),
         };
+        let site_buses = match &spec.grid {
+            GridParams::Ieee34(c) if c.sites.len() > 1 => c.sites.iter().map(|s| s.bus.clone()).collect(),
+            _ => Vec::new(),
+        };
         let switches_3ph = ["a", "b", "c"].map(|ph| b.switch(format!("fault_3ph.{ph}"), false));
         let fault_3ph = b.add(Fault::new("fault_3ph", grid.fault_bus, FaultKind::ThreePhase, fault_r, &switches_3ph)?);
         let switch_slg = b.switch("fault_slg.a", false);
@@ -285,6 +291,7 @@ impl Plant {
             source: grid.source,
             ieee34: grid.ieee34,
             fault_bus_name,
+            site_buses,
             feeder_measurements: None,
             frequency_hz,
         };
@@ -430,6 +437,12 @@ impl Plant {
         }
     }
 
+    /// The units' buses whose voltages [`FeederMeasurements::site_v_pu`] holds (a feeder of
+    /// several units; none otherwise).
+    pub fn site_buses(&self) -> &[String] {
+        &self.site_buses
+    }
+
     /// How many units the plant has.
     pub fn unit_count(&self) -> usize {
         self.units.len()
@@ -486,11 +499,16 @@ impl Plant {
         let fault_bus = self.fault_bus_name.as_deref()?;
         let mean = |bus: &str| f.bus_voltage_pu(bus).map_or(f64::NAN, |v| v.iter().sum::<f64>() / 3.0);
         let s = f.source_power_va();
+        let mut site_v_pu = [f64::NAN; super::grid::MAX_SITES];
+        for (v, bus) in site_v_pu.iter_mut().zip(&self.site_buses) {
+            *v = mean(bus);
+        }
         Some(FeederMeasurements {
             substation_v_pu: mean(f.substation_bus()),
             substation_p_mw: s.re / 1e6,
             substation_q_mvar: s.im / 1e6,
             fault_bus_v_pu: mean(fault_bus),
+            site_v_pu,
         })
     }
 }

@@ -23,10 +23,19 @@ pub struct Pll {
 }
 
 impl Pll {
-    /// A PLL at nominal frequency `f_hz`, locked to angle `angle_rad`. Gains for a ~20 Hz loop
-    /// bandwidth, damping 0.7 (kp = 2 zeta w_n, ki = w_n^2 with w_n = 2 pi 20).
+    /// The loop bandwidth of [`Pll::new`] [Hz].
+    pub const BANDWIDTH_HZ: f64 = 20.0;
+
+    /// A PLL at nominal frequency `f_hz`, locked to angle `angle_rad`, with a
+    /// [`Pll::BANDWIDTH_HZ`] loop.
     pub fn new(f_hz: f64, angle_rad: f64) -> Self {
-        let wn = TAU * 20.0;
+        Self::with_bandwidth(f_hz, angle_rad, Self::BANDWIDTH_HZ)
+    }
+
+    /// [`Pll::new`] with a loop of `bandwidth_hz`, damping 0.7 (kp = 2 zeta w_n, ki = w_n^2
+    /// with w_n = 2 pi bandwidth).
+    pub fn with_bandwidth(f_hz: f64, angle_rad: f64, bandwidth_hz: f64) -> Self {
+        let wn = TAU * bandwidth_hz;
         Self {
             kp: 2.0 * 0.7 * wn,
             ki: wn * wn,

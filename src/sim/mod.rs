@@ -514,7 +514,10 @@ impl Simulation {
                 for state in loops {
                     row.extend([state.command.d, state.command.q]);
                 }
-                row.extend(trace::feeder_values(plant.feeder_measurements()));
+                let feeder = plant.feeder_measurements();
+                row.extend(trace::feeder_values(feeder));
+                let sites = feeder.map_or([f64::NAN; crate::plant::grid::MAX_SITES], |f| f.site_v_pu);
+                row.extend(&sites[..plant.site_buses().len()]);
             });
         }
         self.sampling.advance(self.k);
@@ -540,5 +543,6 @@ fn trace_columns(plant: &Plant) -> Vec<TraceColumn> {
         }
     }
     columns.extend(trace::FEEDER_COLUMNS.iter().map(|n| column(n.to_string(), false)));
+    columns.extend(plant.site_buses().iter().map(|bus| column(format!("bus_{bus}_v_pu"), false)));
     columns
 }

@@ -525,6 +525,7 @@ fn lcl_params(r: &ParamReader<'_>, unit: &str) -> Result<LclParams, ParamError> 
         cf_damping_r_pu: f("filter.cf_damping_r_pu", d.cf_damping_r_pu, 1e-4, 10.0)?,
         max_modulation: f("max_modulation", d.max_modulation, 0.1, 1.2)?,
         current_loop_hz: f("current_loop_hz", d.current_loop_hz, 1.0, 2000.0)?,
+        pll_hz: f("pll_hz", d.pll_hz, 0.1, 200.0)?,
     })
 }
 
@@ -547,6 +548,7 @@ fn feeder_params(r: &ParamReader<'_>) -> Result<FeederPlantParams, ParamError> {
             step_pu: r.f64_in("feeder.tap_step_pu", Some(d.step_pu), 1e-4, 0.1)?,
             max_tap: r.usize_in("feeder.max_tap", d.max_tap as usize, 1, 64)? as i32,
         },
+        load_scale: r.f64_in("feeder.load_scale", Some(1.0), 0.0, 10.0)?,
         fault_bus,
         fault_r_ohm: r.f64_in("fault_r_ohm", Some(1e-3), 1e-6, 1e6)?,
     })

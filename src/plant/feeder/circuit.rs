@@ -245,6 +245,13 @@ fn circuit_error(class: &str, name: &str, message: String) -> FeederError {
 }
 
 impl FeederCircuit {
+    /// Scale every load's power by `k` at its own power factor and voltage law.
+    pub fn scale_loads(&mut self, k: f64) {
+        for l in &mut self.loads {
+            l.y_eq_s *= k;
+        }
+    }
+
     /// The circuit of a feeder at `frequency_hz`.
     pub fn new(data: &FeederData, frequency_hz: f64) -> Result<Self, FeederError> {
         let w = TAU * frequency_hz;

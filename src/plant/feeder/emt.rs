@@ -6,7 +6,7 @@
 //! [`FeederNetwork::add`] puts the feeder into a [`NetworkBuilder`], so that a plant can join
 //! its own components (a DFIG at a feeder bus) to the same network.
 
-use super::circuit::{bus_phasors, BusPhasor, FeederCircuit, PortTerms, RegulatorControl};
+use super::circuit::{bus_phasors, BusPhasor, FeederCircuit, NodeIx, PortTerms, RegulatorControl};
 use super::powerflow::{invert, PowerFlow};
 use crate::plant::components::{Bank, Breaker, CoupledRl, CoupledShunt, FeederLoad, ThreePhaseSource};
 use crate::plant::error::{PlantError, PlantErrorKind};
@@ -125,18 +125,37 @@ impl FeederNetwork {
         let v = &pf.v;
         let map = |port: &PortTerms| -> Vec<(NodeId, f64)> { port.iter().map(|&(i, c)| (nodes[i], c)).collect() };
         let src = &circuit.source;
-        let substation = src.nodes.map(|i| nodes[i]);
-        let z_src = Cplx::new(src.r_ohm, TAU * circuit.frequency_hz * src.l_h);
-        let (src_nodes, utility) = match utility {
+        let src_nodes = src.nodes.map(|i| nodes[i]);
+        let z_src = Cplx::new(src.r_ohm, w * src.l_h);
+        // The utility breaker joins the substation transformer's feeder side (bus 800) to the
+        // feeder: the transformer's nodes there are replaced by nodes of the utility's side.
+        let mut utility_side: Vec<(NodeIx, NodeId)> = Vec::new();
+        let utility = match utility {
             Some(name) => {
-                let behind = b.bus3(&format!("{name}_source"));
+                let at_source =
+                    |br: &&super::circuit::Branch| br.ports.iter().flatten().any(|(i, _)| src.nodes.contains(i));
+                let mut pcc: Vec<NodeIx> = circuit
+                    .branches
+                    .iter()
+                    .filter(at_source)
+                    .flat_map(|br| br.ports.iter().flatten().map(|&(i, _)| i))
+                    .filter(|i| !src.nodes.contains(i))
+                    .collect();
+                pcc.sort_unstable();
+                pcc.dedup();
                 let sw = b.switch(name, true);
-                let poles = (0..3).map(|k| (behind[k], substation[k])).collect();
+                let mut poles = Vec::with_capacity(pcc.len());
+                for &i in &pcc {
+                    let node = &circuit.nodes[i];
+                    let side = b.node(format!("{name}_side.{}.{}", node.bus, node.phase));
+                    utility_side.push((i, side));
+                    poles.push((side, nodes[i]));
+                }
                 // Closed, a ten-thousandth of the source's impedance; open, 1e8 times it.
                 b.add(Breaker::new(name, poles, sw, 1e-4 * z_src.norm(), 1e8 * z_src.norm())?);
-                (behind, Some(sw))
+                Some(sw)
             }
-            None => (substation, None),
+            None => None,
         };
         let mut source = ThreePhaseSource::new(
             "source",
@@ -173,7 +192,12 @@ impl FeederNetwork {
             branch_i.push(i_phasor[0]);
             let i: Vec<f64> = i_phasor.iter().copied().map(at_zero).collect();
             let u0: Vec<f64> = u.iter().copied().map(at_zero).collect();
-            let ports = br.ports.iter().map(map).collect();
+            let ports = if br.ports.iter().flatten().any(|(i, _)| src.nodes.contains(i)) {
+                let side = |i: NodeIx| utility_side.iter().find(|(j, _)| *j == i).map_or(nodes[i], |(_, n)| *n);
+                br.ports.iter().map(|port| port.iter().map(|&(i, c)| (side(i), c)).collect()).collect()
+            } else {
+                br.ports.iter().map(map).collect()
+            };
             branches.push(CoupledRl::new(&br.name, ports, &br.r_ohm, &br.l_h)?.with_initial(&u0, &i));
         }
         let branches = CoupledRl::bank(branches)

@@ -92,11 +92,12 @@ const DC_GUARD_SPAN: f64 = 0.05;
 /// The PV's loop.
 pub const LOOPS: [LoopSpec; 1] =
     [LoopSpec { name: "pv/inverter", node: "pv_controller", error_is: "active and reactive power [pu]" }];
-const INPUTS: [InputSpec; 4] = [
+const INPUTS: [InputSpec; 5] = [
     InputSpec { name: "irradiance_w_m2", range: (0.0, 1500.0), what: "irradiance [W/m2]" },
     InputSpec { name: "temperature_c", range: (-40.0, 100.0), what: "cell temperature [degC]" },
     InputSpec { name: "p_set_pu", range: (0.0, 1.2), what: "power set point [pu]" },
     InputSpec { name: "q_ref_pu", range: (-1.0, 1.0), what: "reactive power reference, generated [pu]" },
+    InputSpec { name: "in_service", range: (0.0, 1.0), what: "in service (1) or tripped (0)" },
 ];
 const TRACE_COLUMNS: [(&str, bool); 12] = [
     ("p_pu", false),
@@ -230,6 +231,7 @@ impl PvStart {
             temperature_c: p.temperature_c,
             p_ref_pu: reference_power(&p, diode.max_power_point(), p.p_set_pu),
             last_error: Dq::default(),
+            tripped: false,
             bases,
             p,
         })
@@ -287,6 +289,9 @@ pub struct PvUnit {
     temperature_c: f64,
     p_ref_pu: f64,
     last_error: Dq,
+    /// Tripped (input `in_service` 0): the inverter is blocked, its current held at zero, and the
+    /// array runs open circuit.
+    tripped: bool,
 }
 
 impl PvUnit {
@@ -345,8 +350,12 @@ impl Unit for PvUnit {
     fn errors(&mut self, net: &Network, _ix: usize) -> Dq {
         let (i, v) = self.inverter.terminal(net);
         let s = v * i.conj();
-        self.p_ref_pu = reference_power(&self.p, self.mpp, self.p.p_set_pu);
-        self.last_error = Dq { d: self.p_ref_pu - s.re, q: self.p.q_ref_pu - s.im };
+        let (p_ref, q_ref) = match self.tripped {
+            false => (reference_power(&self.p, self.mpp, self.p.p_set_pu), self.p.q_ref_pu),
+            true => (0.0, 0.0),
+        };
+        self.p_ref_pu = p_ref;
+        self.last_error = Dq { d: p_ref - s.re, q: q_ref - s.im };
         self.last_error
     }
     fn set_command(&mut self, _ix: usize, c: Dq) {
@@ -357,7 +366,7 @@ impl Unit for PvUnit {
         // The grid current reference in the frame's convention (q of the current is minus the
         // reactive one), its active part within the DC guard.
         let i_d = self.current_reference.re.min(self.guarded_current_pu(self.dc_link.v_v));
-        let i2_ref = Cplx::new(i_d, -self.current_reference.im);
+        let i2_ref = if self.tripped { Cplx::default() } else { Cplx::new(i_d, -self.current_reference.im) };
         self.inverter.drive(net, i2_ref, self.dc_link.v_v, 0.0);
     }
     fn after_step(&mut self, net: &mut Network) -> Result<(), PlantError> {
@@ -387,6 +396,7 @@ impl Unit for PvUnit {
             }
             "p_set_pu" => self.p.p_set_pu = value,
             "q_ref_pu" => self.p.q_ref_pu = value,
+            "in_service" => self.tripped = value < 0.5,
             _ => {}
         }
     }
