@@ -149,6 +149,7 @@ impl Trace {
                             substation_p_mw: f[1],
                             substation_q_mvar: f[2],
                             fault_bus_v_pu: f[3],
+                            site_v_pu: [f64::NAN; crate::plant::grid::MAX_SITES],
                         }),
                     }
                 })
