@@ -4,6 +4,7 @@
 mod bag;
 mod controllers;
 mod flc;
+mod microgrid;
 mod pv;
 mod ros;
 mod sim;

@@ -337,8 +337,9 @@ pub fn run_compare(a: CompareArgs) -> Result<()> {
 
 #[derive(Debug, Args)]
 pub struct ReproduceArgs {
-    /// The chapter to reproduce: ch3 (the DFIG alone) or ch4 (the DFIG on the IEEE 34-bus feeder).
-    #[arg(value_parser = ["ch3", "ch4"])]
+    /// The chapter to reproduce: ch3 (the DFIG alone), ch4 (the DFIG on the IEEE 34-bus feeder)
+    /// or ch5 (the microgrid: the DFIG, a PV and a battery on the feeder, islanding).
+    #[arg(value_parser = ["ch3", "ch4", "ch5"])]
     chapter: String,
     /// Output directory (default out/reproduce_CHAPTER).
     #[arg(long)]
@@ -487,17 +488,33 @@ impl Comparison {
         let (scenario, out) = (&self.scenario, &self.out);
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
+        for ((controllers, _), trace) in self.runs.iter().zip(traces) {
+            write_trace(trace, &out.join(format!("trace_{}.csv", controllers.kind.name())))?;
+        }
+        let bag_list = || -> String {
+            let bags: Vec<String> =
+                self.runs.iter().filter_map(|r| r.1.as_ref()).map(|b| b.display().to_string()).collect();
+            if bags.is_empty() {
+                String::new()
+            } else {
+                format!("bags: {}\n", bags.join(", "))
+            }
+        };
+        if self.system.units()?.unit_names().len() > 1 {
+            let runs: Vec<&RunControllers> = self.runs.iter().map(|(c, _)| c).collect();
+            let ratings = self.system.units()?.ratings_va();
+            let (table, wrote) = super::microgrid::write(scenario, &runs, traces, &ratings, out)?;
+            return Ok(Written { table, wrote: wrote + &bag_list() });
+        }
         let mut rows = Vec::new();
         for ((controllers, _), trace) in self.runs.iter().zip(traces) {
             let kind = &controllers.kind;
-            write_trace(trace, &out.join(format!("trace_{}.csv", kind.name())))?;
             let (metrics, dfig) = match trace.dfig_rows() {
                 Some(rows) => (RunMetrics::of_rows(&rows, on, off), rows),
                 None => (RunMetrics::of(trace, on, off), Vec::new()),
             };
             rows.push((*kind, metrics, dfig));
         }
-        let bags: Vec<&PathBuf> = self.runs.iter().filter_map(|r| r.1.as_ref()).collect();
         if rows.is_empty() {
             bail!("no controller ran");
         }
@@ -656,12 +673,7 @@ impl Comparison {
             ]);
         }
         time_series(&out.join("responses.png"), &panels)?;
-        let mut wrote =
-            format!("wrote {}/comparison.csv, comparison.json, responses.png and the traces\n", out.display());
-        let bags: Vec<String> = bags.iter().map(|b| b.display().to_string()).collect();
-        if !bags.is_empty() {
-            wrote.push_str(&format!("bags: {}\n", bags.join(", ")));
-        }
-        Ok(Written { table, wrote })
+        let wrote = format!("wrote {}/comparison.csv, comparison.json, responses.png and the traces\n", out.display());
+        Ok(Written { table, wrote: wrote + &bag_list() })
     }
 }

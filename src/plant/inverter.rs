@@ -225,7 +225,7 @@ impl LclInverter {
 
     /// The frequency of the terminal voltage the PLL measures [rad/s].
     pub fn pll_frequency_rad_s(&self) -> f64 {
-        self.pll.frequency_rad_s
+        self.pll.mean_frequency_rad_s()
     }
 
     /// Control in a frame of its own from now on, starting where the PLL is (grid-forming);

@@ -144,6 +144,16 @@ impl PlantSpec {
             .collect()
     }
 
+    /// Every unit's name and rating [VA], in order.
+    pub fn ratings_va(&self) -> Vec<(&'static str, f64)> {
+        let ratings = self.units.iter().map(|u| match u {
+            UnitParams::Dfig(d) => d.rating_va,
+            UnitParams::Pv(p) => p.rating_va,
+            UnitParams::Battery(b) => b.rating_va,
+        });
+        self.unit_names().into_iter().zip(ratings).collect()
+    }
+
     /// The plant's control loops, in the order of [`Plant::loops`] (known before it is built).
     pub fn loops(&self) -> Vec<LoopSpec> {
         self.units

@@ -47,6 +47,13 @@ impl Pll {
         }
     }
 
+    /// The frequency estimate without the proportional path's ripple (the integrator's): what
+    /// a frequency meter on the terminals reads [rad/s]. An unbalanced bus puts a 120 Hz ripple
+    /// on `frequency_rad_s` through the proportional gain; the integrator filters it.
+    pub fn mean_frequency_rad_s(&self) -> f64 {
+        self.nominal_rad_s + self.integral_rad_s
+    }
+
     /// Track the phase voltages `v_abc`; returns the voltage vector in the new frame.
     pub fn step(&mut self, v_abc: [f64; 3], dt_s: f64) -> Cplx {
         let v = alpha_beta(v_abc) * self.rotation.conj();
