@@ -199,6 +199,8 @@ pub struct Plant {
     fault_bus_name: Option<String>,
     /// The units' buses on a feeder of several units, whose voltages the trace records.
     site_buses: Vec<String>,
+    /// What the utility delivers in the power flow the run starts from, on the IEEE feeder [VA].
+    power_flow_source_va: Option<Cplx>,
     feeder_measurements: Option<FeederMeasurements>,
     frequency_hz: f64,
 }
@@ -259,6 +261,7 @@ impl Plant {
                 rotation: *rotation,
             })
             .collect();
+        let power_flow_source_va = feeder_start.as_ref().map(|(_, pf)| pf.source_power_va);
         let grid = add_grid(&mut b, &spec.grid, &at, feeder_start, dt_s)?;
         // The faults: at the unit's terminals, or at the feeder's fault bus.
         let (fault_r, fault_bus_name) = match &spec.grid {
@@ -302,6 +305,7 @@ impl Plant {
             ieee34: grid.ieee34,
             fault_bus_name,
             site_buses,
+            power_flow_source_va,
             feeder_measurements: None,
             frequency_hz,
         };
@@ -451,6 +455,12 @@ impl Plant {
     /// several units; none otherwise).
     pub fn site_buses(&self) -> &[String] {
         &self.site_buses
+    }
+
+    /// What the utility delivers into the feeder in the power flow the run started from (the
+    /// joint steady state), on the IEEE feeder [VA].
+    pub fn power_flow_source_va(&self) -> Option<Cplx> {
+        self.power_flow_source_va
     }
 
     /// How many units the plant has.
