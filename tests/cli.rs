@@ -763,3 +763,115 @@ fn a_controller_file_of_another_kind_than_the_one_named_is_refused() {
     ]);
     assert!(o.status.success() && stdout(&o).contains("ch3_rt_pi.yaml"), "{}", stderr(&o));
 }
+
+/// A short islanding of the microgrid (its three loops), as a scenario file in `dir`.
+fn short_microgrid_islanding(dir: &std::path::Path) -> std::path::PathBuf {
+    let path = dir.join("short_islanding.yaml");
+    let text = "name: short_islanding\nsystem: ieee34_microgrid\nduration_s: 0.3\ndisturbance_s: [0.1, 0.1]\ncontrollers:\n  pi:\n    dfig/rsc: params/controllers/ch5_dfig_pi.yaml\n    pv/inverter: params/controllers/ch5_pv_pi.yaml\n    battery/inverter: params/controllers/battery_pi.yaml\nevents:\n  - {at_s: 0.1, breaker: utility, closed: false}\n";
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn the_microgrid_over_ros2_with_a_controller_node_per_loop_writes_the_same_trace_as_sim() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = short_microgrid_islanding(dir.path());
+    let scenario = scenario.to_str().unwrap();
+    let (ros_out, sim_out, bag) = (dir.path().join("ros"), dir.path().join("sim"), dir.path().join("bag"));
+    let o = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["run", scenario, "--bag", bag.to_str().unwrap(), "--out", ros_out.to_str().unwrap()])
+        .env("ROS_DOMAIN_ID", "81")
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = t2grid(&["sim", scenario, "--no-bag", "--out", sim_out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("island frequency"), "{}", stdout(&o));
+    let (a, b) = (std::fs::read(ros_out.join("trace.csv")).unwrap(), std::fs::read(sim_out.join("trace.csv")).unwrap());
+    assert!(a == b, "the ROS 2 lockstep trace of the microgrid differs from the in-process one");
+    // The bag holds every loop and every unit's state.
+    let o = t2grid(&["bag", "info", bag.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info = stdout(&o);
+    for topic in [
+        "/dfig/rsc/error",
+        "/pv/inverter/command",
+        "/battery/inverter/error",
+        "/dfig/state",
+        "/pv/state",
+        "/battery/state",
+        "/grid/buses",
+        "/plant/breakers",
+    ] {
+        assert!(info.contains(topic), "no {topic} in the bag: {info}");
+    }
+}
+
+#[test]
+fn the_microgrid_spread_over_four_processes_writes_the_same_trace_as_sim() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = short_microgrid_islanding(dir.path());
+    let scenario = scenario.to_str().unwrap();
+    let (ros_out, sim_out) = (dir.path().join("ros"), dir.path().join("sim"));
+    let env = [("ROS_DOMAIN_ID", "82"), ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")];
+    let mut controllers: Vec<std::process::Child> = ["dfig/rsc", "pv/inverter", "battery/inverter"]
+        .iter()
+        .map(|l| {
+            Command::new(env!("CARGO_BIN_EXE_t2grid"))
+                .args(["node", "controller", scenario, "--loop", l, "--controller", "pi"])
+                .envs(env)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let plant = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+        .args(["node", "plant", scenario, "--out", ros_out.to_str().unwrap()])
+        .envs(env)
+        .output()
+        .unwrap();
+    for c in &mut controllers {
+        c.kill().unwrap();
+        c.wait().unwrap();
+    }
+    assert!(plant.status.success(), "{}", stderr(&plant));
+    let o = t2grid(&["sim", scenario, "--no-bag", "--out", sim_out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (a, b) = (std::fs::read(ros_out.join("trace.csv")).unwrap(), std::fs::read(sim_out.join("trace.csv")).unwrap());
+    assert!(a == b, "the four-process ROS 2 trace of the microgrid differs from the in-process one");
+}
+
+#[test]
+fn a_loop_without_a_controller_file_and_a_unit_off_the_feeder_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("no_battery_file.yaml");
+    let text = "name: no_battery_file\nsystem: ieee34_microgrid\nduration_s: 0.1\ncontrollers:\n  pi:\n    dfig/rsc: params/controllers/ch5_dfig_pi.yaml\n    pv/inverter: params/controllers/ch5_pv_pi.yaml\n";
+    std::fs::write(&path, text).unwrap();
+    let o = t2grid(&["sim", path.to_str().unwrap(), "--no-bag", "--out", dir.path().join("o").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("battery/inverter") && e.contains("--controller-file battery/inverter=FILE"), "{e}");
+    // The same run with the missing loop's file given works up to the next problem: a PV on a
+    // bus the feeder does not have.
+    let path = dir.path().join("pv_off_the_feeder.yaml");
+    std::fs::write(&path, format!("{text}system_params: {{pv: {{bus: '999'}}}}\n")).unwrap();
+    let o = t2grid(&[
+        "sim",
+        path.to_str().unwrap(),
+        "--controller-file",
+        "battery/inverter=params/controllers/battery_pi.yaml",
+        "--no-bag",
+        "--out",
+        dir.path().join("o2").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("999"), "{}", stderr(&o));
+    // A state of charge outside the pack's limits at start.
+    let path = dir.path().join("soc.yaml");
+    std::fs::write(&path, format!("{text}system_params: {{battery: {{soc: 0.05}}}}\n")).unwrap();
+    let o = t2grid(&["sim", path.to_str().unwrap(), "--no-bag", "--out", dir.path().join("o3").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("battery.soc"), "{}", stderr(&o));
+}

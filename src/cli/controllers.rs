@@ -123,13 +123,18 @@ fn scenario_file(scenario: &Scenario, system: &System, kind: Kind, spec: LoopSpe
         } else {
             format!("--controller-file {}=FILE", spec.name)
         };
+        let c = &scenario.controllers;
+        let names = if c.pi.is_none() && c.t1.is_none() && c.it2.is_none() {
+            "it names none, and only the DFIG's loop has a default".to_string()
+        } else {
+            format!("it names: {}", c.kinds().join(", "))
+        };
         format!(
-            "--controller {}: scenario {} has no {} controller file for loop {} (it names: {}); give {hint}",
+            "--controller {}: scenario {} has no {} controller file for loop {} ({names}); give {hint}",
             kind.name(),
             scenario.name,
             kind.name(),
             spec.name,
-            scenario.controllers.kinds().join(", "),
         )
     })
 }

@@ -263,7 +263,7 @@ fn plant_node(
         ));
     }
     let trace = sim.into_trace();
-    report(scenario, &format!("{label} over ROS 2 {mode}"), &trace, wall, &out)?;
+    report(scenario, system, &format!("{label} over ROS 2 {mode}"), &trace, wall, &out)?;
     if let Some(r) = realtime {
         for (spec, link) in specs.iter().zip(&links) {
             let s = link.stats();

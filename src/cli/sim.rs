@@ -7,6 +7,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use t2grid::control::Controller;
+use t2grid::metrics::microgrid::MicrogridMetrics;
 use t2grid::metrics::{thesis_feeder_values, thesis_values, RunMetrics};
 use t2grid::plot::{time_series, Panel};
 use t2grid::ros::record::{run_in_process, FeederRecorder, RunBag};
@@ -192,7 +193,7 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     if let Some(dir) = &bag {
         println!("bag: {}", dir.display());
     }
-    report(&scenario, &controllers.label(), &trace, started.elapsed().as_secs_f64(), &out)?;
+    report(&scenario, &system, &controllers.label(), &trace, started.elapsed().as_secs_f64(), &out)?;
     bail_if_interrupted()
 }
 
@@ -283,15 +284,20 @@ fn speed(factor: f64) -> String {
 }
 
 /// Write a run's trace and metrics into `out` and print its summary.
-pub(super) fn report(scenario: &Scenario, controller: &str, trace: &Trace, wall: f64, out: &Path) -> Result<()> {
+pub(super) fn report(
+    scenario: &Scenario,
+    system: &System,
+    controller: &str,
+    trace: &Trace,
+    wall: f64,
+    out: &Path,
+) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write_trace(trace, &out.join("trace.csv"))?;
     let events = out.join("events.csv");
     let f = std::fs::File::create(&events).with_context(|| format!("creating {}", events.display()))?;
     trace.write_events_csv(std::io::BufWriter::new(f)).with_context(|| format!("writing {}", events.display()))?;
     let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
-    let m = RunMetrics::of(trace, on, off);
-    std::fs::write(out.join("metrics.json"), serde_json::to_string_pretty(&m)?)?;
     println!(
         "{}: {} with {} ({} s simulated in {:.2} s wall, {})",
         scenario.name,
@@ -301,19 +307,42 @@ pub(super) fn report(scenario: &Scenario, controller: &str, trace: &Trace, wall:
         wall,
         speed(scenario.duration_s / wall)
     );
-    println!(
-        "  voltage during fault {} pu, DC link peak {} pu, rotor current peak {} pu",
-        fmt(m.voltage_during_fault_pu),
-        fmt_value(m.dc_link_peak_pu),
-        fmt_value(m.rotor_current_peak_pu)
-    );
-    println!(
-        "  settling after clearing: stator current {} s, rotor current {} s, power {} s; ISE {:.4}",
-        fmt(m.stator_current_settling_s),
-        fmt(m.rotor_current_settling_s),
-        fmt(m.power_settling_s),
-        m.ise
-    );
+    let ratings = system.units().map(|u| u.ratings_va()).unwrap_or_default();
+    if let Some(m) = MicrogridMetrics::of(trace, &ratings, on, off) {
+        std::fs::write(out.join("metrics.json"), serde_json::to_string_pretty(&m)?)?;
+        let powers: Vec<String> = m
+            .powers
+            .iter()
+            .map(|p| format!("{} {:.3} -> {:.3} MW (settling {} s)", p.name, p.before_mw, p.end_mw, fmt(p.settling_s)))
+            .collect();
+        println!("  power: {}", powers.join(", "));
+        let buses: Vec<String> =
+            m.buses.iter().map(|b| format!("{} {:.3}..{:.3} pu", b.bus, b.min_pu, b.max_pu)).collect();
+        println!("  bus voltages after the disturbance: {}", buses.join(", "));
+        if let (Some(lo), Some(hi)) = (m.frequency_min_hz, m.frequency_max_hz) {
+            println!(
+                "  island frequency {lo:.3}..{hi:.3} Hz, settling {} s, at the end {} Hz",
+                fmt(m.frequency_settling_s),
+                fmt(m.frequency_end_hz)
+            );
+        }
+    } else {
+        let m = RunMetrics::of(trace, on, off);
+        std::fs::write(out.join("metrics.json"), serde_json::to_string_pretty(&m)?)?;
+        println!(
+            "  voltage during fault {} pu, DC link peak {} pu, rotor current peak {} pu",
+            fmt(m.voltage_during_fault_pu),
+            fmt_value(m.dc_link_peak_pu),
+            fmt_value(m.rotor_current_peak_pu)
+        );
+        println!(
+            "  settling after clearing: stator current {} s, rotor current {} s, power {} s; ISE {:.4}",
+            fmt(m.stator_current_settling_s),
+            fmt(m.rotor_current_settling_s),
+            fmt(m.power_settling_s),
+            m.ise
+        );
+    }
     for e in trace.events.iter().filter(|e| !e.what.starts_with("scenario:")) {
         println!("  event at {:.4} s: {}", e.t_s, e.what);
     }

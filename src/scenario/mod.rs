@@ -166,10 +166,10 @@ pub struct ControllerFiles {
 }
 
 impl ControllerFiles {
-    /// The file of controller kind `pi`, `t1` or `it2` for loop `loop_name`: the scenario's (its
-    /// one file serves any loop); for a scenario that names none (chapter 3), the chapter-3
-    /// real-time one. `None` for a kind or loop a scenario that names its controllers leaves out
-    /// (a PV scenario has no type-1 file), or for another kind.
+    /// The file of controller kind `pi`, `t1` or `it2` for loop `loop_name` (`""`: a system's
+    /// one loop): the scenario's (its one file serves any loop); for a scenario that names none,
+    /// the DFIG's loop gets the chapter-3 real-time one. `None` for a kind or loop the scenario
+    /// leaves out (a PV scenario has no type-1 file), or for another kind.
     pub fn loop_file(&self, kind: &str, loop_name: &str) -> Option<PathBuf> {
         let (chosen, stem) = match kind {
             "pi" => (&self.pi, "ch3_rt_pi"),
@@ -181,7 +181,9 @@ impl ControllerFiles {
         let file = match chosen {
             Some(KindFiles::One(f)) => f.clone(),
             Some(KindFiles::PerLoop(files)) => files.get(loop_name)?.clone(),
-            None if names_none => PathBuf::from(format!("params/controllers/{stem}.yaml")),
+            None if names_none && matches!(loop_name, "" | "dfig/rsc") => {
+                PathBuf::from(format!("params/controllers/{stem}.yaml"))
+            }
             None => return None,
         };
         Some(crate::share::resolve(&file))
