@@ -85,7 +85,7 @@ pub(super) fn write(
     table.push('\n');
     let mut csv = String::from("metric,unit,controller,ours,thesis\n");
     for (name, unit, value) in rows(&metrics[0]) {
-        let values: Vec<Option<f64>> = metrics.iter().map(|m| value(m)).collect();
+        let values: Vec<Option<f64>> = metrics.iter().map(value).collect();
         if values.iter().all(Option::is_none) {
             continue;
         }
