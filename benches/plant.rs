@@ -1,12 +1,14 @@
-//! Plant benchmarks. Prints the real-time factor of a 10 s run of `smib` and `ieee34_dfig` per
-//! controller and placement of the controller, idle and beside one and two CPU-bound processes
+//! Plant benchmarks. Prints the real-time factor of a 10 s run of `smib`, `ieee34_dfig` and
+//! `pv_smib` per controller and placement of the controller, idle and beside one and two CPU-bound processes
 //! the bench starts itself (the median and range of runs taken in turn: a virtual machine's host
 //! has slow spells), with the ratio to the run on one core; the controller thread's hand-over
 //! cost; the IEEE 34-bus feeder alone and how the cost of a network step grows with its nodes (a
-//! radial chain of coupled three-phase pi sections); then criterion figures for one step of each
-//! stage.
+//! radial chain of coupled three-phase pi sections); the chapter-5 microgrid with its three
+//! loops; then criterion figures for one step of each stage.
 //!
-//! Run: `cargo bench --bench plant`; add `--features profiling` for the per-stage breakdown.
+//! Run: `cargo bench --bench plant`; `-- NAME` for the figures of one system (`smib`,
+//! `ieee34_dfig`, `pv_smib`, `ieee34_microgrid`, `ieee34_feeder`); add `--features profiling`
+//! for the per-stage breakdown.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use std::path::Path;
@@ -120,6 +122,60 @@ fn real_time_factors(system_name: &str, controllers: &[&str], rounds: usize) {
     );
 }
 
+/// Real-time factor of 10 s of the chapter-5 microgrid (`ieee34_microgrid`: the DFIG, the PV and
+/// the battery on the IEEE feeder, one controller per loop, all on this thread) islanded at 5 s,
+/// with chapter 5's PI and type-2 controller sets, idle and beside one and two busy processes
+/// (the median and range of `rounds` runs).
+fn microgrid_real_time_factors(rounds: usize) {
+    let system = System::load_named("ieee34_microgrid", Path::new(".")).unwrap();
+    let text = "name: bench\nsystem: ieee34_microgrid\nduration_s: 10.0\nevents:\n  - {at_s: 5.0, breaker: utility, closed: false}\n";
+    let scenario = Scenario::from_yaml_str(text, Path::new("bench")).unwrap();
+    let sets: [(&str, [&str; 3]); 2] = [
+        ("PI", ["ch5_dfig_pi.yaml", "ch5_pv_pi.yaml", "battery_pi.yaml"]),
+        ("type-2", ["ch5_dfig_it2flc.yaml", "ch5_pv_it2flc.yaml", "battery_pi.yaml"]),
+    ];
+    let net_plant = Plant::new(system.units().unwrap(), 50e-6).unwrap();
+    let net = net_plant.network();
+    println!("ieee34_microgrid network ({} nodes): the solve {:.2} us", net.node_count(), solve_us(net));
+    println!("ieee34_microgrid, 10 s at 50 us islanded at 5 s, one core: real-time factor, median of {rounds} (range)");
+    println!("{:<12} {:>24} {:>24} {:>24}", "controllers", "idle", "one busy process", "two busy processes");
+    let mut cells = vec![Vec::new(); sets.len()];
+    for busy in 0..3 {
+        let _load = BusyProcesses::start(busy);
+        let mut walls = vec![Vec::with_capacity(rounds); sets.len()];
+        for round in 0..rounds {
+            for ((label, files), wall) in sets.iter().zip(&mut walls) {
+                let mut cs: Vec<DqController> = files.iter().map(|f| controller(f)).collect();
+                let mut loops: Vec<&mut dyn Controller> = cs.iter_mut().map(|c| c as &mut dyn Controller).collect();
+                t2grid::profiling::take();
+                let start = std::time::Instant::now();
+                black_box(sim::run_loops(&system, &scenario, &mut loops, |_| {}).unwrap());
+                wall.push(start.elapsed().as_secs_f64());
+                let t = t2grid::profiling::take();
+                if t.solve_s > 0.0 && round == 0 && busy == 0 {
+                    let us = |s: f64| s / 200_000.0 * 1e6;
+                    println!(
+                        "ieee34_microgrid with {label}, per step [us]: stamp {:.3}, solve {:.3}, post-step {:.3}, plant controls {:.3}, controllers {:.3}",
+                        us(t.stamp_s),
+                        us(t.solve_s),
+                        us(t.post_step_s),
+                        us(t.plant_controls_s),
+                        us(t.controller_s)
+                    );
+                }
+            }
+        }
+        for (wall, cell) in walls.iter_mut().zip(&mut cells) {
+            wall.sort_by(f64::total_cmp);
+            let (median, lo, hi) = (10.0 / wall[wall.len() / 2], 10.0 / wall[wall.len() - 1], 10.0 / wall[0]);
+            cell.push(format!("{median:.1}x ({lo:.1}-{hi:.1})"));
+        }
+    }
+    for ((label, _), cell) in sets.iter().zip(&cells) {
+        println!("{label:<12} {:>24} {:>24} {:>24}", cell[0], cell[1], cell[2]);
+    }
+}
+
 /// The hand-over of a sample to a controller on its own thread and back, with a PI (whose own
 /// work is a few ns): what the own-thread placement pays per sample. It is the machine's
 /// core-to-core round trip plus the mailbox's bookkeeping.
@@ -220,15 +276,33 @@ fn chain_step_us(sections: usize) -> (f64, f64) {
     (start.elapsed().as_secs_f64() / steps as f64 * 1e6, solve_us(&net))
 }
 
+/// Whether the printed figures named `name` were asked for: `cargo bench --bench plant -- NAME`
+/// runs those whose name contains NAME (and the criterion figures NAME matches), no filter all.
+fn selected(name: &str) -> bool {
+    let filters: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()))
+}
+
 fn plant(c: &mut Criterion) {
-    real_time_factors("smib", &["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"], 7);
-    hand_over_round_trip();
-    real_time_factors("ieee34_dfig", &["ch4_pi.yaml", "ch4_it2flc.yaml"], 3);
-    real_time_factors("pv_smib", &["ch5_pv_pi.yaml", "ch5_pv_it2flc.yaml"], 3);
-    feeder_real_time_factor();
-    for sections in [5, 10, 20, 40, 80] {
-        let (step, solve) = chain_step_us(sections);
-        println!("radial chain of {sections} pi sections ({} nodes): {step:.2} us per step, of which the solve {solve:.2} us", 3 * (sections + 1));
+    if selected("smib") {
+        real_time_factors("smib", &["ch3_rt_pi.yaml", "ch3_rt_t1flc.yaml", "ch3_rt_it2flc.yaml"], 7);
+        hand_over_round_trip();
+    }
+    if selected("ieee34_dfig") {
+        real_time_factors("ieee34_dfig", &["ch4_pi.yaml", "ch4_it2flc.yaml"], 3);
+    }
+    if selected("pv_smib") {
+        real_time_factors("pv_smib", &["ch5_pv_pi.yaml", "ch5_pv_it2flc.yaml"], 3);
+    }
+    if selected("ieee34_microgrid") {
+        microgrid_real_time_factors(3);
+    }
+    if selected("ieee34_feeder") {
+        feeder_real_time_factor();
+        for sections in [5, 10, 20, 40, 80] {
+            let (step, solve) = chain_step_us(sections);
+            println!("radial chain of {sections} pi sections ({} nodes): {step:.2} us per step, of which the solve {solve:.2} us", 3 * (sections + 1));
+        }
     }
     let mut p = Plant::new(&PlantSpec::dfig_on_stiff_grid(DfigParams::default()), 50e-6).unwrap();
     let u = p.steady_command(0);
@@ -244,6 +318,13 @@ fn plant(c: &mut Criterion) {
     let u = battery.steady_command(0);
     battery.set_command(0, u);
     c.bench_function("battery_island_plant_step_50us", |b| b.iter(|| battery.step().unwrap()));
+    let microgrid_system = System::load_named("ieee34_microgrid", Path::new(".")).unwrap();
+    let mut microgrid = Plant::new(microgrid_system.units().unwrap(), 50e-6).unwrap();
+    for l in 0..microgrid.loops().len() {
+        let u = microgrid.steady_command(l);
+        microgrid.set_command(l, u);
+    }
+    c.bench_function("ieee34_microgrid_plant_step_50us", |b| b.iter(|| microgrid.step().unwrap()));
     c.bench_function("pv_array_current_at_a_voltage", |b| {
         let array = pv_system.units().unwrap().pv().unwrap().array.at(800.0, 40.0);
         b.iter(|| black_box(array.current_a(black_box(900.0))))
