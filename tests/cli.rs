@@ -341,7 +341,11 @@ fn a_killed_controller_triggers_the_configured_fallback_and_the_record_says_so()
         .filter(|l| l.split(',').next().unwrap().parse::<f64>().unwrap() > t_lost + 1e-3)
         .collect();
     assert!(
-        after.len() > 10 && after.iter().all(|l| l.split(',').nth(d) == Some("0") && l.split(',').nth(q) == Some("0"))
+        after.len() > 10
+            && after.iter().all(|l| {
+                let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+                v[d] == 0.0 && v[q] == 0.0
+            })
     );
 
     let out = dir.path().join("trip");

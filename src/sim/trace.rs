@@ -166,20 +166,30 @@ impl Trace {
         Ok(())
     }
 
-    /// Write as CSV: the column names, then each row (flags as 0 or 1, NaN as `nan`).
+    /// Write as CSV: the column names, then each row (flags as 0 or 1, NaN as `nan`, numbers in
+    /// the shortest form that reads back to the same bits, `1e-7` style below 1e-5).
+    ///
+    /// The numbers go through zmij rather than `{}`: std's shortest formatting took more time
+    /// than a PV run's simulation.
     pub fn write_csv(&self, mut w: impl Write) -> std::io::Result<()> {
         let names: Vec<&str> = self.columns.iter().map(|c| c.name.as_str()).collect();
         writeln!(w, "{}", names.join(","))?;
+        let mut number = zmij::Buffer::new();
+        let mut line = Vec::with_capacity(32 * self.columns.len());
         for r in self.rows() {
+            line.clear();
             for (i, (x, c)) in r.iter().zip(&self.columns).enumerate() {
-                let sep = if i == 0 { "" } else { "," };
+                if i > 0 {
+                    line.push(b',');
+                }
                 match *x {
-                    x if c.flag => write!(w, "{sep}{}", x as u8)?,
-                    x if x.is_nan() => write!(w, "{sep}nan")?,
-                    x => write!(w, "{sep}{x}")?,
+                    x if c.flag => write!(line, "{}", x as u8)?,
+                    x if x.is_nan() => line.extend_from_slice(b"nan"),
+                    x => line.extend_from_slice(number.format(x).as_bytes()),
                 }
             }
-            writeln!(w)?;
+            line.push(b'\n');
+            w.write_all(&line)?;
         }
         Ok(())
     }
