@@ -40,6 +40,15 @@ impl Kind {
         }
     }
 
+    /// The kind as a report names it (`PI`, `type-1`, `type-2`).
+    pub(super) fn title(self) -> &'static str {
+        match self {
+            Self::Pi => "PI",
+            Self::T1 => "type-1",
+            Self::It2 => "type-2",
+        }
+    }
+
     /// The kind a controller file declares (its `controller_type`).
     fn of_file(map: &t2grid::params::ParamMap) -> Self {
         match map.get("controller_type") {

@@ -393,11 +393,15 @@ pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
     let comparisons =
         scenarios.iter().map(|s| Comparison::plan(s, out.join(s), !a.no_bag)).collect::<Result<Vec<_>>>()?;
     let written = compare_all(&comparisons, &a.jobs.pool()?)?;
-    let mut report = format!("# t2grid reproduce {}\n\nEvery scenario with PI, type-1 and type-2; ours | the thesis's (- where it gives no number).\n\n", a.chapter);
-    for (s, w) in scenarios.iter().zip(&written) {
+    let mut report = format!(
+        "# t2grid reproduce {}\n\nEvery scenario with each controller the thesis tested on it; ours | the thesis's (- where it gives no number).\n\n",
+        a.chapter
+    );
+    for ((s, w), c) in scenarios.iter().zip(&written).zip(&comparisons) {
         println!("{}{}", w.table, w.wrote);
         let table = &w.table;
-        report.push_str(&format!("```\n{table}```\n\n![{s}: PI, type-1 and type-2]({s}/responses.png)\n\n"));
+        let kinds: Vec<&str> = c.runs.iter().map(|(run, _)| run.kind.title()).collect();
+        report.push_str(&format!("```\n{table}```\n\n![{s}: {}]({s}/responses.png)\n\n", kinds.join(", ")));
     }
     std::fs::write(out.join("report.md"), &report)
         .with_context(|| format!("writing {}", out.join("report.md").display()))?;
@@ -405,7 +409,7 @@ pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
     Ok(())
 }
 
-/// One scenario run with PI, type-1 and type-2, and where its files go.
+/// One scenario run with each kind of controller it has files of, and where its files go.
 struct Comparison {
     scenario: Scenario,
     system: System,

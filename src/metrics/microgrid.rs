@@ -5,7 +5,8 @@
 //! - *power before* and *at the end*: the mean over the 0.5 s before `on_s` and over the last
 //!   10 % of the run [MW]; the grid's is what the utility delivers into the feeder;
 //! - *settling* of a power or voltage: [`super::settling_time_of`] from the clearing `off_s`
-//!   (band +-5 % of the final value, at least 0.02 of the unit's rating or 0.02 pu);
+//!   (band +-5 % of the final value, at least 0.02 of the unit's rating or 0.02 pu), a power's
+//!   on its 50 ms mean (as a meter shows it: without the island's 120 Hz ripple);
 //! - a bus's *minimum* and *maximum*: its mean phase voltage's extremes after `on_s` [pu], from
 //!   10 ms on (the first cycle's window straddles the event);
 //! - the *island's frequency*: the battery's PLL frequency once it forms the grid: its nadir,
@@ -63,6 +64,26 @@ pub struct MicrogridMetrics {
 /// The band of the island's frequency settling [Hz].
 const FREQUENCY_BAND_HZ: f64 = 0.1;
 
+/// The window of the powers' mean for their settling [s]: three cycles of 60 Hz, six of the 120 Hz
+/// ripple an unbalanced island puts on every three-phase unit's instantaneous power, which a
+/// power meter does not show and which would otherwise keep a power from ever settling.
+const POWER_MEAN_WINDOW_S: f64 = 0.05;
+
+/// The trailing mean of `v` over `window` samples (fewer at the start).
+fn trailing_mean(v: &[f64], window: usize) -> Vec<f64> {
+    let window = window.max(1);
+    let mut sum = 0.0;
+    (0..v.len())
+        .map(|k| {
+            sum += v[k];
+            if k >= window {
+                sum -= v[k - window];
+            }
+            sum / (k + 1).min(window) as f64
+        })
+        .collect()
+}
+
 /// Settling into `band` of the final value (the mean over the last 10 %) after `from_s`.
 fn settling_within(t: &[f64], v: &[f64], from_s: f64, band: f64) -> Option<f64> {
     let n = t.len().min(v.len());
@@ -114,6 +135,8 @@ impl MicrogridMetrics {
                 .filter(|x| x.is_finite())
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
         };
+        let dt_s = if n > 1 { t[1] - t[0] } else { 1.0 };
+        let mean_window = (POWER_MEAN_WINDOW_S / dt_s).round() as usize;
         let mut powers = Vec::new();
         let grid = col("substation_p_mw")?;
         powers.push(("grid".to_string(), grid));
@@ -132,7 +155,7 @@ impl MicrogridMetrics {
                 UnitPower {
                     before_mw: mean(&p, before.clone()),
                     end_mw: final_mw,
-                    settling_s: settling_within(&t, &p, off_s, band),
+                    settling_s: settling_within(&t, &trailing_mean(&p, mean_window), off_s, band),
                     name,
                 }
             })
@@ -203,5 +226,26 @@ pub fn thesis_microgrid_values(scenario: &str, controller: &str) -> &'static [(&
         ("ch5_load_loss_890", "it2") => &[("grid P end", "0.2"), ("grid P settling", "0.5"), ("bus 890 max", "1.05")],
         ("ch5_pv_outage", _) => &[("grid P before", "0.5"), ("grid P end", "1.7"), ("dfig P change", "0")],
         _ => &[],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A power that steps at 1 s and then carries a 120 Hz ripple of twice the settling band:
+    /// on its 50 ms mean it settles within the window, on its instantaneous value never.
+    #[test]
+    fn the_mean_of_a_power_removes_the_unbalances_ripple() {
+        let dt = 0.5e-3;
+        let t: Vec<f64> = (0..8000).map(|k| k as f64 * dt).collect();
+        let p: Vec<f64> = t
+            .iter()
+            .map(|&x| if x < 1.0 { 0.0 } else { 1.0 + 0.1 * (std::f64::consts::TAU * 120.0 * x).sin() })
+            .collect();
+        assert_eq!(settling_within(&t, &p, 1.0, 0.05), None);
+        let smoothed = trailing_mean(&p, (POWER_MEAN_WINDOW_S / dt).round() as usize);
+        let settled = settling_within(&t, &smoothed, 1.0, 0.05).unwrap();
+        assert!(settled > 0.0 && settled <= POWER_MEAN_WINDOW_S, "{settled}");
     }
 }
