@@ -4,6 +4,7 @@
 //! Modules, dependencies flowing one way (DESIGN.md §1):
 //! - [`frames`]: dq quantities and the abc / alpha-beta / dq transforms (below plant and control);
 //! - [`fuzzy`]: type-1 and interval type-2 fuzzy sets, rule bases, inference, type reduction;
+//! - [`input`]: reading input files: regular files of bounded size, YAML of bounded nesting;
 //! - [`params`]: ROS 2 parameter files (the one configuration format of every node);
 //! - [`control`]: the [`control::Controller`] trait, PI and fuzzy controllers;
 //! - [`metrics`]: settling times, peaks, ISE, comparison tables;
@@ -20,6 +21,7 @@ pub mod bag;
 pub mod control;
 pub mod frames;
 pub mod fuzzy;
+pub mod input;
 pub mod metrics;
 pub mod params;
 pub mod plant;

@@ -166,6 +166,19 @@ fn unknown_scenarios_and_bad_scenario_files_are_named() {
     let o = t2grid(&["sim", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no fault named `fault_xyz`") && stderr(&o).contains("t = 0.5"), "{}", stderr(&o));
+    // Inputs that would hang the YAML parser or a read: a device, nesting 100 000 deep.
+    let o = t2grid(&["sim", "/dev/zero"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/dev/zero: is not a regular file"), "{}", stderr(&o));
+    let o = t2grid(&["sim", "ch3_three_phase_fault", "--controller-file", "/dev/zero", "--no-bag"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a regular file"), "{}", stderr(&o));
+    let nested =
+        format!("name: deep\nsystem: smib\nduration_s: 1\nevents: {}{}\n", "[".repeat(100_000), "]".repeat(100_000));
+    std::fs::write(&bad, nested).unwrap();
+    let o = t2grid(&["sim", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("nests collections deeper than 64 levels (line 4)"), "{}", stderr(&o));
 }
 
 #[test]

@@ -301,7 +301,7 @@ fn out_dir(flags: &PlantFlags, scenario: &Scenario, label: &str) -> PathBuf {
 
 /// `/scenario` for the scenario file at `path`, conducting until `stop`.
 fn scenario_node(scenario: Scenario, path: &std::path::Path, stop: &AtomicBool) -> Result<()> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = t2grid::input::read_text(path).with_context(|| format!("reading {}", path.display()))?;
     let node = ScenarioNode::new(&super::ros_context()?, scenario, text)?;
     node.conduct(stop).map_err(|e| super::RunFailed(format!("/scenario: {e}")).into())
 }

@@ -99,7 +99,7 @@ fn bail_if_interrupted() -> Result<()> {
 /// The text of a scenario file (it travels on /scenario/timeline and into the bag).
 pub(super) fn scenario_text(name_or_path: &str) -> Result<String> {
     let (_, path) = Scenario::load(name_or_path, t2grid::share::root()?)?;
-    std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))
+    t2grid::input::read_text(&path).with_context(|| format!("reading {}", path.display()))
 }
 
 /// A progress bar over `total_s` simulated seconds (of one run or of a whole job).

@@ -236,7 +236,7 @@ impl RideThroughCurve {
     /// Load a curve file.
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
         let name = path.file_stem().map_or("curve".into(), |s| s.to_string_lossy().into_owned());
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = crate::input::read_text(path).map_err(|e| format!("{}: {e}", path.display()))?;
         Self::parse(&name, &text)
     }
 

@@ -76,7 +76,7 @@ fn key_prefix(key: &str) -> String {
 #[non_exhaustive]
 pub enum ParamErrorKind {
     /// The file could not be read.
-    #[error("cannot read the file: {0}")]
+    #[error("the file {0}")]
     Io(String),
     /// The file is not YAML, or not in the ROS 2 parameter-file layout.
     #[error("{0}")]
@@ -233,7 +233,7 @@ pub struct ParamFile {
 impl ParamFile {
     /// Read and parse a parameter file.
     pub fn load(path: &Path) -> Result<Self, ParamError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = crate::input::read_text(path).map_err(|e| {
             let origin = Origin::File { path: path.to_path_buf(), node: "-".into() };
             ParamError::new(origin, "", ParamErrorKind::Io(e.to_string()))
         })?;
@@ -245,7 +245,7 @@ impl ParamFile {
         let err = |node: &str, key: &str, kind| {
             ParamError::new(Origin::File { path: path.to_path_buf(), node: node.to_string() }, key, kind)
         };
-        let doc: serde_yaml::Value = serde_yaml::from_str(text)
+        let doc: serde_yaml::Value = crate::input::parse_yaml(text)
             .map_err(|e| err("-", "", ParamErrorKind::Format(format!("not valid YAML: {e}"))))?;
         let top = doc.as_mapping().ok_or_else(|| {
             err("-", "", ParamErrorKind::Format("expected a map of node names to `ros__parameters`".into()))

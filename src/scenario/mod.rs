@@ -237,6 +237,7 @@ impl Scenario {
     /// Parse and validate scenario text; `path` names it in errors.
     pub fn from_yaml_str(text: &str, path: &Path) -> Result<Self, ScenarioError> {
         let err = |message: String| ScenarioError { path: path.display().to_string(), message };
+        crate::input::check_yaml_nesting(text).map_err(|e| err(e.to_string()))?;
         let mut s: Scenario =
             serde_yaml::from_str(text).map_err(|e| err(event_problem(text).unwrap_or(e.to_string())))?;
         if !(s.duration_s.is_finite() && s.duration_s > 0.0) {
@@ -275,12 +276,9 @@ impl Scenario {
         } else {
             root.join("params/scenarios").join(format!("{name_or_path}.yaml"))
         };
-        let text = std::fs::read_to_string(&path).map_err(|e| {
+        let text = crate::input::read_text(&path).map_err(|e| {
             let known = known_scenarios(root).join(", ");
-            ScenarioError {
-                path: path.display().to_string(),
-                message: format!("cannot read it ({e}); known scenarios: {known}"),
-            }
+            ScenarioError { path: path.display().to_string(), message: format!("{e}; known scenarios: {known}") }
         })?;
         Ok((Self::from_yaml_str(&text, &path)?, path))
     }

@@ -152,8 +152,8 @@ impl TuneConfig {
     /// Read a config; a scenario by name is found under the share root (crate::share).
     pub fn load(path: &Path) -> Result<Self, TuneError> {
         let err = |message: String| TuneError::Config { path: path.display().to_string(), message };
-        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-        let c: ConfigFile = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        let text = crate::input::read_text(path).map_err(|e| err(e.to_string()))?;
+        let c: ConfigFile = crate::input::parse_yaml(&text).map_err(err)?;
         let root = crate::share::root().map_err(|e| err(e.to_string()))?;
         let (scenario, _) = Scenario::load(&c.scenario, root).map_err(|e| err(e.to_string()))?;
         let system = System::of_scenario(&scenario, root)?;

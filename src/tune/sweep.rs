@@ -136,8 +136,8 @@ impl Sweep {
     /// Read a sweep config and expand it into runs.
     pub fn load(path: &Path) -> Result<Self, SweepError> {
         let err = |message: String| SweepError { path: path.display().to_string(), message };
-        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-        let c: ConfigFile = serde_yaml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        let text = crate::input::read_text(path).map_err(|e| err(e.to_string()))?;
+        let c: ConfigFile = crate::input::parse_yaml(&text).map_err(err)?;
         let root = crate::share::root().map_err(|e| err(e.to_string()))?;
         let (scenario, _) = Scenario::load(&c.scenario, root).map_err(|e| err(e.to_string()))?;
         let system = System::of_scenario(&scenario, root).map_err(|e| err(e.to_string()))?;
@@ -359,7 +359,7 @@ pub fn merge(parts: &[PathBuf]) -> Result<String, SweepError> {
     let mut rows: Vec<(usize, String)> = Vec::new();
     for p in parts {
         let err = |message: String| SweepError { path: p.display().to_string(), message };
-        let text = std::fs::read_to_string(p).map_err(|e| err(format!("cannot read: {e}")))?;
+        let text = crate::input::read_text(p).map_err(|e| err(e.to_string()))?;
         let mut lines = text.lines();
         let h = lines.next().ok_or_else(|| err("empty file".into()))?.to_string();
         match &header {

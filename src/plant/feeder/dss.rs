@@ -59,10 +59,10 @@ impl DssCircuit {
 
     /// Read `path` (and what it redirects to), then apply it over what is already read.
     pub fn read(&mut self, path: &Path) -> Result<(), DssError> {
-        let text = std::fs::read_to_string(path).map_err(|e| DssError {
+        let text = crate::input::read_text(path).map_err(|e| DssError {
             file: path.to_path_buf(),
             line: 0,
-            message: format!("cannot read: {e}"),
+            message: e.to_string(),
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         for (line, command) in commands(&text) {
