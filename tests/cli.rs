@@ -94,7 +94,7 @@ fn bad_input_exits_2_and_names_the_problem() {
 
     let o = t2grid(&["flc", "eval", "no/such/file.yaml", "--e", "0", "--de", "0"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("no/such/file.yaml") && stderr(&o).contains("cannot read"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no/such/file.yaml") && stderr(&o).contains("cannot be read"), "{}", stderr(&o));
     assert!(!Path::new("no").exists());
 }
 
@@ -179,6 +179,47 @@ fn unknown_scenarios_and_bad_scenario_files_are_named() {
     let o = t2grid(&["sim", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("nests collections deeper than 64 levels (line 4)"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_run_outside_its_physical_envelope_warns_and_fails_under_strict() {
+    let dir = tempfile::tempdir().unwrap();
+    // A DC link capacitor of 1 uF: the link collapses at once and the crowbar holds.
+    let weak = dir.path().join("weak.yaml");
+    std::fs::write(
+        &weak,
+        "name: weak\nsystem: smib\nduration_s: 1.0\nsystem_params: {dc_link: {c_f: 1.0e-6}}\nevents: []\n",
+    )
+    .unwrap();
+    let out = dir.path().join("weak");
+    let o = t2grid(&["sim", weak.to_str().unwrap(), "--no-bag", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("WARNING: the DC link (dc_link_pu) was below half its nominal"), "{}", stdout(&o));
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(metrics["warnings"].as_array().map(Vec::len), Some(2), "{metrics}");
+    let o = t2grid(&["sim", weak.to_str().unwrap(), "--no-bag", "--out", out.to_str().unwrap(), "--strict"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--strict: the run left its physical envelope"), "{}", stderr(&o));
+    assert!(out.join("trace.csv").exists());
+    // A gain that saturates the controller: its commands sit at their limits.
+    let ku = dir.path().join("ku.yaml");
+    let text =
+        std::fs::read_to_string("params/controllers/ch3_rt_it2flc.yaml").unwrap().replace("ku: 51.0", "ku: 1.0e6");
+    std::fs::write(&ku, text).unwrap();
+    let o = t2grid(&[
+        "sim",
+        "ch3_three_phase_fault",
+        "--controller-file",
+        ku.to_str().unwrap(),
+        "--no-bag",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(stdout(&o).contains("command_d_pu sat at its extremes"), "{}", stdout(&o));
+    // The thesis's own run has none.
+    let o = t2grid(&["sim", "ch3_three_phase_fault", "--no-bag", "--out", out.to_str().unwrap(), "--strict"]);
+    assert!(o.status.success() && !stdout(&o).contains("WARNING"), "{}", stdout(&o));
 }
 
 #[test]

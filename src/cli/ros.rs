@@ -53,6 +53,8 @@ pub struct PlantFlags {
     /// run); `t2grid run` sets it when it records.
     #[arg(long)]
     wait_for_recorder: bool,
+    #[command(flatten)]
+    strict: super::sim::StrictFlag,
 }
 
 impl PlantFlags {
@@ -263,7 +265,7 @@ fn plant_node(
         ));
     }
     let trace = sim.into_trace();
-    report(scenario, system, &format!("{label} over ROS 2 {mode}"), &trace, wall, &out)?;
+    let warnings = report(scenario, system, &format!("{label} over ROS 2 {mode}"), &trace, wall, &out)?;
     if let Some(r) = realtime {
         for (spec, link) in specs.iter().zip(&links) {
             let s = link.stats();
@@ -291,7 +293,7 @@ fn plant_node(
     }
     match end.with_context(|| format!("running {} over ROS 2", scenario.name))? {
         RunEnd::Stopped(_) => Err(super::Interrupted("the trace, events and metrics so far are written").into()),
-        RunEnd::Completed => Ok(()),
+        RunEnd::Completed => flags.strict.check(&warnings),
     }
 }
 

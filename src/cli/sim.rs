@@ -29,6 +29,31 @@ pub struct SimArgs {
     /// (feeder systems; the columns of the OpenDSS golden files).
     #[arg(long, value_name = "FILE")]
     pub(super) buses_csv: Option<PathBuf>,
+    #[command(flatten)]
+    pub(super) strict: StrictFlag,
+}
+
+/// `--strict`: a run that left its physical envelope fails.
+#[derive(Debug, Args)]
+pub struct StrictFlag {
+    /// Exit with status 1 when the run left its physical envelope (a collapsed DC link, a
+    /// crowbar held on, a controller sitting at its limits): the warnings its summary prints.
+    #[arg(long)]
+    strict: bool,
+}
+
+impl StrictFlag {
+    /// `Err(RunFailed)` under `--strict` when `warnings` is not empty.
+    pub(super) fn check(&self, warnings: &[String]) -> Result<()> {
+        if self.strict && !warnings.is_empty() {
+            return Err(super::RunFailed(format!(
+                "--strict: the run left its physical envelope ({} warning(s); the trace, events and metrics are written)",
+                warnings.len()
+            ))
+            .into());
+        }
+        Ok(())
+    }
 }
 
 #[derive(Debug, Args)]
@@ -193,8 +218,9 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     if let Some(dir) = &bag {
         println!("bag: {}", dir.display());
     }
-    report(&scenario, &system, &controllers.label(), &trace, started.elapsed().as_secs_f64(), &out)?;
-    bail_if_interrupted()
+    let warnings = report(&scenario, &system, &controllers.label(), &trace, started.elapsed().as_secs_f64(), &out)?;
+    bail_if_interrupted()?;
+    a.strict.check(&warnings)
 }
 
 /// A feeder run: no controller, the bus voltages and events into `out`, the final phasors into
@@ -291,7 +317,7 @@ pub(super) fn report(
     trace: &Trace,
     wall: f64,
     out: &Path,
-) -> Result<()> {
+) -> Result<Vec<String>> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write_trace(trace, &out.join("trace.csv"))?;
     let events = out.join("events.csv");
@@ -308,8 +334,15 @@ pub(super) fn report(
         speed(scenario.duration_s / wall)
     );
     let ratings = system.units().map(|u| u.ratings_va()).unwrap_or_default();
+    let warnings = t2grid::metrics::health::warnings(trace);
+    let write_metrics = |m: serde_json::Value| -> Result<()> {
+        let mut m = m;
+        m["warnings"] = serde_json::json!(warnings);
+        let path = out.join("metrics.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&m)?).with_context(|| format!("writing {}", path.display()))
+    };
     if let Some(m) = MicrogridMetrics::of(trace, &ratings, on, off) {
-        std::fs::write(out.join("metrics.json"), serde_json::to_string_pretty(&m)?)?;
+        write_metrics(serde_json::to_value(&m)?)?;
         let powers: Vec<String> = m
             .powers
             .iter()
@@ -328,7 +361,7 @@ pub(super) fn report(
         }
     } else {
         let m = RunMetrics::of(trace, on, off);
-        std::fs::write(out.join("metrics.json"), serde_json::to_string_pretty(&m)?)?;
+        write_metrics(serde_json::to_value(&m)?)?;
         println!(
             "  voltage during fault {} pu, DC link peak {} pu, rotor current peak {} pu",
             fmt(m.voltage_during_fault_pu),
@@ -346,8 +379,11 @@ pub(super) fn report(
     for e in trace.events.iter().filter(|e| !e.what.starts_with("scenario:")) {
         println!("  event at {:.4} s: {}", e.t_s, e.what);
     }
+    for w in &warnings {
+        println!("  WARNING: {w}");
+    }
     println!("wrote {}, events.csv and metrics.json", out.join("trace.csv").display());
-    Ok(())
+    Ok(warnings)
 }
 
 pub fn run_compare(a: CompareArgs) -> Result<()> {

@@ -92,6 +92,13 @@ impl Mf {
         }
         check_height(lower_height)?;
         let exponent_scale = sigma.map(|s| -0.5 / (s * s));
+        // A sigma whose 1 / (2 s^2) overflows gives a set that is empty in floating point, even
+        // at its mean.
+        if !exponent_scale.iter().all(|k| k.is_finite()) {
+            return Err(invalid(format!(
+                "gaussian sigma {sigma:?} is too small to evaluate; expected sigma above 1e-150"
+            )));
+        }
         Ok(Self::Gaussian { mean, sigma, lower_height, exponent_scale })
     }
 
@@ -227,6 +234,9 @@ mod tests {
         assert!(Mf::gaussian([1.0, 0.0], [1.0, 1.0], 1.0).is_err());
         assert!(Mf::gaussian([0.0, 0.0], [0.0, 1.0], 1.0).is_err());
         assert!(Mf::gaussian([0.0, 0.0], [1.0, 1.0], 1.5).is_err());
+        let empty = Mf::gaussian([0.0, 0.0], [1e-200, 1e-200], 1.0).unwrap_err();
+        assert!(empty.to_string().contains("too small to evaluate"), "{empty}");
+        assert_eq!(Mf::gaussian_t1(0.0, 1e-150).unwrap().eval(0.0).hi, 1.0);
     }
 
     #[test]

@@ -10,6 +10,7 @@
 //! - *rotor current peak*: largest rotor current magnitude after the disturbance [pu];
 //! - *ISE*: integral of `e_d^2 + e_q^2` of the rotor-current errors from the disturbance on [pu^2 s].
 
+pub mod health;
 pub mod microgrid;
 
 use crate::sim::{Trace, TraceRow};

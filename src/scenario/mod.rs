@@ -243,6 +243,14 @@ impl Scenario {
         if !(s.duration_s.is_finite() && s.duration_s > 0.0) {
             return Err(err(format!("duration_s = {} is invalid; expected a positive time [s]", s.duration_s)));
         }
+        if let Some([on, off]) = s.disturbance_s {
+            if !(on.is_finite() && off.is_finite() && 0.0 <= on && on <= off && off < s.duration_s) {
+                return Err(err(format!(
+                    "disturbance_s = [{on}, {off}] is not inside the run; expected [on, off] with 0 <= on <= off < duration_s ({} s)",
+                    s.duration_s
+                )));
+            }
+        }
         for (i, e) in s.events.iter().enumerate() {
             if !(e.at_s.is_finite() && e.at_s >= 0.0 && e.at_s <= s.duration_s) {
                 return Err(err(format!("event {i}: at_s = {} is outside the run [0, {}] s", e.at_s, s.duration_s)));

@@ -79,6 +79,14 @@ pub enum SimError {
         /// Rows the trace would hold.
         rows: u64,
     },
+    /// Shorter than one recording period: the trace would hold no row after the start.
+    #[error("duration_s {duration_s} is shorter than the system's record_period_s {record_period_s} s; expected a run of at least one recorded period")]
+    TooShort {
+        /// The scenario's duration [s].
+        duration_s: f64,
+        /// The trace's recording period [s].
+        record_period_s: f64,
+    },
     /// The controller failed.
     #[error("controller at t = {time_s:.6} s")]
     Control {
@@ -99,7 +107,14 @@ const TRACE_RESERVE_ROWS: u64 = 1 << 20;
 impl SimError {
     /// True when the run never started because its input was wrong (not a failure of a run).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Self::BadScenario { .. } | Self::WrongPlant { .. } | Self::Setup(_) | Self::TooLong { .. })
+        matches!(
+            self,
+            Self::BadScenario { .. }
+                | Self::WrongPlant { .. }
+                | Self::Setup(_)
+                | Self::TooLong { .. }
+                | Self::TooShort { .. }
+        )
     }
 }
 
@@ -265,6 +280,9 @@ fn trace_size(system: &System, scenario: &Scenario) -> Result<(u64, u64), SimErr
     let cfg = system.config;
     let steps = (scenario.duration_s / cfg.step_s).round() as u64;
     let rows = steps / cfg.record_steps() as u64 + 1;
+    if rows < 2 {
+        return Err(SimError::TooShort { duration_s: scenario.duration_s, record_period_s: cfg.record_period_s });
+    }
     if rows as f64 * std::mem::size_of::<TraceRow>() as f64 > TRACE_BUDGET_GIB * GIB {
         return Err(SimError::TooLong { duration_s: scenario.duration_s, record_period_s: cfg.record_period_s, rows });
     }

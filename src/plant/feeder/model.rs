@@ -55,6 +55,66 @@ fn num_or(o: &DssObject, key: &str, default: f64) -> Result<f64, FeederError> {
     }
 }
 
+/// The properties t2grid applies, by class (a transformer's per-winding ones as `wdgN.key`):
+/// any other is refused rather than ignored, so that a script never means more than the model
+/// does. `phases` and `nphases` are implied by the terminals and the matrices; a load's shapes
+/// (`daily`, `yearly`, `duty`) and a transformer's `bank` label have no effect on the snapshot
+/// solution the feeder starts from.
+const APPLIED: [(&str, &[&str]); 7] = [
+    ("circuit", &["basekv", "pu", "angle", "mvasc3"]),
+    ("line", &["bus1", "bus2", "length", "linecode", "phases", "units"]),
+    ("linecode", &["nphases", "units", "rmatrix", "xmatrix", "cmatrix", "basefreq"]),
+    (
+        "load",
+        &[
+            "bus1", "phases", "conn", "model", "kv", "kw", "kvar", "vlowpu", "vminpu", "vmaxpu", "daily", "yearly",
+            "duty",
+        ],
+    ),
+    ("capacitor", &["bus1", "phases", "kv", "kvar"]),
+    ("transformer", &["phases", "windings", "buses", "conns", "kvs", "kvas", "xhl", "bank", "ppm"]),
+    ("regcontrol", &["transformer", "winding", "vreg", "band", "ptratio", "ctprim", "r", "x", "delay"]),
+];
+
+/// Values of applied properties the model supports only in one setting.
+const FIXED: [(&str, &str, f64, &str); 4] = [
+    ("linecode", "basefreq", 60.0, "line codes are read at 60 Hz"),
+    ("transformer", "windings", 2.0, "transformers have two windings"),
+    ("transformer", "ppm", 0.0, "no anti-floating shunt is modelled"),
+    ("regcontrol", "winding", 2.0, "a regulator watches its transformer's second winding"),
+];
+
+/// Refuse an object or property of `c` the model would not apply.
+fn check_applied(c: &DssCircuit) -> Result<(), FeederError> {
+    for o in &c.objects {
+        let Some((_, keys)) = APPLIED.iter().find(|(class, _)| *class == o.class) else {
+            let classes: Vec<&str> = APPLIED.iter().map(|(c, _)| *c).collect();
+            return Err(bad(
+                o,
+                format!("class `{}` is not modelled; expected one of: {}", o.class, classes.join(", ")),
+            ));
+        };
+        for (key, value) in &o.props {
+            let base = key.split_once('.').filter(|(w, _)| w.starts_with("wdg")).map_or(key.as_str(), |(_, k)| k);
+            let winding_key = base != key.as_str();
+            let known =
+                keys.contains(&base) || (winding_key && ["bus", "conn", "kv", "kva", "%r", "tap"].contains(&base));
+            if !known {
+                return Err(bad(
+                    o,
+                    format!("property `{key}={value}` is not applied by t2grid; expected only: {}", keys.join(", ")),
+                ));
+            }
+            if let Some((_, _, want, why)) = FIXED.iter().find(|(c, k, _, _)| *c == o.class && *k == key) {
+                if value.trim().parse::<f64>().ok() != Some(*want) {
+                    return Err(bad(o, format!("`{key}={value}`: expected {key}={want} ({why})")));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// A bus and the nodes (phases 1..3) a terminal connects to.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Terminal {
@@ -242,6 +302,7 @@ impl FeederData {
 
     /// Type the objects of a read script.
     pub fn from_circuit(c: &DssCircuit) -> Result<Self, FeederError> {
+        check_applied(c)?;
         let circuit = c.of("circuit").next().ok_or_else(|| FeederError::Bad {
             file: PathBuf::new(),
             line: 0,
@@ -374,5 +435,30 @@ impl FeederData {
             })
             .collect::<Result<Vec<_>, FeederError>>()?;
         Ok(Self { source, lines, loads, capacitors, transformers, regulators })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shipped script with one more line appended, typed.
+    fn with_line(line: &str) -> Result<FeederData, FeederError> {
+        let dir = tempfile::tempdir().unwrap();
+        let script = dir.path().join("edited.dss");
+        let shipped = std::fs::canonicalize("data/ieee34/opendss_34bus/ieee34Mod2.dss").unwrap();
+        std::fs::write(&script, format!("Redirect {}\n{line}\n", shipped.display())).unwrap();
+        FeederData::load(&script)
+    }
+
+    #[test]
+    fn a_property_or_class_the_model_does_not_apply_is_refused() {
+        assert!(with_line("! nothing").is_ok());
+        let e = with_line("Load.S890.enabled=no").unwrap_err().to_string();
+        assert!(e.contains("load.s890: property `enabled=no` is not applied"), "{e}");
+        let e = with_line("New Generator.g1 bus1=890 kw=100").unwrap_err().to_string();
+        assert!(e.contains("class `generator` is not modelled"), "{e}");
+        let e = with_line("Linecode.300.basefreq=50").unwrap_err().to_string();
+        assert!(e.contains("expected basefreq=60"), "{e}");
     }
 }
