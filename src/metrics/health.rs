@@ -30,7 +30,7 @@ pub fn warnings(trace: &Trace) -> Vec<String> {
         if name.ends_with("dc_link_pu") || name.ends_with("dc_link_v") {
             // Per unit its nominal is 1; in volts its initial value.
             let nominal = if name.ends_with("_pu") { 1.0 } else { v[0] };
-            let low = share(&|x| !(x >= DC_LINK_COLLAPSED * nominal));
+            let low = share(&|x| x.is_nan() || x < DC_LINK_COLLAPSED * nominal);
             if nominal > 0.0 && low > DC_LINK_MAX_SHARE {
                 out.push(format!(
                     "the DC link ({name}) was below half its nominal {nominal:.3} for {} of the run: the converter could not be controlled (check its dc_link parameters)",
