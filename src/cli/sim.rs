@@ -361,7 +361,7 @@ pub(super) fn report(
         }
     } else {
         let m = RunMetrics::of(trace, on, off);
-        write_metrics(serde_json::to_value(&m)?)?;
+        write_metrics(serde_json::to_value(m)?)?;
         println!(
             "  voltage during fault {} pu, DC link peak {} pu, rotor current peak {} pu",
             fmt(m.voltage_during_fault_pu),
