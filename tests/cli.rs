@@ -222,6 +222,42 @@ fn a_run_outside_its_physical_envelope_warns_and_fails_under_strict() {
     assert!(o.status.success() && !stdout(&o).contains("WARNING"), "{}", stdout(&o));
 }
 
+/// Every number argument at its extremes: refused with exit status 2 before any node joins a
+/// domain, never a panic, the value in short form (`1e300`, not three hundred digits).
+#[test]
+fn extreme_numbers_on_the_command_line_are_refused_in_short_form() {
+    let cases: &[&[&str]] = &[
+        &["bag", "replay", "no_bag", "--rate", "1e-300"],
+        &["bag", "replay", "no_bag", "--rate", "1e300"],
+        &["bag", "replay", "no_bag", "--rate", "nan"],
+        &["bag", "replay", "no_bag", "--discovery-s", "1e300"],
+        &["bag", "replay", "no_bag", "--discovery-s=-1"],
+        &["run", "ch3_three_phase_fault", "--no-bag", "--realtime", "1e-400"],
+        &["run", "ch3_three_phase_fault", "--no-bag", "--realtime=-1e300"],
+        &["run", "ch3_three_phase_fault", "--no-bag", "--realtime", "nan"],
+        &["node", "plant", "--realtime", "inf"],
+        &["node", "controller", "ch3_three_phase_fault", "--control-period-s", "1e300"],
+        &["node", "controller", "ch3_three_phase_fault", "--control-period-s", "0"],
+        &["compare", "ch3_three_phase_fault", "--no-bag", "--jobs", "1e300"],
+        &["flc", "eval", "params/controllers/ch3_rt_it2flc.yaml", "--e", "nan", "--de", "0"],
+        &["flc", "surface", "params/controllers/ch3_rt_it2flc.yaml", "--grid", "1e300", "--out", "s.csv"],
+        &["tune", "params/tune/ch3_it2_fault.yaml", "--generations", "1e300"],
+    ];
+    for args in cases {
+        let o = Command::new(env!("CARGO_BIN_EXE_t2grid"))
+            .args(*args)
+            .env("ROS_DOMAIN_ID", "85")
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .output()
+            .unwrap();
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        let longest_digits = e.split(|c: char| !c.is_ascii_digit()).map(str::len).max().unwrap_or(0);
+        assert!(longest_digits < 20, "{args:?}: {e}");
+        assert!(!e.contains("waiting for") && !e.contains("serving"), "{args:?} started a node: {e}");
+    }
+}
+
 #[test]
 fn reproduce_ch3_writes_a_report_for_every_scenario_the_same_for_any_number_of_jobs() {
     let dir = tempfile::tempdir().unwrap();

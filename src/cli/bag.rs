@@ -8,6 +8,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use t2grid::bag::scan::Mode;
 use t2grid::bag::{cdr, reader};
+use t2grid::params::short;
 
 #[derive(Debug, Subcommand)]
 pub enum BagCommand {
@@ -96,11 +97,15 @@ pub fn run(c: BagCommand) -> Result<()> {
         BagCommand::Export(a) => export(&a.dir, &a.csv, &a.damaged),
         BagCommand::Replay(a) => {
             let (lo, hi) = t2grid::ros::replay::RATE_RANGE;
-            anyhow::ensure!((lo..=hi).contains(&a.rate), "--rate {}: expected a speed factor in [{lo}, {hi}]", a.rate);
+            anyhow::ensure!(
+                (lo..=hi).contains(&a.rate),
+                "--rate {}: expected a speed factor in [{lo}, {hi}]",
+                short(a.rate)
+            );
             anyhow::ensure!(
                 (0.0..=MAX_DISCOVERY_S).contains(&a.discovery_s),
                 "--discovery-s {}: expected seconds in [0, {MAX_DISCOVERY_S}]",
-                a.discovery_s
+                short(a.discovery_s)
             );
             let contents = a.damaged.read(&a.dir)?;
             for t in &a.topics {

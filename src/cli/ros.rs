@@ -58,8 +58,17 @@ pub struct PlantFlags {
 }
 
 impl PlantFlags {
-    /// `system` with the `-p` overrides applied (and validated).
+    /// The flags' own values, checked before any node joins the domain.
+    fn check(&self) -> Result<()> {
+        if let Some(factor) = self.realtime.filter(|f| !(f.is_finite() && *f > 0.0)) {
+            anyhow::bail!("--realtime {}: expected a positive factor (1 = real time)", t2grid::params::short(factor));
+        }
+        Ok(())
+    }
+
+    /// `system` with the `-p` overrides applied (and validated), once the flags are checked.
     fn system(&self, system: System) -> Result<System> {
+        self.check()?;
         if self.params.is_empty() {
             return Ok(system);
         }
@@ -182,6 +191,7 @@ fn plant_node(
     out: impl Fn(&Scenario) -> PathBuf,
     bag: Option<SharedBag>,
 ) -> Result<()> {
+    flags.check()?;
     let ctx = super::ros_context()?;
     let (scenario, system) = match scenario {
         Some(s) => load(s)?,
@@ -225,9 +235,6 @@ fn plant_node(
         node = node.recording(bag);
     }
     let pacing = match flags.realtime {
-        Some(factor) if !(factor.is_finite() && factor > 0.0) => {
-            anyhow::bail!("--realtime {factor}: expected a positive factor (1 = real time)")
-        }
         Some(factor) => Pacing::WallClock { factor },
         None => Pacing::Free,
     };
@@ -413,6 +420,12 @@ fn run_one_node(c: NodeCommand) -> Result<()> {
             let controllers = a.choice.resolve(&scenario, &system)?;
             let file = controllers.file(spec.name).cloned().unwrap_or_default();
             let controller = super::controllers::load_controller(&file)?;
+            let dt = a.control_period_s.unwrap_or(system.config.control_period_s);
+            anyhow::ensure!(
+                dt.is_finite() && dt > 0.0 && dt <= 1.0,
+                "--control-period-s {}: expected a time in (0, 1] s",
+                t2grid::params::short(dt)
+            );
             eprintln!(
                 "/{} serving {} on /{} (domain {})",
                 spec.node,
@@ -421,8 +434,6 @@ fn run_one_node(c: NodeCommand) -> Result<()> {
                 t2grid::ros::domain_id_from_env()
             );
             let stop = super::stop_flag()?;
-            let dt = a.control_period_s.unwrap_or(system.config.control_period_s);
-            anyhow::ensure!(dt.is_finite() && dt > 0.0, "--control-period-s {dt}: expected a positive time [s]");
             controller_node(spec, controller, dt, stop)
         }
         NodeCommand::Plant(a) => {

@@ -12,7 +12,7 @@
 mod reader;
 mod value;
 
-pub use reader::ParamReader;
+pub use reader::{short, ParamReader};
 pub use value::ParamValue;
 
 use std::collections::BTreeMap;

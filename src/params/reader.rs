@@ -94,7 +94,7 @@ impl<'a> ParamReader<'a> {
             }
             (None, None) => return Err(self.missing(key, &range_text(min, max))),
         };
-        self.ensure((min..=max).contains(&v), key, v, &range_text(min, max))?;
+        self.ensure((min..=max).contains(&v), key, short(v), &range_text(min, max))?;
         Ok(v)
     }
 
@@ -204,17 +204,20 @@ impl<'a> ParamReader<'a> {
 /// `a double in [min, max]` as a person writes it: a bound that only excludes zero as `(0`,
 /// very small or large bounds in exponent form.
 fn range_text(min: f64, max: f64) -> String {
-    let short = |x: f64| {
-        if x == 0.0 || (1e-4..1e16).contains(&x.abs()) {
-            format!("{x}")
-        } else {
-            format!("{x:e}")
-        }
-    };
     if min > 0.0 && min <= f64::MIN_POSITIVE {
         format!("a double in (0, {}]", short(max))
     } else {
         format!("a double in [{}, {}]", short(min), short(max))
+    }
+}
+
+/// A number as a message shows it: plain from 1e-4 to 1e16, in exponent form beyond (`1e300`,
+/// not three hundred digits).
+pub fn short(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e16).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
     }
 }
 

@@ -23,7 +23,7 @@ const STALL: Duration = Duration::from_secs(10);
 #[derive(Debug, Error)]
 pub enum ReplayError {
     /// The rate is not one a replay can follow.
-    #[error("rate {0}: expected a speed factor in [{min}, {max}]", min = RATE_RANGE.0, max = RATE_RANGE.1)]
+    #[error("rate {}: expected a speed factor in [{min}, {max}]", crate::params::short(*.0), min = RATE_RANGE.0, max = RATE_RANGE.1)]
     Rate(f64),
     /// A publisher, topic or writer could not be created.
     #[error("cannot set up the replay's {what} on domain {domain_id}: {message}")]
