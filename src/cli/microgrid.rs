@@ -98,7 +98,7 @@ pub(super) fn write(
         }
         table.push('\n');
     }
-    std::fs::write(out.join("comparison.csv"), csv)?;
+    super::write_bytes(&out.join("comparison.csv"), csv)?;
     let json: Vec<serde_json::Value> = kinds
         .iter()
         .zip(&metrics)
@@ -110,7 +110,7 @@ pub(super) fn write(
             serde_json::json!({"controller": k, "metrics": m, "thesis": thesis})
         })
         .collect();
-    std::fs::write(out.join("comparison.json"), serde_json::to_string_pretty(&json)?)?;
+    super::write_bytes(&out.join("comparison.json"), serde_json::to_string_pretty(&json)?)?;
     time_series(&out.join("responses.png"), &panels(&kinds, traces, ratings_va))?;
     let wrote = format!("wrote {}/comparison.csv, comparison.json, responses.png and the traces\n", out.display());
     Ok((table, wrote))

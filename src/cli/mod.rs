@@ -161,6 +161,37 @@ fn make_out_dir(dir: &std::path::Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("--out {}: cannot make the directory", dir.display()))
 }
 
+/// Write `path` whole or not at all: into `NAME.partial` beside it, renamed over `path` once
+/// written and flushed, so that a full disk never leaves a file that looks complete (the partial
+/// file is removed).
+fn write_whole(
+    path: &std::path::Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<()> {
+    use std::io::Write as _;
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".partial");
+    let partial = path.with_file_name(name);
+    let written = std::fs::File::create(&partial).and_then(|f| {
+        let mut w = std::io::BufWriter::new(f);
+        write(&mut w)?;
+        w.flush()?;
+        w.get_ref().sync_data()
+    });
+    match written.and_then(|()| std::fs::rename(&partial, path)) {
+        Ok(()) => Ok(()),
+        Err(e) => {
+            let _ = std::fs::remove_file(&partial);
+            Err(anyhow::Error::new(e).context(format!("writing {}", path.display())))
+        }
+    }
+}
+
+/// [`write_whole`] of bytes.
+fn write_bytes(path: &std::path::Path, bytes: impl AsRef<[u8]>) -> Result<()> {
+    write_whole(path, |w| std::io::Write::write_all(w, bytes.as_ref()))
+}
+
 /// The ROS 2 context of this process: `ROS_DOMAIN_ID`, and loopback only with
 /// `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`.
 fn ros_context() -> Result<ros2_client::dds::Context> {
@@ -179,4 +210,27 @@ fn stop_flag() -> Result<&'static AtomicBool> {
         .map_err(anyhow::Error::msg)
         .context("installing the Ctrl-C handler")?;
     Ok(&FLAG)
+}
+
+#[cfg(test)]
+mod write_tests {
+    use super::*;
+
+    /// A write that fails half-way (a full disk) leaves neither the file nor its partial copy,
+    /// and an earlier whole file of that name stays as it was.
+    #[test]
+    fn a_failed_write_leaves_no_file_that_looks_complete() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("trace.csv");
+        write_bytes(&path, "t_s\n0\n").unwrap();
+        let full = write_whole(&path, |w| {
+            std::io::Write::write_all(w, &[b'1'; 100_000])?;
+            Err(std::io::Error::new(std::io::ErrorKind::StorageFull, "No space left on device"))
+        });
+        let e = format!("{:#}", full.unwrap_err());
+        assert!(e.contains("writing") && e.contains("trace.csv") && e.contains("No space left"), "{e}");
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "t_s\n0\n");
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names, ["trace.csv"]);
+    }
 }

@@ -295,8 +295,7 @@ fn plant_node(
         let path = out.join("metrics.json");
         let mut metrics: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
         metrics["realtime"] = r;
-        std::fs::write(&path, serde_json::to_string_pretty(&metrics)?)
-            .with_context(|| format!("writing {}", path.display()))?;
+        super::write_bytes(&path, serde_json::to_string_pretty(&metrics)?)?;
     }
     match end.with_context(|| format!("running {} over ROS 2", scenario.name))? {
         RunEnd::Stopped(_) => Err(super::Interrupted("the trace, events and metrics so far are written").into()),

@@ -182,8 +182,7 @@ pub(super) fn load(scenario: &str) -> Result<(Scenario, System)> {
 }
 
 fn write_trace(trace: &Trace, path: &Path) -> Result<()> {
-    let f = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    trace.write_csv(std::io::BufWriter::new(f)).with_context(|| format!("writing {}", path.display()))
+    super::write_whole(path, |w| trace.write_csv(w))
 }
 
 fn fmt(v: Option<f64>) -> String {
@@ -258,13 +257,9 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
         println!("bag: {}", dir.display());
     }
     let wall = started.elapsed().as_secs_f64();
-    let write = |path: &Path, f: &dyn Fn(std::io::BufWriter<std::fs::File>) -> std::io::Result<()>| -> Result<()> {
-        let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-        f(std::io::BufWriter::new(file)).with_context(|| format!("writing {}", path.display()))
-    };
-    write(&out.join("buses.csv"), &|w| trace.write_csv(w))?;
+    super::write_whole(&out.join("buses.csv"), |w| trace.write_csv(w))?;
     let events = Trace::of_events(trace.events.clone());
-    write(&out.join("events.csv"), &|w| events.write_events_csv(w))?;
+    super::write_whole(&out.join("events.csv"), |w| events.write_events_csv(w))?;
     println!(
         "{}: {} ({} s simulated in {:.2} s wall, {})",
         scenario.name,
@@ -290,7 +285,7 @@ fn run_feeder_sim(a: &SimArgs, scenario: &Scenario, system: &System) -> Result<(
         println!("  event at {:.4} s: {}", e.t_s, e.what);
     }
     if let Some(path) = &a.buses_csv {
-        write(path, &|w| trace.write_buses_csv(w))?;
+        super::write_whole(path, |w| trace.write_buses_csv(w))?;
         println!("wrote {}", path.display());
     }
     println!("wrote {} and events.csv", out.join("buses.csv").display());
@@ -319,10 +314,11 @@ pub(super) fn report(
     out: &Path,
 ) -> Result<Vec<String>> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    write_trace(trace, &out.join("trace.csv"))?;
-    let events = out.join("events.csv");
-    let f = std::fs::File::create(&events).with_context(|| format!("creating {}", events.display()))?;
-    trace.write_events_csv(std::io::BufWriter::new(f)).with_context(|| format!("writing {}", events.display()))?;
+    // Every output is attempted, whichever fails: a full disk loses no more than it must. A
+    // failed write is a run that failed after it started (status 1).
+    let failed = |e: anyhow::Error| anyhow::Error::from(super::RunFailed(format!("{e:#}")));
+    let trace_written = write_trace(trace, &out.join("trace.csv")).map_err(failed);
+    let events_written = super::write_whole(&out.join("events.csv"), |w| trace.write_events_csv(w)).map_err(failed);
     let [on, off] = scenario.disturbance_s.unwrap_or([0.0, 0.0]);
     println!(
         "{}: {} with {} ({} s simulated in {:.2} s wall, {})",
@@ -339,7 +335,7 @@ pub(super) fn report(
         let mut m = m;
         m["warnings"] = serde_json::json!(warnings);
         let path = out.join("metrics.json");
-        std::fs::write(&path, serde_json::to_string_pretty(&m)?).with_context(|| format!("writing {}", path.display()))
+        super::write_bytes(&path, serde_json::to_string_pretty(&m)?).map_err(failed)
     };
     if let Some(m) = MicrogridMetrics::of(trace, &ratings, on, off) {
         write_metrics(serde_json::to_value(&m)?)?;
@@ -382,6 +378,8 @@ pub(super) fn report(
     for w in &warnings {
         println!("  WARNING: {w}");
     }
+    trace_written?;
+    events_written?;
     println!("wrote {}, events.csv and metrics.json", out.join("trace.csv").display());
     Ok(warnings)
 }
@@ -439,7 +437,7 @@ pub fn run_reproduce(a: ReproduceArgs) -> Result<()> {
         let kinds: Vec<&str> = c.runs.iter().map(|(run, _)| run.kind.title()).collect();
         report.push_str(&format!("```\n{table}```\n\n![{s}: {}]({s}/responses.png)\n\n", kinds.join(", ")));
     }
-    std::fs::write(out.join("report.md"), &report)
+    super::write_bytes(&out.join("report.md"), &report)
         .with_context(|| format!("writing {}", out.join("report.md").display()))?;
     println!("wrote {}/report.md and a directory per scenario", out.display());
     Ok(())
@@ -705,8 +703,8 @@ impl Comparison {
                 table.push_str(&format!("ride-through {}: {}\n", curve.name, verdicts.join("; ")));
             }
         }
-        std::fs::write(out.join("comparison.csv"), csv)?;
-        std::fs::write(out.join("comparison.json"), serde_json::to_string_pretty(&json)?)?;
+        super::write_bytes(&out.join("comparison.csv"), csv)?;
+        super::write_bytes(&out.join("comparison.json"), serde_json::to_string_pretty(&json)?)?;
         let series = |f: fn(&t2grid::sim::TraceRow) -> f64| -> Vec<(&str, Vec<(f64, f64)>)> {
             rows.iter().map(|(k, _, tr)| (k.name(), tr.iter().map(|r| (r.t_s, f(r))).collect())).collect()
         };
