@@ -12,7 +12,9 @@ use super::writer::{append_cdr, BagWriter, TopicId};
 use super::BagError;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -48,6 +50,9 @@ pub struct BackgroundWriter {
     to_writer: Option<SyncSender<Batch>>,
     spare: Receiver<Batch>,
     thread: Option<JoinHandle<Result<Metadata, BagError>>>,
+    /// Set by the thread at its first write error: the run can stop at once instead of
+    /// finding out when it closes the bag.
+    failed: Arc<AtomicBool>,
 }
 
 impl BackgroundWriter {
@@ -59,9 +64,11 @@ impl BackgroundWriter {
         for _ in 0..IN_FLIGHT {
             let _ = give_back.try_send(Batch::new());
         }
+        let failed = Arc::new(AtomicBool::new(false));
+        let failed_in_thread = failed.clone();
         let thread = std::thread::Builder::new()
             .name("bag writer".into())
-            .spawn(move || write_batches(writer, batches, give_back))
+            .spawn(move || write_batches(writer, batches, give_back, &failed_in_thread))
             .map_err(|e| BagError::io(&dir, e))?;
         Ok(Self {
             dir,
@@ -70,7 +77,14 @@ impl BackgroundWriter {
             to_writer: Some(to_writer),
             spare,
             thread: Some(thread),
+            failed,
         })
+    }
+
+    /// Whether a write has failed (a full disk): what is written from then on is lost, and
+    /// [`BackgroundWriter::finish`] returns the error.
+    pub fn failed(&self) -> bool {
+        self.failed.load(Ordering::Relaxed)
     }
 
     /// The bag directory.
@@ -139,6 +153,7 @@ fn write_batches(
     mut writer: BagWriter,
     batches: Receiver<Batch>,
     give_back: SyncSender<Batch>,
+    failed: &AtomicBool,
 ) -> Result<Metadata, BagError> {
     let mut error = None;
     for mut batch in batches {
@@ -147,6 +162,7 @@ fn write_batches(
             for &(topic, log_time_ns, end) in &batch.index {
                 if let Err(e) = writer.write_cdr(topic, log_time_ns, &batch.bytes[start..end]) {
                     error = Some(e);
+                    failed.store(true, Ordering::Relaxed);
                     break;
                 }
                 start = end;

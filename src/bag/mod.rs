@@ -30,12 +30,12 @@ pub enum BagError {
     #[error("{0} exists already; a bag is never overwritten (choose another --bag directory)")]
     Exists(PathBuf),
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The error.
-        source: std::io::Error,
+        /// The error (in the message, not as a source: a chain would print it twice).
+        cause: std::io::Error,
     },
     /// The MCAP layer failed.
     #[error("{path}: MCAP: {message}")]
@@ -85,6 +85,6 @@ pub enum BagError {
 
 impl BagError {
     pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
-        Self::Io { path: path.to_path_buf(), source }
+        Self::Io { path: path.to_path_buf(), cause: source }
     }
 }

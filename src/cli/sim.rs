@@ -148,7 +148,7 @@ fn run_one(
     bag: Option<&Path>,
     placement: ControllerPlacement,
     progress: impl FnMut(f64),
-) -> Result<Trace> {
+) -> Result<(Trace, Option<anyhow::Error>)> {
     let mut loaded = controllers.load()?;
     let mut each: Vec<&mut dyn Controller> = loaded.iter_mut().map(|c| c as &mut dyn Controller).collect();
     let context = || format!("running {} with {}", scenario.name, controllers.label());
@@ -160,9 +160,10 @@ fn run_one(
             let mut run_bag = RunBag::create(dir, &system.unit_names(), &loops)?;
             let stop = super::stop_flag()?;
             let trace = run_in_process(system, scenario, text, &mut each, placement, &mut run_bag, stop, progress);
-            // The bag is closed whatever happened: what was recorded is kept.
-            run_bag.finish().with_context(|| format!("closing the bag {}", dir.display()))?;
-            trace.with_context(context)?
+            // The bag is closed whatever happened: what was recorded is kept. A bag that could
+            // not be written stopped the run; its trace is still the caller's to write.
+            let closed = run_bag.finish().with_context(|| format!("writing the bag {}", dir.display()));
+            return Ok((trace.with_context(context)?, closed.err()));
         }
         None => match (&mut each[..], placement) {
             ([one], placement) => sim::run_placed(system, scenario, &mut **one, placement, progress),
@@ -170,7 +171,7 @@ fn run_one(
         }
         .with_context(context)?,
     };
-    Ok(trace)
+    Ok((trace, None))
 }
 
 pub(super) fn load(scenario: &str) -> Result<(Scenario, System)> {
@@ -212,12 +213,15 @@ pub fn run_sim(a: SimArgs) -> Result<()> {
     let progress = |t: f64| bar.set_position((t * 10.0) as u64);
     let text = scenario_text(&a.scenario)?;
     let placement = ControllerPlacement::for_run(1);
-    let trace = run_one(&system, &scenario, &text, &controllers, bag.as_deref(), placement, progress)?;
+    let (trace, bag_failed) = run_one(&system, &scenario, &text, &controllers, bag.as_deref(), placement, progress)?;
     bar.finish_and_clear();
     if let Some(dir) = &bag {
         println!("bag: {}", dir.display());
     }
     let warnings = report(&scenario, &system, &controllers.label(), &trace, started.elapsed().as_secs_f64(), &out)?;
+    if let Some(e) = bag_failed {
+        return Err(super::RunFailed(format!("{e:#}; the trace, events and metrics up to then are written")).into());
+    }
     bail_if_interrupted()?;
     a.strict.check(&warnings)
 }
@@ -533,7 +537,8 @@ fn compare_all(comparisons: &[Comparison], jobs: &Jobs) -> Result<Vec<Written>> 
                 shown = at;
             }
         };
-        let trace = run_one(&cmp.system, &cmp.scenario, &cmp.text, controllers, bag.as_deref(), placement, step);
+        let trace = run_one(&cmp.system, &cmp.scenario, &cmp.text, controllers, bag.as_deref(), placement, step)
+            .and_then(|(trace, bag_failed)| bag_failed.map_or(Ok(trace), Err));
         bar.inc(((cmp.scenario.duration_s * 10.0).round() as u64).saturating_sub(shown));
         trace
     });

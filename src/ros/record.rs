@@ -166,6 +166,12 @@ impl RunBag {
         self.write(topic, self.last_clock_ns, msg);
     }
 
+    /// Whether writing the bag has failed (a full disk): a run stops rather than go on
+    /// recording into nothing.
+    pub fn failed(&self) -> bool {
+        self.error.is_some() || self.writer.failed()
+    }
+
     /// The last /clock written [s].
     pub fn clock_s(&self) -> f64 {
         self.last_clock_ns as f64 * 1e-9
@@ -369,6 +375,10 @@ fn record_run(
     while !sim.done() {
         if sim.step_index().is_multiple_of(progress_every) {
             progress(sim.time_s());
+            if bag.borrow().failed() {
+                sim.record_event(format!("the bag could not be written: the run stopped at {:.6} s", sim.time_s()));
+                break;
+            }
         }
         if telemetry.due(&sim) {
             telemetry.emit(&sim, &mut **bag.borrow_mut());
