@@ -383,7 +383,7 @@ pub fn run_run(mut a: RunArgs) -> Result<()> {
         if let (Some(dir), Err(e)) = (&bag, &recorded) {
             eprintln!("t2grid: the bag {} may be incomplete: {e:#}", dir.display());
         }
-        recorded?;
+        recorded.map_err(|e| super::RunFailed(format!("{e:#}; the trace, events and metrics are written")))?;
         if let Some(dir) = &bag {
             println!("bag: {}", dir.display());
         }

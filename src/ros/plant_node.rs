@@ -215,6 +215,12 @@ impl PlantNode {
                 return Ok(RunEnd::Stopped(sim.time_s()));
             }
             if self.telemetry.due(sim) {
+                // A bag that cannot be written (its disk full) ends the run: recording on into
+                // nothing would lose the rest without a word.
+                if self.bag.as_ref().and_then(|b| b.with(|b| b.failed())).unwrap_or(false) {
+                    sim.record_event(format!("the bag could not be written: the run stopped at {:.6} s", sim.time_s()));
+                    break;
+                }
                 self.poll_inputs(sim);
                 self.emit(|t, sink| t.emit(sim, sink));
                 if let Some(warning) = self.deadlines.look(links) {
