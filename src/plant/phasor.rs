@@ -73,10 +73,52 @@ impl CycleWindow {
     /// Before a whole cycle has been seen, the fit uses what there is. Samples are taken to be
     /// one step apart, so the basis and its normal matrix depend only on the lag: computed once
     /// per fill level and reused.
+    ///
+    /// Channels are fitted eight at a time in one pass over the rows (eight neighbouring samples
+    /// are one cache line), each channel's sums in the order [`CycleWindow::phasor`] takes: the
+    /// same bits, without a pass over the whole window per channel.
     pub fn phasors(&self, out: &mut [Cplx]) {
-        for (ch, x) in out.iter_mut().enumerate().take(self.channels) {
-            *x = self.phasor(ch);
+        const CHUNK: usize = 8;
+        let n = self.filled;
+        let channels = self.channels.min(out.len());
+        if n < 3 || n != self.len {
+            for (ch, x) in out.iter_mut().enumerate().take(channels) {
+                *x = self.phasor(ch);
+            }
+            return;
         }
+        let rotation = self.rotation();
+        for first in (0..channels).step_by(CHUNK) {
+            let width = CHUNK.min(channels - first);
+            let mut rhs = [[0.0; 3]; CHUNK];
+            for (k, b) in self.fit.basis.iter().enumerate() {
+                let r = if self.head >= k { self.head - k } else { self.head + self.len - k };
+                let row = &self.data[r * self.channels + first..r * self.channels + first + width];
+                for (acc, &v) in rhs.iter_mut().zip(row) {
+                    acc[0] += b[0] * v;
+                    acc[1] += b[1] * v;
+                    acc[2] += b[2] * v;
+                }
+            }
+            for (x, acc) in out[first..first + width].iter_mut().zip(&rhs) {
+                *x = self.fitted(&self.fit, acc, rotation);
+            }
+        }
+    }
+
+    /// `e^{-j w t0}` of the newest sample's time `t0`.
+    fn rotation(&self) -> Cplx {
+        Cplx::from_polar(1.0, -self.w * self.times[self.head])
+    }
+
+    /// The RMS phasor of the fit's sums `rhs` (see [`CycleWindow::phasor`]).
+    fn fitted(&self, fit: &Fit, rhs: &[f64; 3], rotation: Cplx) -> Cplx {
+        let inv = &fit.inverse;
+        let a = inv[0][0] * rhs[0] + inv[0][1] * rhs[1] + inv[0][2] * rhs[2];
+        let b = inv[1][0] * rhs[0] + inv[1][1] * rhs[1] + inv[1][2] * rhs[2];
+        // a cos(w tau) + b sin(w tau) = sqrt2 Re{X' e^{j w tau}} with X' = (a - jb)/sqrt2,
+        // tau = t - t0: X = X' e^{-j w t0}.
+        Cplx::new(a, -b) / SQRT_2 * rotation
     }
 
     /// The RMS phasor of one channel (see [`CycleWindow::phasors`]).
@@ -102,13 +144,7 @@ impl CycleWindow {
             rhs[1] += b[1] * v;
             rhs[2] += b[2] * v;
         }
-        let inv = &fit.inverse;
-        let a = inv[0][0] * rhs[0] + inv[0][1] * rhs[1] + inv[0][2] * rhs[2];
-        let b = inv[1][0] * rhs[0] + inv[1][1] * rhs[1] + inv[1][2] * rhs[2];
-        // a cos(w tau) + b sin(w tau) = sqrt2 Re{X' e^{j w tau}} with X' = (a - jb)/sqrt2,
-        // tau = t - t0: X = X' e^{-j w t0}.
-        let t0 = self.times[self.head];
-        Cplx::new(a, -b) / SQRT_2 * Cplx::from_polar(1.0, -self.w * t0)
+        self.fitted(fit, &rhs, self.rotation())
     }
 }
 
