@@ -48,6 +48,19 @@ impl Drop for BusyProcesses {
     }
 }
 
+/// The per-stage breakdown of a 10 s run at 50 us (`--features profiling`) per step [us].
+fn print_stages(run: &str, t: &t2grid::profiling::StageTimes) {
+    let us = |s: f64| s / 200_000.0 * 1e6;
+    println!(
+        "{run}, per step [us]: stamp {:.3}, solve {:.3}, post-step (machine, branches) {:.3}, plant controls {:.3}, controllers {:.3} (timer overhead included)",
+        us(t.stamp_s),
+        us(t.solve_s),
+        us(t.post_step_s),
+        us(t.plant_controls_s),
+        us(t.controller_s)
+    );
+}
+
 /// The placements compared, with the number of rounds each gets under load (the forced own
 /// thread is tens of times slower there: one round tells).
 const PLACEMENTS: [(ControllerPlacement, &str); 3] = [
@@ -84,15 +97,7 @@ fn real_time_factors(system_name: &str, controllers: &[&str], rounds: usize) {
                 black_box(trace);
                 let t = t2grid::profiling::take();
                 if t.solve_s > 0.0 && round == 0 && busy == 0 && *placement == ControllerPlacement::SameThread {
-                    let us = |s: f64| s / 200_000.0 * 1e6;
-                    println!(
-                        "{system_name} with {file}, per step [us]: stamp {:.3}, solve {:.3}, post-step (machine, branches) {:.3}, plant controls {:.3}, controller {:.3} (timer overhead included)",
-                        us(t.stamp_s),
-                        us(t.solve_s),
-                        us(t.post_step_s),
-                        us(t.plant_controls_s),
-                        us(t.controller_s)
-                    );
+                    print_stages(&format!("{system_name} with {file}"), &t);
                 }
             }
         }
@@ -153,15 +158,7 @@ fn microgrid_real_time_factors(rounds: usize) {
                 wall.push(start.elapsed().as_secs_f64());
                 let t = t2grid::profiling::take();
                 if t.solve_s > 0.0 && round == 0 && busy == 0 {
-                    let us = |s: f64| s / 200_000.0 * 1e6;
-                    println!(
-                        "ieee34_microgrid with {label}, per step [us]: stamp {:.3}, solve {:.3}, post-step {:.3}, plant controls {:.3}, controllers {:.3}",
-                        us(t.stamp_s),
-                        us(t.solve_s),
-                        us(t.post_step_s),
-                        us(t.plant_controls_s),
-                        us(t.controller_s)
-                    );
+                    print_stages(&format!("ieee34_microgrid with {label}"), &t);
                 }
             }
         }

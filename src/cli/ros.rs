@@ -66,9 +66,8 @@ impl PlantFlags {
         Ok(())
     }
 
-    /// `system` with the `-p` overrides applied (and validated), once the flags are checked.
+    /// `system` with the `-p` overrides applied (and validated).
     fn system(&self, system: System) -> Result<System> {
-        self.check()?;
         if self.params.is_empty() {
             return Ok(system);
         }
@@ -346,6 +345,7 @@ fn recorder_node(
 /// and controllers' messages reach the bag in process (the plant writes what it publishes and
 /// receives), not as a second DDS delivery.
 pub fn run_run(mut a: RunArgs) -> Result<()> {
+    a.plant.check()?;
     let (scenario, system) = load(&a.scenario)?;
     let (_, path) = Scenario::load(&a.scenario, t2grid::share::root()?)?;
     let system = a.plant.system(system)?;

@@ -335,8 +335,7 @@ pub(super) fn report(
     );
     let ratings = system.units().map(|u| u.ratings_va()).unwrap_or_default();
     let warnings = t2grid::metrics::health::warnings(trace);
-    let write_metrics = |m: serde_json::Value| -> Result<()> {
-        let mut m = m;
+    let write_metrics = |mut m: serde_json::Value| -> Result<()> {
         m["warnings"] = serde_json::json!(warnings);
         let path = out.join("metrics.json");
         super::write_bytes(&path, serde_json::to_string_pretty(&m)?).map_err(failed)

@@ -12,7 +12,7 @@
 //! - the *island's frequency*: the battery's PLL frequency once it forms the grid: its nadir,
 //!   peak and settling into +-0.1 Hz of its final value [Hz, s].
 
-use super::settling_time_of;
+use super::{settling_time_of, settling_time_within};
 use crate::sim::Trace;
 use serde::Serialize;
 
@@ -84,22 +84,6 @@ fn trailing_mean(v: &[f64], window: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Settling into `band` of the final value (the mean over the last 10 %) after `from_s`.
-fn settling_within(t: &[f64], v: &[f64], from_s: f64, band: f64) -> Option<f64> {
-    let n = t.len().min(v.len());
-    if n < 10 {
-        return None;
-    }
-    let tail = &v[n - n / 10..n];
-    let final_value = tail.iter().sum::<f64>() / tail.len() as f64;
-    let outside = (0..n).rev().take_while(|&k| t[k] >= from_s).find(|&k| (v[k] - final_value).abs() > band);
-    match outside {
-        None => Some(0.0),
-        Some(k) if t[k] >= t[n - n / 10] => None,
-        Some(k) => Some(t[k] - from_s),
-    }
-}
-
 impl MicrogridMetrics {
     /// The metrics of `trace` for a disturbance from `on_s` to `off_s`; `ratings_va` gives each
     /// unit's rating by name (its powers are per unit of it). `None` for a trace without the
@@ -155,7 +139,7 @@ impl MicrogridMetrics {
                 UnitPower {
                     before_mw: mean(&p, before.clone()),
                     end_mw: final_mw,
-                    settling_s: settling_within(&t, &trailing_mean(&p, mean_window), off_s, band),
+                    settling_s: settling_time_within(&t, &trailing_mean(&p, mean_window), off_s, |_| band),
                     name,
                 }
             })
@@ -184,7 +168,7 @@ impl MicrogridMetrics {
                     .iter()
                     .map(|&k| f[k])
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
-                let settling = settling_within(&t, &f, t[k0], FREQUENCY_BAND_HZ);
+                let settling = settling_time_within(&t, &f, t[k0], |_| FREQUENCY_BAND_HZ);
                 (Some(lo), Some(hi), settling, Some(mean(&f, end.clone())))
             }
             None => (None, None, None, None),
@@ -243,9 +227,9 @@ mod tests {
             .iter()
             .map(|&x| if x < 1.0 { 0.0 } else { 1.0 + 0.1 * (std::f64::consts::TAU * 120.0 * x).sin() })
             .collect();
-        assert_eq!(settling_within(&t, &p, 1.0, 0.05), None);
+        assert_eq!(settling_time_within(&t, &p, 1.0, |_| 0.05), None);
         let smoothed = trailing_mean(&p, (POWER_MEAN_WINDOW_S / dt).round() as usize);
-        let settled = settling_within(&t, &smoothed, 1.0, 0.05).unwrap();
+        let settled = settling_time_within(&t, &smoothed, 1.0, |_| 0.05).unwrap();
         assert!(settled > 0.0 && settled <= POWER_MEAN_WINDOW_S, "{settled}");
     }
 }

@@ -68,13 +68,18 @@ pub fn settling_time(rows: &[TraceRow], t_clear_s: f64, value: impl Fn(&TraceRow
 /// +-5 % (at least +-0.02) of its mean over the last 10 % of the run; `None` when that is in
 /// the last 10 % (it has not settled).
 pub fn settling_time_of(t: &[f64], v: &[f64], t_clear_s: f64) -> Option<f64> {
+    settling_time_within(t, v, t_clear_s, |final_value| (0.05 * final_value.abs()).max(0.02))
+}
+
+/// [`settling_time_of`] with a band of `band(final_value)` either side of the final value.
+pub fn settling_time_within(t: &[f64], v: &[f64], t_clear_s: f64, band: impl Fn(f64) -> f64) -> Option<f64> {
     let n = t.len().min(v.len());
     if n < 10 {
         return None;
     }
     let tail = &v[n - n / 10..n];
     let final_value = tail.iter().sum::<f64>() / tail.len() as f64;
-    let band = (0.05 * final_value.abs()).max(0.02);
+    let band = band(final_value);
     let outside = (0..n).rev().take_while(|&k| t[k] >= t_clear_s).find(|&k| (v[k] - final_value).abs() > band);
     match outside {
         None => Some(0.0),
